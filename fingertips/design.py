@@ -1,0 +1,88 @@
+"""Write fingertip designs to disk: meshes (STL + OBJ, mm) and a design JSON per design."""
+from __future__ import annotations
+
+import platform
+from pathlib import Path
+from typing import Callable, Iterable
+
+import manifold3d
+import numpy as np
+import trimesh
+
+from . import analysis
+from .measure import fit_curvature
+from .outputs import FILE_SCALE_MM, atomic_dir, write_json, write_mesh
+from .solid import FingertipSolid, build, insert_positions
+from .spec import FingertipSpec
+
+SCHEMA = "tipcast.fingertip/1"
+
+
+def design_record(solid: FingertipSolid) -> dict:
+    """Everything about one built design (SI units, tip frame): spec, volumes (m^3), masses (kg),
+    bounding box (m), measured curvature (1/m) and the contact-geometry analysis."""
+    spec = solid.spec
+    meshes = solid.meshes()
+    outer = meshes["outer"]
+    vol = {name: float(m.volume) for name, m in meshes.items()}
+    if spec.kind == "stock":
+        masses = {"skin": vol["outer"] * spec.skin_density, "total": vol["outer"] * spec.skin_density}
+    else:
+        masses = {"skin": vol["skin"] * spec.skin_density, "core": vol["core"] * spec.core_density}
+        masses["total"] = masses["skin"] + masses["core"]
+    objects = [analysis.ObjectSurface.named("cylinder", 0.028), analysis.ObjectSurface.named("sphere", 0.025),
+               analysis.ObjectSurface.named("cuboid")]
+    rec = {
+        "schema": SCHEMA,
+        "spec": spec.to_dict(),
+        "frames": {
+            "geometry": "Allegro tip frame: z along the finger, x palmar, y lateral; origin = stock tip centre",
+            "tip_R_contact": spec.mapping.tip_R_contact(),
+            "contact_point": spec.contact_point(),
+            "mount_face_z": spec.mount_z,
+        },
+        "units": {"json": "SI (m, m^3, kg, 1/m)", "mesh_files": "mm", "mesh_scale_from_m": FILE_SCALE_MM},
+        "volumes": vol,
+        "masses": masses,
+        "bounding_box": outer.bounds,
+        "measured_curvature": fit_curvature(spec, outer).to_dict(),
+        "min_skin_thickness": solid.min_skin,
+        "watertight": {name: bool(m.is_watertight and m.is_winding_consistent) for name, m in meshes.items()},
+        "inserts": insert_positions(spec) if spec.kind == "cast" else [],
+        "analysis": {o.name: analysis.analyze(spec, o).to_dict() for o in objects},
+        "tools": {"manifold3d": getattr(manifold3d, "__version__", "unknown"), "trimesh": trimesh.__version__,
+                  "numpy": np.__version__},
+    }
+    return rec
+
+
+def write_design(solid: FingertipSolid, out_dir: str | Path) -> dict:
+    """Write ``out_dir`` atomically: outer/skin/core .stl and .obj (mm, tip frame) + design.json."""
+    rec = design_record(solid)
+    files = {}
+    with atomic_dir(out_dir) as tmp:
+        for name, mesh in solid.meshes().items():
+            for ext in ("stl", "obj"):
+                files[f"{name}.{ext}"] = write_mesh(tmp / f"{name}.{ext}", mesh)
+        rec["files"] = files
+        write_json(tmp / "design.json", rec)
+    return rec
+
+
+def write_designs(specs: Iterable[FingertipSpec], out: str | Path,
+                  on_done: Callable[[str], None] | None = None) -> list[dict]:
+    """Build every spec first (so a bad one fails before anything is written), then write
+    ``out/<name>/`` for each. Returns the design records."""
+    specs = list(specs)
+    names = [s.name for s in specs]
+    if len(set(names)) != len(names):
+        from .errors import FingertipError
+        raise FingertipError(f"names = {names} must be unique within one output folder")
+    solids = [build(s) for s in specs]
+    out = Path(out)
+    records = []
+    for sol in solids:
+        records.append(write_design(sol, out / sol.spec.name))
+        if on_done:
+            on_done(sol.spec.name)
+    return records

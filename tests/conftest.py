@@ -1,0 +1,42 @@
+"""Shared test fixtures. ``../shared`` (beside the repository) holds the upstream Allegro models;
+tests that need it skip only when it is absent outside CI (on CI, CI=true, it must exist)."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("TIPCAST_SHARED", REPO.parent / "shared"))
+
+
+@pytest.fixture(scope="session")
+def shared_allegro() -> Path:
+    """Path to ``../shared/allegro`` (fails on CI if missing, skips elsewhere)."""
+    path = SHARED / "allegro"
+    if not path.is_dir():
+        if os.environ.get("CI"):
+            pytest.fail(f"{path} is missing on CI")
+        pytest.skip(f"{path} not present")
+    return path
+
+
+@pytest.fixture(scope="session")
+def repo_root() -> Path:
+    return REPO
+
+
+def run_cli(args, capsys=None):
+    """Run ``tipcast ARGS`` in-process; returns (exit code, stdout, stderr) when capsys is given."""
+    import cli
+
+    try:
+        cli.main([str(a) for a in args])
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    if capsys is None:
+        return code, "", ""
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err
