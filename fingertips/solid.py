@@ -179,11 +179,11 @@ def build(spec: FingertipSpec) -> FingertipSolid:
 
 
 def _stock(spec: FingertipSpec) -> m3d.Manifold:
-    """The Allegro stock tip: cylinder R from z = -stock_length to 0 plus a hemisphere R at the origin."""
-    r = spec.stock_radius
+    """The Allegro stock tip: cylinder R from z = -stock_length to 0 plus a hemisphere R at the
+    origin, as one solid of revolution about the tip z axis (no internal faces)."""
+    r, length = spec.stock_radius, spec.stock_length
     n = _segments(r, spec.resolution)
-    dome = m3d.Manifold.sphere(r, n).trim_by_plane([0.0, 0.0, 1.0], 0.0)
-    if spec.stock_length <= 0:
-        return dome
-    cyl = m3d.Manifold.cylinder(spec.stock_length, r, r, n).translate([0, 0, -spec.stock_length])
-    return dome + cyl
+    arc = [(r * math.cos(t), r * math.sin(t)) for t in np.linspace(0.0, 0.5 * math.pi, n // 4 + 1)[:-1]]
+    profile = [(0.0, -length), (r, -length)] if length > 0 else [(0.0, 0.0)]
+    profile += arc + [(0.0, r)]
+    return m3d.Manifold.revolve(m3d.CrossSection([profile]), n)

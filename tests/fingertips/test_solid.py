@@ -21,6 +21,7 @@ def test_every_preset_is_watertight_and_manifold(solids, name):
         assert mesh.is_winding_consistent, (name, part)
         assert mesh.is_volume, (name, part)
         assert mesh.volume > 0
+        assert mesh.euler_number == 2, (name, part)  # one closed genus-0 surface, no internal walls
         assert len(mesh.split(only_watertight=False)) == 1, (name, part)
 
 

@@ -1,0 +1,215 @@
+"""Convex decomposition of a fingertip's outer shape for collision (CoACD), cached, with a fidelity report.
+
+A shape whose convex hull has the mesh's volume (within ``CoacdParams.convex_tol``) is convex:
+its hull is then the exact collision shape and CoACD is not run. Otherwise CoACD runs with
+``preprocess_mode="off"`` (its default remeshing inflates manifold3d output). Hulls are sorted
+by centroid (x, then y, then z) so the order is deterministic. Results are cached under
+:func:`cache_dir` keyed by sha256 of the mesh bytes, the parameters and the CoACD version.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import io
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from fingertips.outputs import atomic_write_bytes, json_bytes
+
+from . import HandModelError
+
+FORMAT = 2  # bump when the cached content changes
+SAMPLES = 4000  # surface points for the distance metrics (each direction)
+
+
+@dataclass(frozen=True)
+class CoacdParams:
+    """CoACD settings (see coacd.run_coacd): ``threshold`` is the concavity limit (-, smaller = more
+    hulls, 0.01..1), ``max_convex_hull`` caps the hull count (-1 = no cap), ``resolution`` the
+    sampling resolution, ``mcts_*`` the tree search, ``seed`` its seed. ``convex_tol`` is the
+    relative hull-vs-mesh volume difference under which the shape is taken as convex (one hull)."""
+
+    threshold: float = 0.05
+    max_convex_hull: int = -1
+    resolution: int = 2000
+    mcts_nodes: int = 20
+    mcts_iterations: int = 150
+    mcts_max_depth: int = 3
+    preprocess_mode: str = "off"
+    seed: int = 0
+    convex_tol: float = 0.001
+
+    def __post_init__(self) -> None:
+        if not (0.01 <= self.threshold <= 1.0):
+            raise HandModelError(f"coacd threshold = {self.threshold!r} is out of range; valid: 0.01 to 1")
+        if self.max_convex_hull != -1 and self.max_convex_hull < 1:
+            raise HandModelError(f"coacd max_convex_hull = {self.max_convex_hull!r} is invalid; valid: -1 (no cap) or >= 1")
+        if self.preprocess_mode not in ("off", "on", "auto"):
+            raise HandModelError(f"coacd preprocess_mode = {self.preprocess_mode!r} is invalid; valid: off, on, auto")
+        if not (0.0 <= self.convex_tol < 0.1):
+            raise HandModelError(f"coacd convex_tol = {self.convex_tol!r} is out of range; valid: 0 to 0.1")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @staticmethod
+    def quick() -> "CoacdParams":
+        """Cheap settings for tests and ``demo --quick``."""
+        return CoacdParams(threshold=0.05, max_convex_hull=8, resolution=500, mcts_nodes=10,
+                           mcts_iterations=30, mcts_max_depth=2)
+
+
+@dataclass(frozen=True)
+class Decomposition:
+    """Convex hulls (trimesh, same frame and units as the input mesh) and their fidelity report:
+    ``convex`` (the input was convex: one exact hull), n_hulls, mesh_volume and union_volume (m^3),
+    volume_ratio (union / mesh), surface_distance_mean / _max (m, symmetric, sampled)."""
+
+    hulls: tuple[trimesh.Trimesh, ...]
+    report: dict
+    cached: bool = False
+
+    @property
+    def convex(self) -> bool:
+        return bool(self.report["convex"])
+
+
+def cache_dir(override: str | os.PathLike | None = None) -> Path:
+    """CoACD cache folder: ``override``, else ``$TIPCAST_CACHE/coacd``, else ``~/.cache/tipcast/coacd``."""
+    if override is not None:
+        return Path(override)
+    root = os.environ.get("TIPCAST_CACHE")
+    return (Path(root) if root else Path.home() / ".cache" / "tipcast") / "coacd"
+
+
+def mesh_key(mesh: trimesh.Trimesh, params: CoacdParams) -> str:
+    """sha256 cache key of the mesh bytes (float64 vertices, int64 faces), the parameters and CoACD's version."""
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(mesh.vertices, dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(mesh.faces, dtype="<i8").tobytes())
+    h.update(json_bytes({"params": params.to_dict(), "coacd": _coacd_version(), "format": FORMAT}))
+    return h.hexdigest()
+
+
+def check_mesh(mesh: trimesh.Trimesh, what: str = "mesh") -> None:
+    """Raise HandModelError unless ``mesh`` is a closed, finite solid with positive volume."""
+    v = np.asarray(mesh.vertices)
+    if len(mesh.faces) < 4 or not np.isfinite(v).all():
+        raise HandModelError(f"{what} is corrupt: {len(mesh.faces)} faces, finite vertices {np.isfinite(v).all()}; "
+                             "valid: a closed triangle mesh")
+    if not mesh.is_watertight or not mesh.volume > 0:
+        raise HandModelError(f"{what} is not a closed solid (watertight {mesh.is_watertight}, volume "
+                             f"{float(mesh.volume) * 1e9:.3g} mm^3); valid: a closed, outward-facing triangle mesh")
+
+
+def decompose(mesh: trimesh.Trimesh, params: CoacdParams = CoacdParams(),
+              cache: str | os.PathLike | None = None, use_cache: bool = True) -> Decomposition:
+    """Convex decomposition of the closed ``mesh`` (any frame/units; hulls come back in the same).
+
+    Convex input -> its hull alone (report ``convex: true``); else CoACD with ``params``.
+    Cached in ``cache_dir(cache)`` unless ``use_cache`` is False.
+    """
+    check_mesh(mesh, "fingertip outer mesh")
+    key = mesh_key(mesh, params)
+    path = cache_dir(cache) / f"{key}.npz"
+    if use_cache and path.exists():
+        try:
+            return _load(path)
+        except (OSError, ValueError, KeyError):
+            pass  # unreadable cache entry: rebuild it
+    hull = mesh.convex_hull
+    convex = abs(hull.volume - mesh.volume) <= params.convex_tol * mesh.volume
+    hulls = [hull] if convex else _coacd(mesh, params)
+    hulls = sorted(hulls, key=lambda h: tuple(np.round(h.center_mass, 7)))
+    report = fidelity(mesh, hulls)
+    report.update(convex=bool(convex), method="single convex hull (the shape is convex)" if convex else "coacd",
+                  params=params.to_dict(), coacd_version=_coacd_version(), key=key)
+    result = Decomposition(tuple(hulls), report)
+    if use_cache:
+        _save(path, result)
+    return result
+
+
+def fidelity(mesh: trimesh.Trimesh, hulls: list[trimesh.Trimesh]) -> dict:
+    """Fidelity of ``hulls`` to ``mesh``: counts, volumes (mesh units^3), sampled symmetric surface distance
+    (mesh units) between the mesh surface and the outer surface of the hull union."""
+    import manifold3d as m3d
+
+    parts = [m3d.Manifold.hull_points(np.asarray(h.vertices, dtype=np.float64)) for h in hulls]
+    union = m3d.Manifold.batch_boolean(parts, m3d.OpType.Add) if len(parts) > 1 else parts[0]
+    union_volume = float(union.volume())
+    surface = _outer_surface(union, hulls)
+    a, _ = trimesh.sample.sample_surface(surface, SAMPLES, seed=0)
+    b, _ = trimesh.sample.sample_surface(mesh, SAMPLES, seed=1)
+    _, da, _ = trimesh.proximity.closest_point(mesh, a)
+    _, db, _ = trimesh.proximity.closest_point(surface, b)
+    d = np.concatenate([da, db])
+    return {"n_hulls": len(hulls), "mesh_volume": float(mesh.volume), "union_volume": union_volume,
+            "hull_volume_sum": float(sum(h.volume for h in hulls)),
+            "volume_ratio": union_volume / float(mesh.volume),
+            "surface_distance_mean": float(d.mean()), "surface_distance_max": float(d.max())}
+
+
+def _outer_surface(union, hulls: list[trimesh.Trimesh]) -> trimesh.Trimesh:
+    """The union's boundary without the double walls left where hulls touch exactly: a face is
+    internal when a point just off it (along its normal) lies strictly inside some hull."""
+    um = union.to_mesh()
+    u = trimesh.Trimesh(np.asarray(um.vert_properties, dtype=float)[:, :3], np.asarray(um.tri_verts), process=False)
+    if len(hulls) == 1:
+        return u
+    eps = 1e-4 * float(np.linalg.norm(u.extents))  # ~4 um on a fingertip: bridges CoACD's hairline gaps
+    probe = u.triangles_center + eps * u.face_normals
+    internal = np.zeros(len(probe), dtype=bool)
+    for h in hulls:
+        n = h.face_normals
+        off = np.einsum("ij,ij->i", n, h.triangles_center)
+        internal |= ((probe @ n.T - off) < -1e-3 * eps).all(axis=1)
+    return trimesh.Trimesh(u.vertices, u.faces[~internal], process=False)
+
+
+def _coacd(mesh: trimesh.Trimesh, p: CoacdParams) -> list[trimesh.Trimesh]:
+    import coacd
+
+    coacd.set_log_level("error")
+    parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=int)),
+                            threshold=p.threshold, max_convex_hull=p.max_convex_hull,
+                            preprocess_mode=p.preprocess_mode, resolution=p.resolution, mcts_nodes=p.mcts_nodes,
+                            mcts_iterations=p.mcts_iterations, mcts_max_depth=p.mcts_max_depth, seed=p.seed)
+    hulls = []
+    for v, f in parts:
+        h = trimesh.Trimesh(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64), process=False).convex_hull
+        hulls.append(h)
+    if not hulls:
+        raise HandModelError("CoACD returned no hulls for the fingertip outer mesh; valid: a closed solid mesh")
+    return hulls
+
+
+def _coacd_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("coacd")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _save(path: Path, d: Decomposition) -> None:
+    arrays = {"report": np.frombuffer(json_bytes(d.report), dtype=np.uint8)}
+    for i, h in enumerate(d.hulls):
+        arrays[f"v{i}"] = np.asarray(h.vertices, dtype=np.float64)
+        arrays[f"f{i}"] = np.asarray(h.faces, dtype=np.int64)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _load(path: Path) -> Decomposition:
+    with np.load(path) as z:
+        report = json.loads(bytes(z["report"]).decode())
+        hulls = tuple(trimesh.Trimesh(z[f"v{i}"], z[f"f{i}"], process=False) for i in range(report["n_hulls"]))
+    return Decomposition(hulls, report, cached=True)
