@@ -79,7 +79,27 @@ def _envelope_block(spec: FingertipSpec) -> m3d.Manifold:
     along_y = along_y.transform(_XZ_TO_TIP).translate([0, y1, 0])
     along_x = m3d.Manifold.extrude(_distal_rounded(y0, y1, z0, z1, spec.tip_fillet, res), x1 - x0)
     along_x = along_x.transform(_YZ_TO_TIP).translate([x0, 0, 0])
-    return m3d.Manifold.batch_boolean([along_z, along_y, along_x], m3d.OpType.Intersect)
+    block = m3d.Manifold.batch_boolean([along_z, along_y, along_x], m3d.OpType.Intersect)
+    return weld(block)
+
+
+def weld(solid: m3d.Manifold, tol: float = 1e-9) -> m3d.Manifold:
+    """Collapse edges shorter than ``tol`` (m) and drop the triangles they flatten.
+
+    Where three tangent fillets meet, the intersection leaves zero-length edges; they are
+    harmless in memory but make exported (float32) STL files non-manifold once welded."""
+    mesh = to_trimesh(solid)
+    key = np.round(mesh.vertices / tol).astype(np.int64)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    faces = inverse.reshape(-1)[mesh.faces]
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    if keep.all() and len(first) == len(mesh.vertices):
+        return solid
+    out = m3d.Manifold(m3d.Mesh64(vert_properties=np.ascontiguousarray(mesh.vertices[first]),
+                                  tri_verts=np.ascontiguousarray(faces[keep].astype(np.uint64))))
+    if out.status() != m3d.Error.NoError:
+        raise FingertipError(f"welding short edges broke the solid ({out.status()})")
+    return out
 
 
 def _warp_to_surface(spec: FingertipSpec, block: m3d.Manifold) -> m3d.Manifold:

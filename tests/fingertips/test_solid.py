@@ -99,3 +99,18 @@ def test_masses_follow_densities():
     assert rec["masses"]["skin"] == pytest.approx(a["skin"].volume * 1080.0)
     assert rec["masses"]["core"] == pytest.approx(a["core"].volume * 1240.0)
     assert a["skin"].volume + ft.build(ft.preset("aligned")).core.volume() < a["outer"].volume  # holes are not skin
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_exported_stl_files_stay_watertight_when_welded(solids, name):
+    """A slicer welds the float32 STL vertices; the result must still be a closed manifold."""
+    import io
+
+    import trimesh
+
+    from fingertips.outputs import mesh_bytes
+
+    for part, mesh in solids[name].meshes().items():
+        assert mesh.edges_unique_length.min() > 1e-6, (name, part)
+        reloaded = trimesh.load(io.BytesIO(mesh_bytes(mesh, "stl")), file_type="stl")
+        assert reloaded.is_watertight and reloaded.is_winding_consistent, (name, part)
