@@ -140,10 +140,158 @@ def analyze_cmd(
 
 
 # ---------------------------------------------------------------- molds (stage 2)
+@app.command("mold")
+def mold_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder; one sub-folder per design."),
+    preset_name: Optional[str] = PresetOpt, kx: Optional[float] = KxOpt, ky: Optional[float] = KyOpt,
+    all_presets: bool = typer.Option(False, "--all-presets", help="The four cast presets (stock is skipped with a note)."),
+    name: Optional[str] = NameOpt, width_mm: Optional[float] = WidthOpt,
+    depth_mm: Optional[float] = DepthOpt, length_mm: Optional[float] = LengthOpt,
+    skin_min_mm: Optional[float] = SkinOpt, rolling_axis: Optional[str] = RollOpt,
+    skin_density: Optional[float] = SkinRhoOpt, core_density: Optional[float] = CoreRhoOpt,
+    clearance_mm: float = typer.Option(0.2, "--clearance-mm", help="Printing clearance of pins in sockets and core pins (mm, radial; default 0.2)."),
+    wall_mm: float = typer.Option(3.0, "--wall-mm", help="Cavity wall around the fingertip envelope and base plate thickness (mm; default 3)."),
+    min_wall_mm: float = typer.Option(1.2, "--min-wall-mm", help="Thinnest wall the geometric check accepts in any part (mm; default 1.2)."),
+    shrinkage: float = typer.Option(0.0, "--shrinkage", help="Linear shrinkage of the silicone to compensate (fraction, 0 to 0.05; default 0, Dragon Skin 30)."),
+    bed_mm: str = typer.Option("180", "--bed-mm", help="Print bed size (mm): one number (cube) or three as 'X,Y,Z' (default 180)."),
+    waste: float = typer.Option(0.10, "--waste", help="Extra silicone mixed beyond the cast, sprue and vents (fraction; default 0.10)."),
+    bolt: str = typer.Option("M3", "--bolt", help="Clamping bolts with nut traps: M2, M2.5, M3 (default) or M4."),
+) -> None:
+    """Casting molds (base, core, two cavity halves; STL in mm), exploded view, fabrication.md, mold.json."""
+    import molds
+
+    specs = fingertip_specs(preset_name, kx, ky, all_presets, name, width_mm, depth_mm, length_mm, skin_min_mm,
+                            rolling_axis, skin_density, core_density)
+    params = molds.params_from_cli(clearance_mm=clearance_mm, wall_mm=wall_mm, min_wall_mm=min_wall_mm,
+                                   shrinkage=shrinkage, bed_mm=bed_mm, waste=waste, bolt_name=bolt)
+    cast, _ = molds.mold_specs(specs)
+    with progress() as bar:
+        task = bar.add_task("molds", total=len(cast))
+        records, notes = molds.write_molds(specs, out, params, on_done=lambda _n: bar.advance(task))
+    for note in notes:
+        out_console.print(f"note: {note}")
+    for r in records:
+        bom = r["bill_of_materials"]
+        out_console.print(f"{r['spec']['name']:>10}  silicone A {bom['silicone']['part_a_mass'] * 1e3:5.1f} g + B "
+                          f"{bom['silicone']['part_b_mass'] * 1e3:5.1f} g  PLA {bom['pla']['total_mass'] * 1e3:5.1f} g  "
+                          f"parting x {r['parting_plane']['x'] * 1e3:5.2f} mm  -> {out / r['spec']['name']}")
+
 
 # ---------------------------------------------------------------- hand models (stage 3)
+@app.command("hand")
+def hand_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder; one self-contained variant folder per fingertip."),
+    preset_name: Optional[str] = PresetOpt, kx: Optional[float] = KxOpt, ky: Optional[float] = KyOpt,
+    all_presets: bool = AllOpt, name: Optional[str] = NameOpt,
+    base: str = typer.Option("builtin", "--base", help="Base hand: builtin (embedded, default), menagerie (needs "
+                             "robot_descriptions, online), or a path to an Allegro MJCF (.xml) or URDF (.urdf)."),
+    threshold: float = typer.Option(0.05, "--coacd-threshold", help="CoACD concavity threshold (-, 0.01..1; smaller = more hulls)."),
+    max_hulls: int = typer.Option(-1, "--max-hulls", help="CoACD maximum number of hulls per fingertip (-1 = no cap)."),
+    friction: float = typer.Option(1.0, "--friction", help="Sliding friction coefficient of the tip collision geoms (-)."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="CoACD cache folder (default $TIPCAST_CACHE/coacd or ~/.cache/tipcast/coacd)."),
+    render: bool = typer.Option(False, "--render", help="Also write hand.png (MuJoCo offscreen, headless)."),
+) -> None:
+    """Splice fingertips into Allegro hand models: per variant hand.xml (MJCF), hand.urdf, meshes/ (m), manifest.json."""
+    from hand_models import CoacdParams, TipContact
+    from hand_models.variant import write_variants
+
+    specs = fingertip_specs(preset_name, kx, ky, all_presets, name)
+    coacd = CoacdParams(threshold=threshold, max_convex_hull=max_hulls)
+    with progress() as bar:
+        task = bar.add_task("hand variants", total=len(specs))
+        paths = write_variants(specs, out, base=base, coacd=coacd, contact=TipContact().with_friction(friction),
+                               cache=cache_dir, render=render, on_done=lambda _n: bar.advance(task))
+    import json
+    for p in paths:
+        m = json.loads((p / "manifest.json").read_text())
+        d = m["decomposition"]
+        out_console.print(f"{m['variant']:>10}  {d['n_hulls']} hull(s){' (convex: single hull)' if d['convex'] else ''}"
+                          f"  volume {d['volume_ratio'] * 100:.2f} %  surface dist mean {d['surface_distance_mean'] * 1e3:.3f}"
+                          f" / max {d['surface_distance_max'] * 1e3:.3f} mm  tip {m['tip_inertial']['mass'] * 1e3:.2f} g"
+                          f"  -> {p}", soft_wrap=True)
+
 
 # ---------------------------------------------------------------- evaluation (stage 4)
+@app.command("eval")
+def eval_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder: journal.jsonl, report/, videos/."),
+    fingertips: str = typer.Option("stock,aligned,orth,sphere,flat", "--fingertips",
+                                   help="Comma-separated fingertip presets (stock, flat, sphere, aligned, orth)."),
+    objects: str = typer.Option("cylinder,cuboid,ball", "--objects",
+                                help="Comma-separated objects: cylinder, cuboid, ball, or shape:dims_mm:mass_g[:friction] "
+                                     "(cylinder:56x130:17, box:60x60x120:47, sphere:50:18, mesh:PATH_m:MASS_g)."),
+    tilts: str = typer.Option("0,45,90,180", "--tilts", help="Comma-separated palm tilts (degrees, about the palm's y axis at tilt 0)."),
+    episodes: int = typer.Option(10, "--episodes", help="Episodes per (fingertip, object, tilt)."),
+    policy: str = typer.Option("builtin", "--policy", help="Policy: builtin, hold, zero, or a .onnx / .npz file."),
+    seed: int = typer.Option(0, "--seed", help="Base seed; each episode's seed derives from it and the episode key."),
+    workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in --out; finished episodes are kept."),
+    cap_s: float = typer.Option(35.0, "--cap-s", help="Episode cap (s; the paper uses 35)."),
+    direction: int = typer.Option(1, "--direction", help="Rotation direction about the task axis: 1 or -1."),
+    task_axis: str = typer.Option("1,0,0", "--task-axis", help="Task axis in the hand frame (unitless x,y,z; default palm normal)."),
+    randomize: bool = typer.Option(False, "--randomize", help="Domain randomisation (mass, friction, CoM, PD gains; paper ranges)."),
+    no_grasp_cache: bool = typer.Option(False, "--no-grasp-cache", help="Use the canonical grasp + seeded noise instead of the cache."),
+    cache_candidates: int = typer.Option(24, "--cache-candidates", help="Grasp-cache candidates per (fingertip, object)."),
+    cache_dir: Optional[Path] = typer.Option(None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps, else ~/.cache/tipcast/grasps)."),
+    executor: str = typer.Option("process", "--executor", help="process (local processes) or ray (pip install tipcast[ray])."),
+    video: bool = typer.Option(False, "--video", help="Also render episode 0 of the first object and tilt per fingertip to MP4 (headless)."),
+    save_trajectories: bool = typer.Option(False, "--save-trajectories", help="Write per-episode trajectories (npz) to OUT/trajectories."),
+) -> None:
+    """Fixed-policy fingertip-swap evaluation over fingertips x objects x tilts x episodes, then its report."""
+    from eval.api import evaluate, make_grid
+
+    grid = make_grid(fingertips, objects, tilts, episodes, seed, policy, cap_s, direction, task_axis, randomize,
+                     not no_grasp_cache, cache_candidates, str(cache_dir) if cache_dir else None)
+    with progress() as bar:
+        caches = bar.add_task("grasp caches", total=None)
+        task = bar.add_task("episodes", total=len(grid.tasks()))
+
+        def start(n_caches: int, n_episodes: int) -> None:
+            bar.update(caches, total=n_caches)
+            bar.update(task, total=n_episodes)
+
+        lines, _ = evaluate(grid, out, resume=resume, workers=workers, executor=executor, video=video,
+                            save_trajectories=save_trajectories, on_start=start,
+                            on_cache=lambda _l: bar.advance(caches), on_episode=lambda _r: bar.advance(task))
+    for line in lines:
+        out_console.print(line)
+
+
+@app.command("report")
+def report_cmd(out: Path = typer.Argument(..., help="Folder of a `tipcast eval` run (holds journal.jsonl)."),
+               no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG plots.")) -> None:
+    """Tables (Markdown, CSV, LaTeX) and PNG plots from a run's journal into OUT/report/."""
+    from eval.report import tables, write_report
+
+    files = write_report(out, with_plots=not no_plots)
+    out_console.print(tables(out)[0].markdown())
+    out_console.print(f"report: {out / 'report'} ({len(files)} files)")
+
+
+policy_app = typer.Typer(help="The built-in fixed rotation policy (a tuned finger gait for the stock fingertip).",
+                         no_args_is_help=True)
+app.add_typer(policy_app, name="policy")
+
+
+@policy_app.command("tune")
+def policy_tune_cmd(
+    seed: int = typer.Option(0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file."),
+    evals: Optional[int] = typer.Option(None, "--evals", help="Candidate evaluations per direction (default: the shipped budget)."),
+    minutes: Optional[float] = typer.Option(None, "--minutes", help="Wall-clock cap per direction (min); stopping early is not reproducible."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Output policy JSON (default: eval/policies/builtin_gait.json)."),
+) -> None:
+    """Tune the built-in gait with CMA-ES on the stock fingertip (both directions) and write the policy JSON."""
+    from eval import tune
+
+    n_evals = tune.TuneConfig().evals if evals is None else evals
+    with progress() as bar:
+        task = bar.add_task("tuning (candidate evaluations)", total=n_evals * len(tune.TuneConfig().directions))
+        d = tune.tune(seed=seed, out=out, evals=evals, minutes=minutes,
+                      log=lambda s: bar.console.print(s, highlight=False), tick=lambda: bar.advance(task))
+    for rec in d["provenance"]["directions"]:
+        out_console.print(f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected generation "
+                          f"{rec['selected_generation']}, 35 s selection turns {rec['selection_turns']}")
+
 
 # ---------------------------------------------------------------- demo
 @app.command("demo")

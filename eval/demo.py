@@ -23,8 +23,51 @@ def _fingertips(out: Path, quick: bool, progress) -> list[str]:
     return [f"fingertips: {len(specs)} designs, analysis.md, preview.png -> {out / 'fingertips'}"]
 
 
+def _hands(out: Path, quick: bool, progress) -> list[str]:
+    from fingertips.presets import all_presets
+    from hand_models import CoacdParams
+    from hand_models.variant import write_variants
+
+    specs = all_presets()
+    task = progress.add_task("hand variants", total=len(specs)) if progress else None
+    write_variants(specs, out / "hands", coacd=CoacdParams.quick() if quick else None,
+                   on_done=(lambda _n: progress.advance(task)) if progress else None)
+    return [f"hands: {len(specs)} variants (MJCF + URDF) -> {out / 'hands'}"]
+
+
+def _molds(out: Path, quick: bool, progress) -> list[str]:
+    import fingertips as ft
+    from molds import write_molds
+
+    specs = [ft.preset(n) for n in ft.CAST_PRESETS]
+    task = progress.add_task("molds", total=len(specs)) if progress else None
+    write_molds(specs, out / "molds", on_done=(lambda _n: progress.advance(task)) if progress else None)
+    return [f"molds: {len(specs)} mold sets (base, core, 2 cavity halves, fabrication.md) -> {out / 'molds'}"]
+
+
 # Stage list; later stages append here (molds, hands, eval).
 STAGES = [_fingertips]
+STAGES.append(_molds)
+STAGES.append(_hands)
+
+
+def _eval(out: Path, quick: bool, progress) -> list[str]:
+    """Small fixed-policy swap evaluation (5 fingertips x cylinder) and its report -> out/eval/."""
+    import fingertips as ft
+    from fingertips.outputs import atomic_dir
+
+    from eval.api import evaluate, make_grid
+
+    grid = make_grid(",".join(ft.PRESET_NAMES), "cylinder", "0" if quick else "0,90", 2 if quick else 3,
+                     policy="builtin", cap_s=12.0 if quick else 35.0, cache_candidates=4 if quick else 16)
+    task = progress.add_task("swap evaluation", total=len(grid.tasks())) if progress else None
+    with atomic_dir(out / "eval") as tmp:
+        lines, _ = evaluate(grid, tmp, workers=2, on_episode=(lambda _r: progress.advance(task)) if progress else None)
+    return [line.replace(str(tmp), str(out / "eval")) for line in lines if not line.startswith("**")] + \
+        [f"eval: swap table -> {out / 'eval' / 'report' / 'swap.md'}"]
+
+
+STAGES.append(_eval)
 
 
 def run_demo(out: str | Path, quick: bool = False, progress=None) -> list[str]:

@@ -1,0 +1,143 @@
+"""Benchmarks of the evaluation harness (stage 4). Prints figures as ratios against their goals.
+
+1. Harness physics throughput vs a bare ``mj_step(m, d, 25)`` loop on the same model (goal >= 0.9): the bare
+   loop replays the harness episode's joint targets from the same state (same physics work; the harness time
+   includes the policy, observation building, contact extraction and post-processing; settle steps are counted).
+2. Scaling from 1 to 2 worker processes (episodes/s ratio, goal >= 1.8x).
+3. Wall time of the full grid 5 fingertips x 3 objects x 4 tilts x 10 episodes at 35 s on 2 processes
+   (goal <= 300 s). ``--grid-episodes N`` runs N episodes per cell instead (and extrapolates to 10).
+
+    python bench/eval.py [--policy builtin] [--grid-episodes 10] [--skip-grid]
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import mujoco  # noqa: E402
+
+
+def _scene_and_grasp(tip="stock", obj="cylinder", tilt=0.0):
+    from eval.grasp_cache import canonical_grasp
+    from eval.objects import PRESET_OBJECTS
+    from eval.scene import Scene
+
+    scene = Scene.create(tip, PRESET_OBJECTS[obj], tilt)
+    return scene, canonical_grasp(scene)
+
+
+def throughput(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tuple[float, float]:
+    """(bare steps/s, harness steps/s), best of ``repeats``. The bare loop replays the harness episode's joint
+    targets from the same initial state with ``mj_step(m, d, 25)`` per control step, so both do the same physics."""
+    from eval.policies import load_policy
+    from eval.runner import EpisodeSpec, run_episode
+
+    scene, grasp = _scene_and_grasp()
+    policy = load_policy(policy_ref)
+    m = scene.model
+    spec = EpisodeSpec(cap_s=cap_s)
+    nsub = scene.physics.substeps
+    rec = {"ctrl": []}
+
+    def recorder(_m, d):
+        if "state" not in rec:  # first call: the state the policy starts from
+            rec["state"] = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.ctrl.copy(), d.time)
+        else:
+            rec["ctrl"].append(d.ctrl.copy())
+        return None
+
+    run_episode(scene, policy, grasp, seed=0, spec=spec, renderer=recorder)
+    n_ctrl = len(rec["ctrl"])
+    bare, harness = 0.0, 0.0
+    for _ in range(repeats):
+        d = mujoco.MjData(m)
+        qpos, qvel, warm, ctrl, t = rec["state"]
+        d.qpos[:], d.qvel[:], d.qacc_warmstart[:], d.ctrl[:], d.time = qpos, qvel, warm, ctrl, t
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        for c in rec["ctrl"]:
+            d.ctrl[:] = c
+            mujoco.mj_step(m, d, nsub)
+        bare = max(bare, n_ctrl * nsub / (time.perf_counter() - t0))
+        t0 = time.perf_counter()
+        r = run_episode(scene, policy, grasp, seed=0, spec=spec)
+        settle = int(round(spec.settle_s / m.opt.timestep))  # the harness also runs the settle physics
+        harness = max(harness, ((len(r.t) - 1) * nsub + settle) / (time.perf_counter() - t0))
+    return bare, harness
+
+
+def _worker(args):
+    policy_ref, n_eps, cap_s, start_at = args
+    from eval.policies import load_policy
+    from eval.runner import EpisodeSpec, run_episode
+
+    scene, grasp = _scene_and_grasp()
+    policy = load_policy(policy_ref)
+    spec = EpisodeSpec(cap_s=cap_s)
+    run_episode(scene, policy, grasp, seed=99, spec=EpisodeSpec(cap_s=0.5))  # warm
+    while time.time() < start_at:
+        time.sleep(0.001)
+    steps = 0
+    for i in range(n_eps):
+        r = run_episode(scene, policy, grasp, seed=i, spec=spec)
+        steps += (len(r.t) - 1) * scene.physics.substeps
+    return steps, time.time()
+
+
+def scaling(policy_ref: str, n_eps: int = 6, cap_s: float = 10.0) -> tuple[float, float]:
+    """(steps/s with 1 process, with 2 processes), each process running ``n_eps`` episodes, started together."""
+    ctx = mp.get_context("spawn")
+    rates = []
+    for k in (1, 2):
+        with ctx.Pool(k) as pool:
+            start = time.time() + 8.0  # time for the workers to import and build their scenes
+            res = pool.map(_worker, [(policy_ref, n_eps, cap_s, start)] * k)
+        rates.append(sum(s for s, _ in res) / (max(t for _, t in res) - start))
+    return rates[0], rates[1]
+
+
+def full_grid(policy_ref: str, episodes: int) -> tuple[float, float, int]:
+    """(wall of the episodes, wall of the grasp-cache phase, episodes run). Grasp caches are built once per
+    (fingertip, object) and then read from disk; the cache phase is reported separately."""
+    from eval.api import make_grid
+    from eval.grid import run_grid
+
+    with tempfile.TemporaryDirectory() as tmp:
+        grid = make_grid(episodes=episodes, policy=policy_ref, cache_dir=str(Path(tmp) / "cache"))
+        marks = {}
+        t0 = time.perf_counter()
+        run = run_grid(grid, Path(tmp) / "out", workers=2, on_cache=lambda _l: marks.__setitem__("c", time.perf_counter()))
+        t1 = time.perf_counter()
+    cache = marks.get("c", t0) - t0
+    return t1 - t0 - cache, cache, run.n_run
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--policy", default="builtin", help="policy reference (builtin, hold, file)")
+    ap.add_argument("--grid-episodes", type=int, default=10, help="episodes per grid cell (10 = the full grid)")
+    ap.add_argument("--skip-grid", action="store_true", help="skip the full-grid timing")
+    a = ap.parse_args()
+    bare, harness = throughput(a.policy)
+    print(f"throughput: bare mj_step {bare:,.0f} steps/s, harness {harness:,.0f} steps/s -> ratio "
+          f"{harness / bare:.3f} (goal >= 0.9: {'OK' if harness / bare >= 0.9 else 'MISSED'})")
+    r1, r2 = scaling(a.policy)
+    print(f"scaling: 1 process {r1:,.0f} steps/s, 2 processes {r2:,.0f} steps/s -> {r2 / r1:.2f}x "
+          f"(goal >= 1.8x: {'OK' if r2 / r1 >= 1.8 else 'MISSED'})")
+    if not a.skip_grid:
+        wall, cache, n = full_grid(a.policy, a.grid_episodes)
+        full = wall * 10 / a.grid_episodes
+        print(f"grasp caches: 15 built on 2 processes in {cache:.0f} s (once; later runs read them from disk)")
+        print(f"grid: {n} episodes (5 x 3 x 4 x {a.grid_episodes}, 35 s cap) on 2 processes in {wall:.0f} s"
+              + (f" -> {full:.0f} s extrapolated to 10 episodes" if a.grid_episodes != 10 else "")
+              + f" (goal <= 300 s: ratio {full / 300:.2f}, {'OK' if full <= 300 else 'MISSED'})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,310 @@
+"""Evaluation grid: fingertips x objects x tilts x episodes, seeded, in parallel processes, journaled.
+
+Every episode's seed is derived from (base seed, fingertip, object, tilt, episode index) only, never from
+worker order, so one process and many processes give identical numbers per episode. Each finished episode is
+appended to ``OUT/journal.jsonl`` at once; ``resume=True`` skips the keys already there.
+Executors: ``"process"`` (multiprocessing, spawn) and ``"ray"`` (:mod:`eval.ray_exec`, ``pip install tipcast[ray]``).
+"""
+from __future__ import annotations
+
+import os
+import zlib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+import fingertips as ft
+from fingertips.outputs import sha256_json
+
+from . import EvalError
+from .journal import Journal
+from .objects import PRESET_OBJECTS, ObjectSpec
+from .runner import EpisodeSpec, Randomization
+from .scene import PhysicsSpec
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """A full evaluation: which fingertips, objects, tilts (deg), how many episodes each, and how."""
+
+    fingertips: tuple[ft.FingertipSpec, ...]
+    objects: tuple[ObjectSpec, ...] = tuple(PRESET_OBJECTS.values())
+    tilts: tuple[float, ...] = (0.0, 45.0, 90.0, 180.0)
+    episodes: int = 10
+    seed: int = 0
+    policy: str = "builtin"
+    episode: EpisodeSpec = EpisodeSpec()
+    physics: PhysicsSpec = PhysicsSpec()
+    grasp_cache: bool = True
+    cache_candidates: int = 24
+    cache_dir: str | None = None
+
+    def __post_init__(self):
+        if not self.fingertips or not self.objects or not self.tilts:
+            raise EvalError("the grid needs at least one fingertip, one object and one tilt")
+        if not (1 <= self.episodes <= 100000):
+            raise EvalError(f"episodes = {self.episodes}; valid: 1..100000")
+        for t in self.tilts:
+            if not (-360.0 <= t <= 360.0):
+                raise EvalError(f"tilt = {t} deg; valid: [-360, 360]")
+        for group, names in (("fingertip", [s.name for s in self.fingertips]), ("object", [o.name for o in self.objects]),
+                             ("tilt", [f"{t:g}" for t in self.tilts])):
+            if len(set(names)) != len(names):
+                raise EvalError(f"duplicate {group} in the grid: {', '.join(names)}")
+
+    def config(self) -> dict:
+        """JSON-able description (the journal header; its hash guards --resume)."""
+        return {"fingertips": [s.to_dict() for s in self.fingertips], "objects": [o.to_dict() for o in self.objects],
+                "tilts": list(self.tilts), "episodes": self.episodes, "seed": self.seed, "policy": self.policy,
+                "episode": self.episode.to_dict(), "physics": self.physics.to_dict(),
+                "grasp_cache": self.grasp_cache, "cache_candidates": self.cache_candidates}
+
+    def config_hash(self) -> str:
+        return sha256_json(self.config())
+
+    def tasks(self) -> list["EpisodeTask"]:
+        """All episodes, in table order (fingertip, object, tilt, index)."""
+        return [EpisodeTask(s.name, o.name, float(t), i, episode_seed(self.seed, s.name, o.name, t, i))
+                for s in self.fingertips for o in self.objects for t in self.tilts for i in range(self.episodes)]
+
+
+@dataclass(frozen=True)
+class EpisodeTask:
+    tip: str
+    obj: str
+    tilt: float
+    index: int
+    seed: int
+
+    @property
+    def key(self) -> str:
+        return episode_key(self.tip, self.obj, self.tilt, self.index)
+
+
+def episode_key(tip: str, obj: str, tilt: float, index: int) -> str:
+    """Journal key of one episode, e.g. ``aligned|cylinder|90|3``."""
+    return f"{tip}|{obj}|{float(tilt):g}|{index}"
+
+
+def episode_seed(base: int, tip: str, obj: str, tilt: float, index: int) -> int:
+    """Seed of one episode from (base seed, fingertip, object, tilt, index) only (stable across processes)."""
+    cell = zlib.crc32(f"{tip}|{obj}|{float(tilt):g}".encode())
+    return int(np.random.SeedSequence([int(base) & 0xFFFFFFFF, cell, int(index)]).generate_state(1)[0])
+
+
+# ---------------------------------------------------------------- worker side (one process)
+_WORKER: dict = {}
+
+
+def _worker_state(cfg: dict) -> dict:
+    """Per-process caches (policy, scenes, grasp sets) for one grid configuration."""
+    h = cfg["hash"]
+    if _WORKER.get("hash") != h:
+        _WORKER.clear()
+        _WORKER["hash"] = h
+        _WORKER["grid"] = grid_from_config(cfg["config"], cfg.get("cache_dir"))
+        from .policies import load_policy
+        _WORKER["policy"] = load_policy(_WORKER["grid"].policy, direction=_WORKER["grid"].episode.direction)
+        _WORKER["scenes"] = {}
+        _WORKER["grasps"] = {}
+    return _WORKER
+
+
+def grid_from_config(cfg: dict, cache_dir: str | None = None) -> GridSpec:
+    """Inverse of :meth:`GridSpec.config`."""
+    ep = dict(cfg["episode"])
+    rnd = ep.pop("randomization")
+    ep["task_axis_h"] = tuple(ep["task_axis_h"])
+    ep = EpisodeSpec(**ep, randomization=None if rnd is None else Randomization(
+        **{k: (tuple(v) if isinstance(v, list) else v) for k, v in rnd.items()}))
+    ph = {k: (tuple(v) if isinstance(v, list) else v) for k, v in cfg["physics"].items()}
+    return GridSpec(
+        fingertips=tuple(ft.FingertipSpec.from_dict(d) for d in cfg["fingertips"]),
+        objects=tuple(ObjectSpec(**{**o, "size": tuple(o["size"])}) for o in cfg["objects"]),
+        tilts=tuple(cfg["tilts"]), episodes=cfg["episodes"], seed=cfg["seed"], policy=cfg["policy"],
+        episode=ep, physics=PhysicsSpec(**ph), grasp_cache=cfg["grasp_cache"],
+        cache_candidates=cfg["cache_candidates"], cache_dir=cache_dir)
+
+
+def _scene(state: dict, tip: str, obj: str, tilt: float):
+    key = (tip, obj, tilt)
+    if key not in state["scenes"]:
+        from .scene import Scene
+        grid: GridSpec = state["grid"]
+        tspec = next(s for s in grid.fingertips if s.name == tip)
+        ospec = next(o for o in grid.objects if o.name == obj)
+        state["scenes"][key] = Scene.create(tspec, ospec, tilt, grid.physics)
+    return state["scenes"][key]
+
+
+def _grasps(state: dict, tip: str, obj: str, tilt: float, scene):
+    from .grasp_cache import canonical_grasp, grasp_set
+    grid: GridSpec = state["grid"]
+    if not grid.grasp_cache:
+        return [canonical_grasp(scene, grid.episode.task_axis_h)], "canonical"
+    key = (tip, obj)
+    if key not in state["grasps"]:
+        tspec = next(s for s in grid.fingertips if s.name == tip)
+        ospec = next(o for o in grid.objects if o.name == obj)
+        state["grasps"][key] = grasp_set(tspec, ospec, grid.tilts, grid.physics, grid.episode.task_axis_h,
+                                         n_candidates=grid.cache_candidates, cache_dir=grid.cache_dir)
+    gs = state["grasps"][key].for_tilt(tilt)
+    return (gs, "cache") if gs else ([canonical_grasp(scene, grid.episode.task_axis_h)], "canonical (cache empty)")
+
+
+def run_task(cfg: dict, task: EpisodeTask, traj_dir: str | None = None, renderer=None) -> dict:
+    """Run one episode in this process; returns its journal record (``renderer``: see run_episode)."""
+    from .runner import run_episode
+
+    state = _worker_state(cfg)
+    grid: GridSpec = state["grid"]
+    scene = _scene(state, task.tip, task.obj, task.tilt)
+    grasps, source = _grasps(state, task.tip, task.obj, task.tilt, scene)
+    # grasps are dealt without replacement within a cell (a permutation seeded by the cell, not the worker)
+    cell_rng = np.random.default_rng(episode_seed(grid.seed, task.tip, task.obj, task.tilt, 2**31))
+    gi = int(cell_rng.permutation(len(grasps))[task.index % len(grasps)])
+    rng = np.random.default_rng(task.seed)
+    episode = grid.episode
+    if not grid.grasp_cache and episode.grasp_noise == 0.0:
+        episode = replace(episode, grasp_noise=0.02)  # canonical grasp + seeded noise when the cache is off
+    res = run_episode(scene, state["policy"], grasps[gi], int(rng.integers(0, 2**63 - 1)), episode,
+                      renderer=renderer)
+    if renderer is not None:
+        state["frames"] = res.frames
+    if traj_dir:
+        _save_traj(Path(traj_dir) / (task.key.replace("|", "__") + ".npz"), res.arrays())
+    return {"key": task.key, "tip": task.tip, "object": task.obj, "tilt": task.tilt, "index": task.index,
+            "seed": task.seed, "grasp_index": gi, "grasp_source": source, "policy": state["policy"].spec.name, "summary": res.summary}
+
+
+def warm_task(cfg: dict, tip: str, obj: str) -> str:
+    """Build (or load) one grasp cache in this process; returns a one-line summary."""
+    state = _worker_state(cfg)
+    grid: GridSpec = state["grid"]
+    if not grid.grasp_cache:
+        return f"{tip}/{obj}: grasp cache off"
+    scene = _scene(state, tip, obj, float(grid.tilts[0]))
+    _grasps(state, tip, obj, float(grid.tilts[0]), scene)
+    return state["grasps"][(tip, obj)].summary_line()
+
+
+def _save_traj(path: Path, arrays: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, **{k: np.asarray(v, np.float32 if v.dtype.kind == "f" else v.dtype)
+                                for k, v in arrays.items()})
+    os.replace(tmp, path)
+
+
+def _pool_run(args):
+    kind, cfg, payload, traj_dir = args
+    if kind == "warm":
+        return kind, warm_task(cfg, *payload)
+    return kind, run_task(cfg, payload, traj_dir)
+
+
+# ---------------------------------------------------------------- driver
+@dataclass
+class GridRun:
+    """Outcome of :func:`run_grid`."""
+
+    out_dir: Path
+    n_total: int
+    n_run: int
+    n_skipped: int
+    cache_lines: list[str] = field(default_factory=list)
+
+
+def run_grid(grid: GridSpec, out_dir, resume: bool = False, workers: int = 1, executor: str = "process",
+             on_episode: Callable[[dict], None] | None = None, on_cache: Callable[[str], None] | None = None,
+             save_trajectories: bool = False, limit: int | None = None,
+             on_start: Callable[[int, int], None] | None = None) -> GridRun:
+    """Run every pending episode of ``grid`` and journal it in ``out_dir``.
+
+    ``workers``: processes (1 = in this process). ``on_episode(record)`` after each journaled episode
+    (progress bars); ``on_cache(line)`` after each grasp-cache build; ``on_start(n_caches, n_episodes)`` once the
+    pending work is known. ``limit``: run at most this many pending episodes (then stop; resume later)."""
+    if executor not in ("process", "ray"):
+        raise EvalError(f"executor = {executor!r}; valid: process, ray")
+    if not (1 <= workers <= 256):
+        raise EvalError(f"workers = {workers}; valid: 1..256")
+    from .policies import load_policy
+    load_policy(grid.policy, direction=grid.episode.direction)  # refuse a mismatched policy before any episode
+    out_dir = Path(out_dir)
+    cfg = {"config": grid.config(), "hash": grid.config_hash(), "cache_dir": grid.cache_dir}
+    tasks = grid.tasks()
+    run = GridRun(out_dir, len(tasks), 0, 0)
+    with Journal(out_dir, cfg["config"], cfg["hash"], resume) as journal:
+        pending = [t for t in tasks if t.key not in journal.done]
+        run.n_skipped = len(tasks) - len(pending)
+        if limit is not None:
+            pending = pending[:limit]
+        traj_dir = str(out_dir / "trajectories") if save_trajectories else None
+        cells = []
+        for t in pending:
+            if (t.tip, t.obj) not in cells:
+                cells.append((t.tip, t.obj))
+        jobs = ([("warm", cfg, c, None) for c in cells] if grid.grasp_cache else []) + \
+               [("episode", cfg, t, traj_dir) for t in pending]
+        if on_start:
+            on_start(len(cells) if grid.grasp_cache else 0, len(pending))
+
+        def handle(kind, value):
+            if kind == "warm":
+                run.cache_lines.append(value)
+                if on_cache:
+                    on_cache(value)
+            else:
+                journal.append(value)
+                run.n_run += 1
+                if on_episode:
+                    on_episode(value)
+
+        if executor == "ray":
+            from .ray_exec import run_ray
+            run_ray(jobs, workers, handle)
+        elif workers == 1 or len(jobs) <= 1:
+            for job in jobs:
+                handle(*_pool_run(job))
+        else:
+            _run_processes(jobs, workers, handle)
+    return run
+
+
+def _run_processes(jobs: list, workers: int, handle) -> None:
+    """Cache builds first (in parallel), then episodes; results handled in completion order."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    warm = [j for j in jobs if j[0] == "warm"]
+    eps = [j for j in jobs if j[0] == "episode"]
+    with ctx.Pool(processes=workers, initializer=_init_worker) as pool:
+        for batch in (warm, eps):
+            if batch:
+                for kind, value in pool.imap_unordered(_pool_run, batch, chunksize=1):
+                    handle(kind, value)
+
+
+def _init_worker() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def parse_list(text: str, what: str) -> list[str]:
+    items = [s.strip() for s in str(text).split(",") if s.strip()]
+    if not items:
+        raise EvalError(f"--{what} is empty")
+    return items
+
+
+def parse_tilts(text: str) -> tuple[float, ...]:
+    """Tilts in degrees from ``"0,45,90,180"``."""
+    out = []
+    for s in parse_list(text, "tilts"):
+        try:
+            out.append(float(s))
+        except ValueError:
+            raise EvalError(f"tilt = {s!r} is not a number of degrees") from None
+    return tuple(out)
+

@@ -1,0 +1,144 @@
+"""Episode and group metrics exactly as the paper defines them (Appendix "Experimental Details").
+
+Per episode: cumulative rotation about the task axis (integrated, not wrapped; turns), duration (s),
+termination cause, time to the first full turn, off-axis drift, mean grasp quality, contact migration per tip.
+Per group: Rot (mean cumulative turns), Std (population std of cumulative turns), Best (max |cumulative|),
+TTT (mean duration capped at the episode cap, 35 s), TTFT (mean time to the first full turn over the episodes
+that made one), SR (held >= 10 s and |rotation| >= 0.15 turns), Timeout / Early counts, plus bootstrap 95% CIs.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .frames import quat_to_mat_batch
+
+TURN = 2.0 * math.pi
+SUCCESS_HOLD_S = 10.0
+SUCCESS_MIN_TURNS = 0.15
+DURATION_CAP_S = 35.0
+TERMINATIONS = ("timeout", "fell", "displaced", "unstable")
+
+
+def rotation_increments(quats_w: np.ndarray, axis_w) -> tuple[np.ndarray, np.ndarray]:
+    """Per-interval rotation about ``axis_w`` (rad, signed) and off-axis rotation magnitude (rad) between
+    successive object orientations ``quats_w`` (N, 4; w x y z, in the frame of ``axis_w``). Two arrays of length N-1.
+
+    The relative rotation q_now * conj(q_prev) (= R_now R_prev^T) as a rotation vector, projected on the axis.
+    Exact as long as the object turns less than pi between samples (at 20 Hz: < 10 turns/s)."""
+    n = np.asarray(axis_w, float)
+    n = n / np.linalg.norm(n)
+    q = np.asarray(quats_w, float).reshape(-1, 4)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    a, b = q[1:], q[:-1] * np.array([1.0, -1.0, -1.0, -1.0])  # q_now, conj(q_prev)
+    w = a[:, 0] * b[:, 0] - np.sum(a[:, 1:] * b[:, 1:], axis=1)
+    v = a[:, :1] * b[:, 1:] + b[:, :1] * a[:, 1:] + np.cross(a[:, 1:], b[:, 1:])
+    sign = np.where(w < 0, -1.0, 1.0)[:, None]  # shortest rotation
+    w, v = np.abs(w), v * sign
+    s = np.linalg.norm(v, axis=1)
+    ang = 2.0 * np.arctan2(s, w)
+    scale = np.where(s > 1e-12, ang / np.maximum(s, 1e-300), 2.0)
+    rv = v * scale[:, None]
+    on = rv @ n
+    off = np.linalg.norm(rv - on[:, None] * n, axis=1)
+    return on, off
+
+
+def cumulative_rotation(quats_w: np.ndarray, axis_w) -> np.ndarray:
+    """Cumulative rotation about ``axis_w`` (turns), shape (N,), starting at 0 (integrated, never wrapped)."""
+    on, _ = rotation_increments(quats_w, axis_w)
+    return np.concatenate([[0.0], np.cumsum(on)]) / TURN
+
+
+def time_to_first_turn(t: np.ndarray, cum_turns: np.ndarray) -> float | None:
+    """First time (s) at which |cumulative rotation| reaches 1 turn; None if it never does."""
+    hit = np.nonzero(np.abs(np.asarray(cum_turns)) >= 1.0)[0]
+    return float(np.asarray(t)[hit[0]]) if len(hit) else None
+
+
+def axis_drift(quats_w: np.ndarray, axis_w) -> float:
+    """Largest angle (rad) between the object axis that started along ``axis_w`` and ``axis_w`` itself."""
+    n = np.asarray(axis_w, float)
+    n = n / np.linalg.norm(n)
+    mats = quat_to_mat_batch(np.asarray(quats_w, float).reshape(-1, 4))
+    a0 = mats[0].T @ n  # the axis in the object frame
+    c = np.clip(np.einsum("nij,j,i->n", mats, a0, n), -1.0, 1.0)
+    return float(np.arccos(c).max())
+
+
+def contact_migration(points_tip: np.ndarray, window: int = 1) -> np.ndarray:
+    """Path length (m) travelled by each tip's contact point on the tip surface (tip frame).
+
+    ``points_tip`` (N, 4, 3), NaN where the tip does not touch. Samples are first averaged over blocks of
+    ``window`` samples (ignoring NaN; the runner uses 0.5 s) so that contact-point flicker between hull features
+    does not count as migration; the path sums the distances between successive blocks in which the tip touched."""
+    p = np.asarray(points_tip, float)
+    if p.ndim != 3 or len(p) < 2:
+        return np.zeros(p.shape[1] if p.ndim == 3 else 4)
+    w = max(1, int(window))
+    nb = len(p) // w
+    if nb < 2:
+        return np.zeros(p.shape[1])
+    blocks = p[:nb * w].reshape(nb, w, p.shape[1], 3)
+    with np.errstate(invalid="ignore"):
+        cnt = np.sum(np.isfinite(blocks[..., 0]), axis=1)
+        mean = np.nansum(blocks, axis=1) / np.where(cnt > 0, cnt, 1)[..., None]
+    mean[cnt == 0] = np.nan
+    step = np.linalg.norm(np.diff(mean, axis=0), axis=2)  # NaN when either block lacks contact
+    return np.nansum(step, axis=0)
+
+
+def is_success(duration: float, rot_turns: float, termination: str = "",
+               hold_s: float = SUCCESS_HOLD_S, min_turns: float = SUCCESS_MIN_TURNS) -> bool:
+    """The paper's gated success: held for at least ``hold_s`` (s) and |rotation| >= ``min_turns``.
+    An episode that went unstable in simulation is never a success."""
+    return termination != "unstable" and duration >= hold_s - 1e-9 and abs(rot_turns) >= min_turns
+
+
+def bootstrap_ci(values, stat=np.mean, n_boot: int = 1000, seed: int = 0, level: float = 0.95):
+    """Percentile bootstrap CI (lo, hi) of ``stat`` over ``values``; (nan, nan) for empty input. Seeded."""
+    v = np.asarray([x for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))], float)
+    if len(v) == 0:
+        return (math.nan, math.nan)
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(v), size=(n_boot, len(v)))
+    stats = np.array([stat(v[i]) for i in idx])
+    a = (1.0 - level) / 2.0
+    return (float(np.quantile(stats, a)), float(np.quantile(stats, 1.0 - a)))
+
+
+def group_metrics(episodes: list[dict], cap_s: float = DURATION_CAP_S, n_boot: int = 1000) -> dict:
+    """Group metrics from episode summaries (dicts with keys rot_turns, duration, termination, ttft,
+    drift, q_mean, migration (4,), success). See the module docstring for the definitions."""
+    n = len(episodes)
+    if n == 0:
+        return {"n": 0}
+    rot = np.array([e["rot_turns"] for e in episodes], float)
+    dur = np.minimum(np.array([e["duration"] for e in episodes], float), cap_s)
+    succ = np.array([bool(e["success"]) for e in episodes])
+    ttft = [e["ttft"] for e in episodes if e.get("ttft") is not None]
+    term = [e["termination"] for e in episodes]
+    mig = np.array([e.get("migration", [0.0] * 4) for e in episodes], float)
+    out = {
+        "n": n,
+        "rot": float(rot.mean()),
+        "std": float(rot.std()),
+        "best": float(np.abs(rot).max()),
+        "ttt": float(dur.mean()),
+        "ttft": float(np.mean(ttft)) if ttft else math.nan,
+        "n_full_turn": len(ttft),
+        "sr": float(succ.mean()),
+        "timeout": sum(t == "timeout" for t in term),
+        "early": sum(t != "timeout" for t in term),
+        "fell": sum(t == "fell" for t in term),
+        "displaced": sum(t == "displaced" for t in term),
+        "unstable": sum(t == "unstable" for t in term),
+        "drift": float(np.mean([e.get("drift", 0.0) for e in episodes])),
+        "q_mean": float(np.mean([e.get("q_mean", 0.0) for e in episodes])),
+        "migration": [float(x) for x in mig.mean(axis=0)],
+    }
+    out["rot_ci"] = bootstrap_ci(rot, n_boot=n_boot)
+    out["sr_ci"] = bootstrap_ci(succ.astype(float), n_boot=n_boot)
+    out["ttt_ci"] = bootstrap_ci(dur, n_boot=n_boot)
+    return out

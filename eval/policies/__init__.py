@@ -1,0 +1,75 @@
+"""Policy loaders and registry: ``load_policy("builtin" | "hold" | "zero" | path.onnx | path.npz)``.
+
+- ``builtin``: the built-in gait policy, entry point ``eval.policies.builtin:load()``; when that module is not
+  present the registry returns the clearly labelled ``hold (builtin missing)`` fallback.
+- ``hold``: holds the initial grasp (no rotation; a baseline). ``zero``: zero actions around the grasp.
+- ``*.npz``: a plain numpy MLP (:mod:`eval.policies.mlp`). ``*.onnx``: an ONNX network (:mod:`eval.policies.onnx_policy`).
+
+Every loaded policy is shape-checked (:func:`eval.policy.check_policy`) before it is returned.
+"""
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Callable
+
+from .. import EvalError
+from ..policy import HoldPolicy, ZeroPolicy, check_policy
+
+REGISTRY: dict[str, Callable[[], object]] = {
+    "hold": HoldPolicy,
+    "zero": ZeroPolicy,
+}
+
+
+def _builtin(direction: int = 1):
+    try:
+        mod = importlib.import_module("eval.policies.builtin")
+    except ModuleNotFoundError as exc:
+        if exc.name != "eval.policies.builtin":
+            raise
+        return HoldPolicy(name="hold (builtin missing)")
+    return mod.load(direction=direction)
+
+
+REGISTRY["builtin"] = _builtin
+
+
+def register(name: str, factory: Callable[[], object]) -> None:
+    """Register a named policy factory (no arguments) for :func:`load_policy`."""
+    REGISTRY[name] = factory
+
+
+def load_policy(ref: str, direction: int = 1):
+    """A shape-checked policy from a registry name or a ``.onnx`` / ``.npz`` file path (raises EvalError).
+
+    ``direction`` (+1 / -1) is passed to registry factories that take it (the built-in gait has one gait per
+    direction); file policies rotate the way they were trained and the sign only changes what is measured."""
+    ref = str(ref)
+    if ref in REGISTRY:
+        factory = REGISTRY[ref]
+        try:
+            import inspect
+            takes = "direction" in inspect.signature(factory).parameters
+        except (TypeError, ValueError):
+            takes = False
+        policy = factory(direction=direction) if takes else factory()
+    else:
+        path = Path(ref)
+        suffix = path.suffix.lower()
+        if suffix not in (".onnx", ".npz"):
+            raise EvalError(f"policy = {ref!r} is neither a registered name ({', '.join(sorted(REGISTRY))}) "
+                            f"nor a .onnx / .npz file")
+        if not path.is_file():
+            raise EvalError(f"policy file {ref!r} does not exist")
+        if suffix == ".npz":
+            from .mlp import load_mlp
+            policy = load_mlp(path)
+        else:
+            from .onnx_policy import load_onnx
+            policy = load_onnx(path)
+    check_policy(policy)
+    return policy
+
+
+__all__ = ["REGISTRY", "load_policy", "register"]

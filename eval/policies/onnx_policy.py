@@ -1,0 +1,71 @@
+"""ONNX policy via onnxruntime (CPU, one thread).
+
+The PolicySpec comes from the model's metadata property ``tipcast_policy_spec`` (JSON) or a sidecar file
+``<model>.json``. The network takes one float32 input of shape (1, n_obs) or (1, history, frame_dim)
+(batch dims may be symbolic) and returns (1, 16).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .. import EvalError
+from .mlp import spec_from_dict
+
+
+class OnnxPolicy:
+    """Runs an ONNX network each control step."""
+
+    def __init__(self, path, spec=None):
+        import onnxruntime as ort
+
+        path = Path(path)
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = 1
+        opts.inter_op_num_threads = 1
+        try:
+            self.session = ort.InferenceSession(str(path), sess_options=opts, providers=["CPUExecutionProvider"])
+        except Exception as exc:  # noqa: BLE001
+            raise EvalError(f"policy file {str(path)!r} is not a loadable ONNX model: {exc}".replace("\n", " ")) from None
+        if spec is None:
+            meta = self.session.get_modelmeta().custom_metadata_map
+            if "tipcast_policy_spec" in meta:
+                spec = spec_from_dict(json.loads(meta["tipcast_policy_spec"]))
+            else:
+                side = path.with_suffix(".json")
+                if not side.is_file():
+                    raise EvalError(f"policy file {str(path)!r} has no 'tipcast_policy_spec' metadata and no "
+                                    f"sidecar {side.name}")
+                spec = spec_from_dict(json.loads(side.read_text()))
+        self.spec = spec
+        inputs, outputs = self.session.get_inputs(), self.session.get_outputs()
+        if len(inputs) != 1:
+            raise EvalError(f"policy {spec.name!r}: ONNX model has {len(inputs)} inputs; one is supported")
+        self._in = inputs[0].name
+        shape = [d if isinstance(d, int) else None for d in inputs[0].shape]
+        self._shape = shape
+        if len(shape) == 3 and shape[1] is not None and shape[2] is not None:
+            self.input_dim = shape[1] * shape[2]
+            self._reshape = (1, shape[1], shape[2])
+        elif len(shape) == 2 and shape[1] is not None:
+            self.input_dim = shape[1]
+            self._reshape = (1, shape[1])
+        else:
+            raise EvalError(f"policy {spec.name!r}: ONNX input shape {inputs[0].shape} is not (batch, n_obs) "
+                            f"or (batch, history, frame_dim)")
+        oshape = outputs[0].shape
+        self.output_dim = oshape[-1] if isinstance(oshape[-1], int) else None
+
+    def reset(self, seed: int, q_grasp: np.ndarray) -> None:
+        pass
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, np.float32).reshape(self._reshape)
+        return np.asarray(self.session.run(None, {self._in: x})[0], float).reshape(-1)
+
+
+def load_onnx(path) -> OnnxPolicy:
+    """An OnnxPolicy from ``path``; raises EvalError on a malformed file or spec."""
+    return OnnxPolicy(path)

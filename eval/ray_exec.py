@@ -1,0 +1,42 @@
+"""Ray executor for grids larger than one machine (``pip install tipcast[ray]``).
+
+Each job (a grasp-cache build or one episode) becomes a Ray task running the same worker code as the local
+process pool (:func:`eval.grid._pool_run`); results come back in completion order and the driver journals each
+episode at once, so ``--resume`` works the same way. Connects to ``RAY_ADDRESS`` if set, else starts a local
+Ray runtime with ``workers`` CPUs. At most ``2 * workers`` tasks are in flight.
+"""
+from __future__ import annotations
+
+import os
+
+from . import EvalError
+
+
+def run_ray(jobs: list, workers: int, handle) -> None:
+    """Run ``jobs`` (tuples for ``_pool_run``) on Ray; ``handle(kind, value)`` per finished job."""
+    try:
+        import ray
+    except ImportError:
+        raise EvalError("executor = 'ray' needs Ray: pip install 'tipcast[ray]'") from None
+    from .grid import _pool_run
+
+    started = False
+    if not ray.is_initialized():
+        kw = {"address": os.environ["RAY_ADDRESS"]} if os.environ.get("RAY_ADDRESS") else {"num_cpus": workers}
+        ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **kw)
+        started = True
+    try:
+        remote = ray.remote(num_cpus=1)(_pool_run)
+        warm = [j for j in jobs if j[0] == "warm"]
+        eps = [j for j in jobs if j[0] != "warm"]
+        for batch in (warm, eps):
+            pending, queue = [], list(batch)
+            while queue or pending:
+                while queue and len(pending) < 2 * workers:
+                    pending.append(remote.remote(queue.pop(0)))
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    handle(*ray.get(ref))
+    finally:
+        if started:
+            ray.shutdown()

@@ -1,0 +1,285 @@
+"""Evaluation scene: one hand variant fixed in the world at a palm tilt, plus one free object.
+
+Frames: hand frame F_h = the ``palm`` body frame (palm normal = +x, fingers along +z). World: tilt 0 = palm up
+(palm +x along world +z, Menagerie's palm quat (0, 1, 0, 1)); tilt theta rotates the hand by theta about the
+world axis that is the palm's +y axis at tilt 0 (the axis across the finger bases): R_wh(theta) = R_wh(0) Ry(theta).
+90 = palm normal horizontal, 180 = palm down. The palm origin sits at the world origin; there is no floor.
+
+Physics (names.md): dt 1/500 s, implicitfast, elliptic cones, impratio 10; hand-object contacts use the
+object's condim 4, friction, solref (0.004, 1), solimp (0.95, 0.99, 0.001) (object geom has priority); PD
+control by position actuators kp 3 N m/rad, joint damping 0.1 N m s/rad, torque limit 0.5 N m.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from . import EvalError
+from .frames import axis_angle, mat_to_quat, quat_to_mat
+from .objects import ObjectSpec
+from .policy import ACTUATOR_NAMES, FINGERS, JOINT_NAMES
+
+R_WH0 = quat_to_mat([0.0, 1.0, 0.0, 1.0])  # palm up: palm +x -> world +z
+TIP_OFFSET = {"ff": 0.0267, "mf": 0.0267, "rf": 0.0267, "th": 0.0423}  # tip frame = distal + offset z (m)
+OBJECT_PRIORITY = 5
+
+
+@dataclass(frozen=True)
+class PhysicsSpec:
+    """Simulation settings (SI): timestep (s), control rate (Hz), contact and PD parameters."""
+
+    timestep: float = 0.002
+    control_hz: float = 20.0
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    condim: int = 4
+    solref: tuple[float, float] = (0.004, 1.0)
+    solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
+    torsional_friction: float = 0.005  # m
+    rolling_friction: float = 0.0001   # m
+    kp: float = 3.0          # N m / rad
+    damping: float = 0.1     # N m s / rad (joint damping = the paper's D gain)
+    force_limit: float = 0.5  # N m
+
+    def __post_init__(self):
+        if not (1e-4 <= self.timestep <= 0.005):
+            raise EvalError(f"timestep = {self.timestep} s; valid: [0.0001, 0.005] (larger is unstable with these contacts)")
+        if not (0.5 <= self.control_hz <= 1.0 / self.timestep):
+            raise EvalError(f"control_hz = {self.control_hz}; valid: [0.5, {1 / self.timestep:g}] Hz")
+        if self.integrator not in ("implicitfast", "implicit", "euler", "rk4"):
+            raise EvalError(f"integrator = {self.integrator!r}; valid: implicitfast, implicit, euler, rk4")
+        if self.cone not in ("elliptic", "pyramidal"):
+            raise EvalError(f"cone = {self.cone!r}; valid: elliptic, pyramidal")
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step."""
+        return max(1, int(round(1.0 / (self.control_hz * self.timestep))))
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def palm_rotation(tilt_deg: float) -> np.ndarray:
+    """R_wh: hand-frame vectors to world frame at palm tilt ``tilt_deg`` (degrees)."""
+    return R_WH0 @ axis_angle([0.0, 1.0, 0.0], np.radians(tilt_deg))
+
+
+def build_spec(hand: mujoco.MjSpec, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec) -> mujoco.MjSpec:
+    """Add the tilt, the physics options and the object to ``hand`` (modified in place and returned)."""
+    hand.option.timestep = physics.timestep
+    hand.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{physics.integrator.upper()}")
+    hand.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{physics.cone.upper()}")
+    hand.option.impratio = physics.impratio
+    palm = hand.body("palm")
+    if palm is None:
+        raise EvalError("hand model has no body 'palm'")
+    palm.pos = [0.0, 0.0, 0.0]
+    palm.quat = mat_to_quat(palm_rotation(tilt_deg)).tolist()
+    hand.worldbody.add_light(name="eval_key_light", pos=[0.3, -0.3, 0.8], dir=[-0.3, 0.3, -0.8], diffuse=[0.8, 0.8, 0.8])
+    hand.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    hand.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    body = hand.worldbody.add_body(name="object", pos=[0.0, 0.0, 0.3])
+    body.add_freejoint(name="object_free")
+    kw = dict(name="object_geom", mass=obj.mass, condim=physics.condim, priority=OBJECT_PRIORITY,
+              friction=[obj.friction, physics.torsional_friction, physics.rolling_friction],
+              solref=list(physics.solref), solimp=list(physics.solimp) + [0.5, 2.0], rgba=[0.85, 0.45, 0.2, 1.0])
+    if obj.shape == "cylinder":
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[obj.size[0], obj.size[1], 0], **kw)
+    elif obj.shape == "box":
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(obj.size), **kw)
+    elif obj.shape == "sphere":
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[obj.size[0], 0, 0], **kw)
+    else:
+        hand.add_mesh(name="object_mesh", file=str(obj.mesh))
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname="object_mesh", **kw)
+    return hand
+
+
+class Scene:
+    """A compiled scene and the indices the runner needs. All positions in metres."""
+
+    def __init__(self, model: mujoco.MjModel, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec,
+                 tip_name: str = ""):
+        self.model, self.obj, self.tilt_deg, self.physics, self.tip_name = model, obj, float(tilt_deg), physics, tip_name
+        m = model
+        try:
+            jids = [m.joint(n).id for n in JOINT_NAMES]
+            self.act_ids = np.array([m.actuator(n).id for n in ACTUATOR_NAMES])
+        except KeyError as exc:
+            raise EvalError(f"hand model lacks joint/actuator {exc}") from None
+        self.qadr = m.jnt_qposadr[jids].copy()
+        self.dofadr = m.jnt_dofadr[jids].copy()
+        self.q_low = m.jnt_range[jids, 0].copy()
+        self.q_high = m.jnt_range[jids, 1].copy()
+        self.obj_body = m.body("object").id
+        self.obj_geom = m.geom("object_geom").id
+        fj = m.joint("object_free").id
+        self.obj_qadr, self.obj_dofadr = int(m.jnt_qposadr[fj]), int(m.jnt_dofadr[fj])
+        self.palm_body = m.body("palm").id
+        self.R_wh = palm_rotation(tilt_deg)
+        self.p_wh = np.zeros(3)
+        # fingertip geoms: named {f}_tip_collision_<i>; fallback: colliding geoms of body {f}_tip
+        self.tip_of_geom = np.full(m.ngeom, -1, dtype=np.int64)
+        for i in range(m.ngeom):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
+            for k, f in enumerate(FINGERS):
+                if name.startswith(f"{f}_tip_collision"):
+                    self.tip_of_geom[i] = k
+        for k, f in enumerate(FINGERS):
+            if not np.any(self.tip_of_geom == k):
+                b = m.body(f"{f}_tip").id
+                for i in np.where((m.geom_bodyid == b) & ((m.geom_contype | m.geom_conaffinity) > 0))[0]:
+                    self.tip_of_geom[i] = k
+            if not np.any(self.tip_of_geom == k):
+                raise EvalError(f"hand model has no collision geom on fingertip {f}")
+        self.palm_geom = (m.geom_bodyid == self.palm_body) & ((m.geom_contype | m.geom_conaffinity) > 0)
+        self.tip_sites, self.tip_bodies = [], []
+        for f in FINGERS:
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{f}_tip_site")
+            self.tip_sites.append(sid)
+            self.tip_bodies.append(m.body(f"{f}_tip").id)
+        self._sites = np.array(self.tip_sites) if min(self.tip_sites) >= 0 else None
+        self._bodies = np.array(self.tip_bodies)
+        self._offsets = np.array([TIP_OFFSET[f] for f in FINGERS])
+        self._four = np.arange(4)
+        # the object's CoM may be moved per episode: it must not be compiled as a "simple" body
+        m.body_simple[self.obj_body] = 0
+        m.body_sameframe[self.obj_body] = 0
+        m.dof_simplenum[self.obj_dofadr:self.obj_dofadr + 6] = 0
+        self._const_data = mujoco.MjData(m)
+        self.nominal = {"mass": float(m.body_mass[self.obj_body]), "inertia": m.body_inertia[self.obj_body].copy(),
+                        "ipos": m.body_ipos[self.obj_body].copy(), "friction": m.geom_friction[self.obj_geom].copy()}
+        self.set_gains(physics.kp, physics.damping)
+        m.actuator_forcelimited[self.act_ids] = 1
+        m.actuator_forcerange[self.act_ids] = [-physics.force_limit, physics.force_limit]
+        self.palm_top = self._palm_top()
+
+    # -- construction
+    @classmethod
+    def create(cls, tip, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec = PhysicsSpec()) -> "Scene":
+        """Build the scene for fingertip ``tip`` (preset name or FingertipSpec) via :func:`eval.hands.hand_spec`."""
+        from .hands import fingertip_spec, hand_spec
+
+        spec = build_spec(hand_spec(tip), obj, tilt_deg, physics)
+        return cls(spec.compile(), obj, tilt_deg, physics, fingertip_spec(tip).name)
+
+    def _palm_top(self) -> float:
+        """Height of the palm's palmar collision surface along palm +x (m, in F_h)."""
+        m = self.model
+        top = -np.inf
+        for i in np.where(self.palm_geom)[0]:
+            r = quat_to_mat(m.geom_quat[i])
+            half = np.abs(r) @ (m.geom_size[i] if m.geom_type[i] == mujoco.mjtGeom.mjGEOM_BOX else
+                                np.full(3, m.geom_rbound[i]))
+            top = max(top, m.geom_pos[i][0] + half[0])
+        return float(top) if np.isfinite(top) else 0.011
+
+    # -- per-episode model changes
+    def set_gains(self, kp: float, damping: float) -> None:
+        """PD gains: position-actuator kp (N m/rad) and joint damping (N m s/rad)."""
+        m = self.model
+        m.actuator_gainprm[self.act_ids, 0] = kp
+        m.actuator_biasprm[self.act_ids, 1] = -kp
+        m.dof_damping[self.dofadr] = damping
+
+    def set_object_params(self, mass: float | None = None, friction: float | None = None,
+                          com_offset=None) -> None:
+        """Object mass (kg; inertia scaled with it), sliding friction and CoM offset (m, object frame); None = nominal."""
+        m, nom = self.model, self.nominal
+        mass = nom["mass"] if mass is None else mass
+        m.body_mass[self.obj_body] = mass
+        m.body_inertia[self.obj_body] = nom["inertia"] * (mass / nom["mass"])
+        m.body_ipos[self.obj_body] = nom["ipos"] + (np.zeros(3) if com_offset is None else np.asarray(com_offset))
+        fr = nom["friction"].copy()
+        if friction is not None:
+            fr[0] = friction
+        m.geom_friction[self.obj_geom] = fr
+        mujoco.mj_setConst(m, self._const_data)  # constraint weights follow the new mass
+
+    def reset_model(self) -> None:
+        """Nominal object parameters and PD gains."""
+        self.set_object_params()
+        self.set_gains(self.physics.kp, self.physics.damping)
+
+    # -- state
+    def set_state(self, d: mujoco.MjData, q: np.ndarray, obj_pos_h: np.ndarray, obj_quat_h: np.ndarray) -> None:
+        """Hand joints q (rad, JOINT_NAMES order), object pose in F_h (m, quat w x y z); zero velocity; ctrl = q."""
+        mujoco.mj_resetData(self.model, d)
+        d.qpos[self.qadr] = q
+        d.qpos[self.obj_qadr:self.obj_qadr + 3] = self.p_wh + self.R_wh @ obj_pos_h
+        d.qpos[self.obj_qadr + 3:self.obj_qadr + 7] = mat_to_quat(self.R_wh @ quat_to_mat(obj_quat_h))
+        d.ctrl[self.act_ids] = np.clip(q, self.q_low, self.q_high)
+        mujoco.mj_forward(self.model, d)
+
+    def joint_pos(self, d) -> np.ndarray:
+        return d.qpos[self.qadr].copy()
+
+    def object_pose_h(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """Object CoM-frame position (m) and orientation quaternion in F_h."""
+        p = self.R_wh.T @ (d.xpos[self.obj_body] - self.p_wh)
+        return p, mat_to_quat(self.R_wh.T @ d.xmat[self.obj_body].reshape(3, 3))
+
+    def tip_frames(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """World positions (4, 3) and rotations (4, 3, 3) of the four tip frames."""
+        if self._sites is not None:
+            return d.site_xpos[self._sites], d.site_xmat[self._sites].reshape(4, 3, 3)
+        rot = d.xmat[self._bodies].reshape(4, 3, 3)  # Menagerie-style tip bodies with the distal frame
+        return d.xpos[self._bodies] + rot[:, :, 2] * self._offsets[:, None], rot
+
+    def tip_contacts(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """Per fingertip: in-contact mask (4,) and mean point of its contacts with the object (4, 3; world,
+        NaN where none)."""
+        pts = np.full((4, 3), np.nan)
+        if d.ncon == 0:
+            return np.zeros(4, bool), pts
+        con = d.contact
+        geom = con.geom
+        og = self.obj_geom
+        g0, g1 = geom[:, 0], geom[:, 1]
+        tip = self.tip_of_geom[np.where(g0 == og, g1, g0)]
+        sel = ((g0 == og) | (g1 == og)) & (tip >= 0)
+        if not sel.any():
+            return np.zeros(4, bool), pts
+        onehot = (tip[sel][:, None] == self._four).astype(float)  # (n, 4)
+        cnt = onehot.sum(axis=0)
+        mask = cnt > 0
+        pts[mask] = (onehot.T @ con.pos[sel])[mask] / cnt[mask, None]
+        return mask, pts
+
+    def penetration(self, d) -> float:
+        """Deepest contact penetration in the scene (m, >= 0)."""
+        if d.ncon == 0:
+            return 0.0
+        return float(max(0.0, -d.contact.dist.min()))
+
+    def tip_palm_contact(self, d) -> bool:
+        """True if any fingertip geom touches a palm geom."""
+        n = d.ncon
+        if n == 0:
+            return False
+        g = d.contact.geom
+        t0, t1 = self.tip_of_geom[g[:, 0]] >= 0, self.tip_of_geom[g[:, 1]] >= 0
+        p0, p1 = self.palm_geom[g[:, 0]], self.palm_geom[g[:, 1]]
+        return bool(np.any((t0 & p1) | (t1 & p0)))
+
+    def warnings(self, d) -> int:
+        """Total count of MuJoCo warnings so far (bad qacc/qpos/qvel, contact/constraint buffer full, ...)."""
+        return int(np.sum(d.warning.number))
+
+
+def canonical_object_pose(scene: Scene, task_axis_h=(1.0, 0.0, 0.0), clearance: float = 0.001):
+    """The canonical object pose in F_h: standing on the palm, its axis along ``task_axis_h``, centred on the
+    knuckle line (y = 1 mm, z = 0; the palm-supported cage of names.md). Returns (pos (m), quat)."""
+    from .frames import rotation_between
+
+    pos = np.array([scene.palm_top + scene.obj.half_height + clearance, 0.001, 0.0])
+    return pos, mat_to_quat(rotation_between([0.0, 0.0, 1.0], task_axis_h))
+
+
+#: The canonical grasp joint configuration (names.md), JOINT_NAMES order, rad.
+Q_CANONICAL = np.array([-0.147, 0.715, 1.552, 1.044, 0.108, 0.397, 1.459, 1.092, 0.266, 0.570, 1.495, 1.061,
+                        0.858, 1.078, 1.240, 1.234])

@@ -1,0 +1,42 @@
+"""Initial grasp cache: filters with rejection counts, disk cache keyed by a hash of the inputs."""
+import json
+
+import numpy as np
+
+from eval.grasp_cache import CacheSettings, grasp_set
+from eval.objects import PRESET_OBJECTS
+from eval.runner import EpisodeSpec, run_episode
+from eval.policy import HoldPolicy
+from eval.scene import Scene
+
+
+def test_cache_builds_filters_and_reloads(tmp_path):
+    cyl = PRESET_OBJECTS["cylinder"]
+    gs = grasp_set("stock", cyl, (0, 90), n_candidates=5, cache_dir=tmp_path)
+    assert not gs.from_disk and gs.n_candidates == 5
+    assert set(gs.rejected) == {"far", "contacts", "height", "tip_palm", "unstable@0", "unstable@90"}
+    n_static_rejects = sum(v for k, v in gs.rejected.items() if not k.startswith("unstable"))
+    assert len(gs.grasps) + n_static_rejects == 5      # every candidate is kept or counted once
+    assert len(gs.all_stable()) >= 1                    # the canonical cage grasp holds the can at 0 and 90 deg
+    assert len(gs.all_stable()) == len(gs.grasps) - sum(v for k, v in gs.rejected.items() if k.startswith("unstable"))
+    files = list(tmp_path.glob("grasps-stock-cylinder-*.json"))
+    assert len(files) == 1
+    again = grasp_set("stock", cyl, (0, 90), n_candidates=5, cache_dir=tmp_path)
+    assert again.from_disk and again.grasps == gs.grasps and again.key == gs.key
+    # any input change gives another key
+    other = grasp_set("stock", cyl.with_(mass=0.03), (0, 90), n_candidates=5, cache_dir=tmp_path)
+    assert other.key != gs.key and len(list(tmp_path.glob("*.json"))) == 2
+    d = json.loads(files[0].read_text())
+    assert len(d["grasps"][0]) == 39  # xi (23) + initial targets (16)
+
+
+def test_cached_grasps_meet_the_filters_and_hold(tmp_path):
+    ball = PRESET_OBJECTS["ball"]
+    gs = grasp_set("stock", ball, (0,), n_candidates=4, cache_dir=tmp_path, settings=CacheSettings(hold_s=0.5))
+    assert gs.for_tilt(0.0)
+    scene = Scene.create("stock", ball, 0.0)
+    for g in gs.for_tilt(0.0)[:2]:
+        r = run_episode(scene, HoldPolicy(), g, seed=0, spec=EpisodeSpec(cap_s=1.0))
+        assert r.summary["termination"] == "timeout"
+        assert r.tip_mask[0].sum() >= 3
+        assert np.linalg.norm(np.asarray(g.obj_pos) - r.obj_pos_h[-1]) < 0.01

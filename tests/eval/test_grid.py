@@ -1,0 +1,132 @@
+"""Grid: seeding independent of worker order, journal + resume after a killed run, CLI errors."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from eval import EvalError
+from eval.api import make_grid
+from eval.grid import episode_seed, run_grid
+from eval.journal import read_journal
+from eval.report import tables
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def small(cache_dir, episodes=2, tilts="0,90", cap=1.0, **kw):
+    return make_grid("stock", "cylinder", tilts, episodes, seed=3, policy="hold", cap_s=cap,
+                     cache_candidates=3, cache_dir=str(cache_dir), **kw)
+
+
+def summaries(out):
+    return {e["key"]: e["summary"] for e in read_journal(out)[1]}
+
+
+def test_episode_seed_depends_on_key_only():
+    s = episode_seed(0, "aligned", "cylinder", 90, 3)
+    assert s == episode_seed(0, "aligned", "cylinder", 90.0, 3)
+    assert len({s, episode_seed(1, "aligned", "cylinder", 90, 3), episode_seed(0, "flat", "cylinder", 90, 3),
+                episode_seed(0, "aligned", "cylinder", 45, 3), episode_seed(0, "aligned", "cylinder", 90, 4)}) == 5
+
+
+def test_one_and_two_processes_give_identical_episodes(tmp_path):
+    g = small(tmp_path / "cache", episodes=2, randomize=True)
+    run_grid(g, tmp_path / "a", workers=1)
+    run_grid(g, tmp_path / "b", workers=2)
+    a, b = summaries(tmp_path / "a"), summaries(tmp_path / "b")
+    assert len(a) == 4 and a == b
+    assert (tmp_path / "cache").is_dir()  # the grasp cache was used and stored
+    with pytest.raises(EvalError, match="--resume"):
+        run_grid(g, tmp_path / "a")  # refuses to overwrite a journal
+    with pytest.raises(EvalError, match="different grid"):
+        run_grid(small(tmp_path / "cache", episodes=3), tmp_path / "a", resume=True)
+
+
+def test_resume_after_kill_gives_the_same_table(tmp_path):
+    cache = tmp_path / "cache"
+    args = ["--fingertips", "stock", "--objects", "cylinder", "--tilts", "0,90", "--episodes", "6",
+            "--cap-s", "3", "--policy", "hold", "--seed", "5", "--cache-candidates", "3", "--cache-dir", str(cache),
+            "--workers", "1"]
+    full = tmp_path / "full"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    subprocess.run([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(full), *args], check=True, env=env,
+                   capture_output=True)
+    part = tmp_path / "part"
+    proc = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(part), *args], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    journal = part / "journal.jsonl"
+    deadline = time.time() + 120
+    n_at_kill = 0
+    while time.time() < deadline:
+        if journal.exists():
+            n_at_kill = journal.read_bytes().count(b'"type":"episode"')
+            if n_at_kill >= 3:
+                break
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_done = len(read_journal(part)[1])
+    assert 3 <= n_done < 12, "the run must have been killed mid-grid"
+    res = subprocess.run([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(part), *args, "--resume"],
+                         env=env, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert f"{12 - n_done} episodes run, {n_done} already in the journal" in res.stdout
+    assert summaries(part) == summaries(full)
+    for ta, tb in zip(tables(part), tables(full)):
+        assert ta.markdown() == tb.markdown() and ta.latex() == tb.latex()
+    assert (part / "report" / "swap.md").read_text() == (full / "report" / "swap.md").read_text()
+
+
+def test_partial_last_line_is_ignored_and_repaired(tmp_path):
+    g = small(tmp_path / "cache", episodes=1, tilts="0")
+    run_grid(g, tmp_path / "r")
+    j = tmp_path / "r" / "journal.jsonl"
+    data = j.read_bytes()
+    last = data.rstrip(b"\n").rfind(b"\n") + 1
+    j.write_bytes(data[:last] + data[last:last + 40])  # killed while writing the only episode
+    assert read_journal(j)[1] == []
+    run = run_grid(g, tmp_path / "r", resume=True)
+    assert run.n_run == 1 and len(read_journal(j)[1]) == 1
+    assert all(json.loads(line) for line in j.read_text().splitlines())
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["--fingertips", "spiky"], "fingertip = 'spiky'"),
+    (["--objects", "donut"], "object = 'donut'"),
+    (["--tilts", "0,abc"], "tilt = 'abc'"),
+    (["--episodes", "0"], "episodes = 0"),
+    (["--cap-s", "0"], "cap_s = 0.0"),
+    (["--policy", "nope.pt"], "neither a registered name"),
+    (["--direction", "2"], "direction = 2"),
+])
+def test_cli_bad_input_is_one_line_exit_2(tmp_path, argv, msg):
+    out = tmp_path / "o"
+    res = subprocess.run([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(out), *argv],
+                         capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert res.returncode == 2
+    assert res.stderr.startswith("tipcast: error:") and msg in res.stderr
+    assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert not (out / "journal.jsonl").exists()
+
+
+def test_trajectories_and_video(tmp_path):
+    import imageio.v2 as imageio
+    import numpy as np
+
+    from eval.api import evaluate
+
+    g = make_grid("stock", "ball", "0", 1, seed=0, policy="hold", cap_s=0.5, cache_candidates=3,
+                  cache_dir=str(tmp_path / "cache"))
+    lines, files = evaluate(g, tmp_path / "run", workers=1, video=True, save_trajectories=True, plots=False)
+    z = np.load(tmp_path / "run" / "trajectories" / "stock__ball__0__0.npz")
+    assert z["tip_points"].shape == (11, 4, 3) and z["cum_turns"].shape == (11,)
+    mp4 = tmp_path / "run" / "videos" / "stock__ball__0__0.mp4"
+    assert any(str(mp4) in line for line in lines)
+    reader = imageio.get_reader(mp4)
+    first = reader.get_data(0)
+    assert reader.count_frames() == 11 and first.shape == (360, 480, 3) and first.std() > 5

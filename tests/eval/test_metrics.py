@@ -1,0 +1,88 @@
+"""Metric functions on hand-made trajectories with known answers."""
+import math
+
+import numpy as np
+import pytest
+
+from eval.frames import axis_angle, mat_to_quat
+from eval.metrics import (axis_drift, bootstrap_ci, contact_migration, cumulative_rotation, group_metrics,
+                          is_success, time_to_first_turn)
+
+X = np.array([1.0, 0.0, 0.0])
+
+
+def spin(turns: float, n: int, axis=X, start=np.eye(3)) -> np.ndarray:
+    """Quaternions of a steady spin of ``turns`` about ``axis`` sampled n times."""
+    return np.array([mat_to_quat(axis_angle(axis, a) @ start) for a in np.linspace(0, 2 * np.pi * turns, n)])
+
+
+def summary(quats, t, dur, term):
+    cum = cumulative_rotation(quats, X)
+    return {"rot_turns": cum[-1], "duration": dur, "termination": term, "success": is_success(dur, cum[-1], term),
+            "ttft": time_to_first_turn(t, cum), "drift": axis_drift(quats, X), "q_mean": 0.0, "migration": [0] * 4}
+
+
+def test_one_and_a_half_turns_integrated_not_wrapped():
+    t = np.linspace(0, 35, 701)
+    q = spin(1.5, 701, start=axis_angle([0, 1, 1], 0.4))
+    cum = cumulative_rotation(q, X)
+    assert cum[-1] == pytest.approx(1.5, abs=1e-9)
+    assert np.all(np.diff(cum) > 0)  # never wraps back
+    assert time_to_first_turn(t, cum) == pytest.approx(35 / 1.5, abs=0.06)
+    assert axis_drift(q, X) == pytest.approx(0.0, abs=1e-7)
+    assert cumulative_rotation(q, -X)[-1] == pytest.approx(-1.5, abs=1e-9)  # direction s = -1
+
+
+def test_off_axis_rotation_is_not_counted():
+    q = spin(1.0, 400, axis=[0, 0, 1])
+    assert abs(cumulative_rotation(q, X)[-1]) < 1e-9
+    assert axis_drift(q, X) == pytest.approx(math.pi, abs=0.02)
+
+
+def test_drop_at_8s_and_hold_without_rotation():
+    t_drop = np.linspace(0, 8, 161)
+    drop = summary(spin(0.5, 161), t_drop, 8.0, "fell")
+    t_hold = np.linspace(0, 35, 701)
+    hold = summary(spin(0.0, 701), t_hold, 35.0, "timeout")
+    t_ok = np.linspace(0, 35, 701)
+    ok = summary(spin(1.5, 701), t_ok, 35.0, "timeout")
+    assert not drop["success"]          # rotated 0.5 turns but dropped before 10 s
+    assert not hold["success"]          # held 35 s without rotating
+    assert ok["success"]
+    g = group_metrics([ok, drop, hold])
+    assert g["rot"] == pytest.approx((1.5 + 0.5 + 0.0) / 3)
+    assert g["std"] == pytest.approx(np.std([1.5, 0.5, 0.0]))
+    assert g["best"] == pytest.approx(1.5)
+    assert g["ttt"] == pytest.approx((35 + 8 + 35) / 3)
+    assert g["ttft"] == pytest.approx(35 / 1.5, abs=0.06)  # only the episode that made a full turn
+    assert g["n_full_turn"] == 1
+    assert g["sr"] == pytest.approx(1 / 3)
+    assert (g["timeout"], g["early"], g["fell"]) == (2, 1, 1)
+
+
+def test_success_gate_edges_and_cap():
+    assert is_success(10.0, 0.15)
+    assert not is_success(9.99, 1.0)
+    assert not is_success(35.0, 0.149)
+    assert is_success(35.0, -0.2)           # magnitude
+    assert not is_success(35.0, 2.0, "unstable")
+    g = group_metrics([{"rot_turns": 0.0, "duration": 40.0, "termination": "timeout", "success": False, "ttft": None}])
+    assert g["ttt"] == 35.0 and math.isnan(g["ttft"])
+
+
+def test_contact_migration_and_bootstrap():
+    p = np.full((4, 4, 3), np.nan)
+    p[:, 0] = [[0, 0, 0], [0.001, 0, 0], [0.002, 0, 0], [0.002, 0.003, 0]]
+    p[:2, 1] = [[0, 0, 0], [0, 0, 0.005]]   # tip 1 loses contact after two samples
+    mig = contact_migration(p)
+    assert mig == pytest.approx([0.005, 0.005, 0.0, 0.0])
+    flicker = np.zeros((40, 4, 3))
+    flicker[::2, :, 0] = 0.002  # contact point jumping between two hull features, no net motion
+    assert contact_migration(flicker, window=1)[0] == pytest.approx(39 * 0.002)
+    assert contact_migration(flicker, window=10)[0] == pytest.approx(0.0, abs=1e-12)
+    slide = np.zeros((40, 4, 3))
+    slide[:, :, 1] = np.linspace(0, 0.01, 40)[:, None]  # steady 10 mm slide is kept
+    assert contact_migration(slide, window=10)[0] == pytest.approx(0.01 * 30 / 39)
+    lo, hi = bootstrap_ci([1.0, 2.0, 3.0, 4.0])
+    assert lo < 2.5 < hi and bootstrap_ci([1.0, 2.0, 3.0, 4.0]) == (lo, hi)  # seeded
+    assert bootstrap_ci([5.0, 5.0]) == (5.0, 5.0)

@@ -1,0 +1,83 @@
+"""Report tables (Markdown, CSV, LaTeX booktabs) and plots from a hand-written journal."""
+import csv
+import io
+import json
+
+import pytest
+
+from eval.report import tables, write_report
+
+TIPS = ["aligned", "flat"]
+
+
+def journal(path, rows):
+    cfg = {"fingertips": [{"name": t} for t in TIPS], "objects": [{"name": "cylinder"}, {"name": "ball"}],
+           "tilts": [0.0, 180.0], "episode": {"cap_s": 35.0}, "policy": "hold", "seed": 0}
+    lines = [{"type": "header", "config": cfg, "config_hash": "x"}]
+    for i, (tip, obj, tilt, rot, dur, term) in enumerate(rows):
+        lines.append({"type": "episode", "key": f"{tip}|{obj}|{tilt:g}|{i}", "tip": tip, "object": obj, "tilt": tilt,
+                      "index": i, "seed": i, "summary": {
+                          "rot_turns": rot, "duration": dur, "termination": term,
+                          "success": dur >= 10 and abs(rot) >= 0.15, "ttft": 10.0 if abs(rot) >= 1 else None,
+                          "drift": 0.1, "q_mean": 1e-3, "migration": [0.001, 0.002, 0.0, 0.0]}})
+    path.mkdir(parents=True, exist_ok=True)
+    (path / "journal.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
+
+
+def test_tables_in_the_papers_formats(tmp_path):
+    journal(tmp_path, [
+        ("aligned", "cylinder", 0.0, 2.5, 35.0, "timeout"), ("aligned", "cylinder", 0.0, 2.7, 35.0, "timeout"),
+        ("aligned", "ball", 180.0, 0.5, 20.0, "fell"), ("flat", "cylinder", 0.0, 1.0, 12.0, "fell"),
+        ("flat", "ball", 180.0, 0.1, 5.0, "fell"), ("flat", "ball", 180.0, 0.0, 35.0, "timeout"),
+    ])
+    swap, per_tilt, extra, *cells = tables(tmp_path)
+    assert swap.columns == ["Rot", "Std", "Best", "TTT", "TTFT", "SR"]
+    md = swap.markdown()
+    assert "| aligned | **1.90** | 0.99 | **2.70** | **30.0** | **10.0** | **100%** |" in md  # ties are all bold
+    assert "| flat | 0.37 | 0.45 | 1.00 | 17.3 | **10.0** | 33% |" in md
+    rows = list(csv.reader(io.StringIO(swap.csv())))
+    assert rows[0] == ["Fingertip", "Rot", "Std", "Best", "TTT", "TTFT", "SR"]
+    aligned = dict(zip(rows[0], rows[1]))
+    assert float(aligned["Rot"]) == pytest.approx(1.9) and float(aligned["SR"]) == 1.0
+    assert float(aligned["TTT"]) == pytest.approx(30.0)
+    tex = swap.latex()
+    assert r"\toprule" in tex and r"\midrule" in tex and r"\bottomrule" in tex and r"\textbf{1.90}" in tex
+    assert r"33\%" in tex and r"\textbf{100\%}" in tex
+    # per-tilt: grouped by tilt, Rot/TTT per object, SR/Timeout/Early
+    assert per_tilt.columns == ["Rot", "TTT", "Rot", "TTT", "SR", "Timeout", "Early"]
+    lab = [r[0] for r in per_tilt.rows]
+    assert lab == [["0°", "aligned"], ["0°", "flat"], ["180°", "aligned"], ["180°", "flat"]]
+    flat180 = per_tilt.rows[3][1]
+    assert flat180[4:] == [0.0, 1, 1]
+    ptex = per_tilt.latex()
+    assert r"\multicolumn{2}{c}{Cylinder}" in ptex and r"\cmidrule(lr){3-4}" in ptex and r"180\textdegree{}" in ptex
+    assert extra.rows[0][1][-5:-1] == [1.0, 2.0, 0.0, 0.0]  # migration in mm
+    assert {t.name for t in cells} == {"swap_cylinder_0", "swap_ball_180"}
+
+
+def test_write_report_files(tmp_path):
+    journal(tmp_path, [("aligned", "cylinder", 0.0, 1.5, 35.0, "timeout"), ("flat", "cylinder", 0.0, 0.2, 8.0, "fell")])
+    files = {p.name for p in write_report(tmp_path)}
+    assert {"swap.md", "swap.csv", "swap.tex", "per_tilt.tex", "report.md", "episodes.csv", "sr_rot.png",
+            "per_tilt.png"} <= files
+    assert (tmp_path / "report" / "sr_rot.png").read_bytes()[:4] == b"\x89PNG"
+    first = (tmp_path / "report" / "swap.tex").read_bytes()
+    write_report(tmp_path)
+    assert (tmp_path / "report" / "swap.tex").read_bytes() == first
+
+
+def test_cli_report_command(tmp_path, capsys):
+    import cli
+
+    journal(tmp_path / "run", [("aligned", "cylinder", 0.0, 1.5, 35.0, "timeout")])
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["report", str(tmp_path / "run"), "--no-plots"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "| aligned |" in out and "report:" in out
+    assert not (tmp_path / "run" / "report" / "sr_rot.png").exists()
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["report", str(tmp_path / "empty")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tipcast: error: no results journal") and len(err.strip().splitlines()) == 1

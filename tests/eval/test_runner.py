@@ -1,0 +1,77 @@
+"""Real MuJoCo rollouts: terminations, determinism, recorded quantities, randomisation."""
+import numpy as np
+import pytest
+
+from eval.objects import PRESET_OBJECTS
+from eval.policy import HoldPolicy, PolicySpec
+from eval.runner import EpisodeSpec, GraspState, Randomization, run_episode
+from eval.scene import Scene, palm_rotation
+
+SHORT = EpisodeSpec(cap_s=2.0)
+
+
+class SinePolicy:
+    """Open-loop joint wiggle around the grasp (uses the time observation; deterministic per seed)."""
+
+    def __init__(self):
+        self.spec = PolicySpec("sine", obs_fields=("time",), action_mode="default_plus_scaled", action_scale=0.05)
+        self.phase = np.zeros(16)
+
+    def reset(self, seed, q_grasp):
+        self.phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, 16)
+
+    def act(self, obs):
+        return np.sin(2 * np.pi * 1.0 * obs[0] + self.phase)
+
+
+def test_palm_tilt_frames():
+    np.testing.assert_allclose(palm_rotation(0) @ [1, 0, 0], [0, 0, 1], atol=1e-12)    # palm up
+    np.testing.assert_allclose(palm_rotation(180) @ [1, 0, 0], [0, 0, -1], atol=1e-12)  # palm down
+    assert abs((palm_rotation(90) @ [1, 0, 0])[2]) < 1e-12                              # palm sideways
+    np.testing.assert_allclose(palm_rotation(37) @ [0, 1, 0], palm_rotation(0) @ [0, 1, 0], atol=1e-12)  # tilt axis
+
+
+def test_hold_episode_records_everything(cyl_scene, cyl_grasp):
+    r = run_episode(cyl_scene, HoldPolicy(), cyl_grasp, seed=0, spec=SHORT)
+    s = r.summary
+    assert s["termination"] == "timeout" and s["duration"] == pytest.approx(2.0)
+    n = len(r.t)
+    assert n == 41 and r.t[1] == pytest.approx(0.05)  # 20 Hz control
+    assert r.obj_quat_h.shape == (n, 4) and r.tip_points.shape == (n, 4, 3) and r.quality.shape == (n,)
+    assert abs(s["rot_turns"]) < 0.05 and not s["success"]  # holding is not rotating
+    assert r.tip_mask.sum(axis=1).min() >= 3                # the cage grasp touches with >= 3 tips
+    assert s["q_mean"] > 0
+    # contact points lie on the fingertip, near the tip-frame origin (stock tip radius 12 mm)
+    pts = r.tip_points[r.tip_mask]
+    assert np.all(np.linalg.norm(pts, axis=1) < 0.02)
+
+
+def test_same_seed_same_numbers_and_seed_matters(cyl_scene, cyl_grasp):
+    spec = EpisodeSpec(cap_s=1.5, grasp_noise=0.02, randomization=Randomization())
+    a = run_episode(cyl_scene, SinePolicy(), cyl_grasp, seed=7, spec=spec)
+    b = run_episode(cyl_scene, SinePolicy(), cyl_grasp, seed=7, spec=spec)
+    c = run_episode(cyl_scene, SinePolicy(), cyl_grasp, seed=8, spec=spec)
+    assert a.summary == b.summary
+    np.testing.assert_array_equal(a.cum_turns, b.cum_turns)
+    assert a.summary["rot_turns"] != c.summary["rot_turns"]
+    rnd = a.summary["randomization"]
+    assert 0.01 <= rnd["mass"] <= 0.25 and 0.3 <= rnd["friction"] <= 3.0 and 2.9 <= rnd["kp"] <= 3.1
+    # the model is put back to nominal at the next episode
+    run_episode(cyl_scene, HoldPolicy(), cyl_grasp, seed=0, spec=EpisodeSpec(cap_s=0.1))
+    assert cyl_scene.model.body_mass[cyl_scene.obj_body] == pytest.approx(0.017)
+
+
+def test_drop_is_marked_fell():
+    scene = Scene.create("stock", PRESET_OBJECTS["ball"], 180.0)  # palm down, fingers open: nothing holds it
+    open_hand = GraspState(tuple([0.0] * 12 + [0.3, 0.0, 0.0, 0.0]), (0.05, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+    r = run_episode(scene, HoldPolicy(), open_hand, seed=0, spec=EpisodeSpec(cap_s=5.0, settle_s=0.0))
+    assert r.summary["termination"] == "fell"
+    assert r.summary["duration"] < 0.5 and not r.summary["success"]
+
+
+def test_blow_up_is_marked_unstable_not_raised(cyl_scene, cyl_grasp):
+    # object started 40 mm deep inside the palm: the stiff contact ejects it violently
+    deep = GraspState(cyl_grasp.q, (cyl_scene.palm_top + 0.065 - 0.04, 0.0, 0.0), cyl_grasp.obj_quat)
+    r = run_episode(cyl_scene, HoldPolicy(), deep, seed=0, spec=EpisodeSpec(cap_s=2.0, settle_s=0.0))
+    assert r.summary["termination"] == "unstable"
+    assert not r.summary["success"]
