@@ -289,8 +289,9 @@ def policy_tune_cmd(
         d = tune.tune(seed=seed, out=out, evals=evals, minutes=minutes,
                       log=lambda s: bar.console.print(s, highlight=False), tick=lambda: bar.advance(task))
     for rec in d["provenance"]["directions"]:
-        out_console.print(f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected generation "
-                          f"{rec['selected_generation']}, 35 s selection turns {rec['selection_turns']}")
+        out_console.print(f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected {rec['selected']}, "
+                          f"35 s selection turns {rec['selection_turns']}")
+    out_console.print(f"policy -> {out if out is not None else tune.builtin.DEFAULT_PATH}")
 
 
 # ---------------------------------------------------------------- demo
@@ -321,10 +322,10 @@ def main(argv: Optional[List[str]] = None) -> None:
         msg = exc.format_message().replace("\n", " ")
         print(f"tipcast: error: {msg}", file=sys.stderr)
         sys.exit(exc.exit_code)
-    except (_clickx.Abort, KeyboardInterrupt):
+    except (typer.Abort, KeyboardInterrupt):
         print("tipcast: aborted", file=sys.stderr)
         sys.exit(130)
-    except getattr(_clickx, 'Exit', typer.Exit) as exc:
+    except typer.Exit as exc:
         sys.exit(exc.exit_code)
     sys.exit(rv if isinstance(rv, int) else 0)
 

@@ -1,0 +1,93 @@
+"""The shipped built-in gait policy: it loads, respects the joint limits and rotates the can palm up, both ways.
+
+Runs real MuJoCo episodes through the eval runner on the embedded stock-fingertip Allegro (no Menagerie files).
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from eval import EvalError
+from eval.objects import PRESET_OBJECTS
+from eval.policies import builtin, load_policy
+from eval.policy import JOINT_NAMES, check_policy
+from eval.runner import EpisodeSpec, run_episode
+from eval.scene import Q_CANONICAL, Scene
+from eval.grasp_cache import canonical_grasp
+
+CAP_S = 10.0
+SEEDS = (0, 1, 2)
+# Measured with the shipped file on these seeds: +1.72 / +1.97 / +1.89 turns (direction +1) and
+# -1.51 / -1.66 / -1.57 (direction -1) in 10 s. The threshold sits well inside both that and the bar
+# (>= 1 turn per 35 s episode on average, ~0.29 turns per 10 s).
+MIN_TURNS_10S = 0.5
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return Scene.create("stock", PRESET_OBJECTS["cylinder"], 0.0)
+
+
+def _episodes(scene, policy, direction=1):
+    grasp = canonical_grasp(scene)
+    spec = EpisodeSpec(cap_s=CAP_S, direction=direction, grasp_noise=0.02)
+    return [run_episode(scene, policy, grasp, seed, spec).summary for seed in SEEDS]
+
+
+def test_file_is_complete_and_frozen_around_the_canonical_grasp():
+    d = json.loads(builtin.DEFAULT_PATH.read_text())
+    assert d["version"] == builtin.FORMAT_VERSION and d["control_hz"] == 20.0
+    assert d["joint_order"] == list(JOINT_NAMES)
+    assert np.allclose(d["q0_rad"], Q_CANONICAL)
+    assert set(d["gaits"]) == {"+1", "-1"}
+    prov = d["provenance"]
+    assert prov["seed"] == 0 and prov["fingertip"] == "stock" and prov["reproducible"] is True
+    assert [r["direction"] for r in prov["directions"]] == [1, -1]
+    for r in prov["directions"]:
+        assert r["evaluations"] == prov["evals_per_direction"]
+
+
+def test_interface_and_registry():
+    pol = load_policy("builtin")  # the eval registry's default policy, shape-checked
+    assert isinstance(pol, builtin.GaitPolicy) and pol.direction == 1
+    spec = check_policy(pol)
+    assert spec.action_mode == "absolute" and spec.control_hz == 20.0
+    assert builtin.load(direction=-1).gait != pol.gait
+
+
+def test_outputs_stay_within_joint_limits(scene):
+    assert np.allclose(builtin.JOINT_RANGES[:, 0], scene.q_low)
+    assert np.allclose(builtin.JOINT_RANGES[:, 1], scene.q_high)
+    rng = np.random.default_rng(0)
+    starts = [Q_CANONICAL, scene.q_low, scene.q_high, rng.uniform(scene.q_low, scene.q_high)]
+    for direction in (1, -1):
+        pol = builtin.load(direction=direction)
+        for q in starts:
+            pol.reset(0, q)
+            out = np.array([pol.act(np.zeros(pol.spec.n_obs)) for _ in range(int(35 * pol.control_hz))])
+            assert out.shape[1] == 16 and np.isfinite(out).all()
+            assert (out >= scene.q_low - 1e-12).all() and (out <= scene.q_high + 1e-12).all()
+            assert np.ptp(out, axis=0).max() > 0.05  # it does move
+
+
+def test_rotates_the_can_palm_up_in_the_commanded_direction(scene):
+    fwd = _episodes(scene, builtin.load(direction=1))
+    rev = _episodes(scene, builtin.load(direction=-1))
+    rot_f = np.array([s["rot_turns"] for s in fwd])  # about +x (the runner's direction +1 axis)
+    rot_r = np.array([s["rot_turns"] for s in rev])
+    assert rot_f.mean() > MIN_TURNS_10S, rot_f
+    assert rot_r.mean() < -MIN_TURNS_10S, rot_r
+    assert sum(s["termination"] == "timeout" for s in fwd) >= 2
+
+
+def test_bad_input_is_one_clear_error(tmp_path):
+    with pytest.raises(EvalError, match="direction"):
+        builtin.load(direction=2)
+    with pytest.raises(EvalError, match="cannot read"):
+        builtin.load(tmp_path / "missing.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"format": "other"}))
+    with pytest.raises(EvalError, match="not a tipcast builtin gait"):
+        builtin.load(bad)
