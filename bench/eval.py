@@ -90,6 +90,34 @@ def _worker(args):
     return steps, time.time()
 
 
+def _bare_worker(args):
+    seconds, start_at = args
+    scene, grasp = _scene_and_grasp()
+    import numpy as np
+
+    m, d = scene.model, mujoco.MjData(scene.model)
+    scene.set_state(d, np.asarray(grasp.q), np.asarray(grasp.obj_pos), np.asarray(grasp.obj_quat))  # object held
+    while time.time() < start_at:
+        time.sleep(0.001)
+    steps, t_end = 0, start_at + seconds
+    while time.time() < t_end:
+        mujoco.mj_step(m, d, 25)
+        steps += 25
+    return steps, time.time()
+
+
+def bare_scaling(seconds: float = 10.0) -> tuple[float, float]:
+    """The machine's own ceiling: (steps/s of a bare mj_step loop in 1 process, in 2 processes together)."""
+    ctx = mp.get_context("spawn")
+    rates = []
+    for k in (1, 2):
+        with ctx.Pool(k) as pool:
+            start = time.time() + 6.0
+            res = pool.map(_bare_worker, [(seconds, start)] * k)
+        rates.append(sum(s for s, _ in res) / (max(t for _, t in res) - start))
+    return rates[0], rates[1]
+
+
 def scaling(policy_ref: str, n_eps: int = 6, cap_s: float = 10.0) -> tuple[float, float]:
     """(steps/s with 1 process, with 2 processes), each process running ``n_eps`` episodes, started together."""
     ctx = mp.get_context("spawn")
@@ -128,8 +156,10 @@ def main() -> None:
     print(f"throughput: bare mj_step {bare:,.0f} steps/s, harness {harness:,.0f} steps/s -> ratio "
           f"{harness / bare:.3f} (goal >= 0.9: {'OK' if harness / bare >= 0.9 else 'MISSED'})")
     r1, r2 = scaling(a.policy)
+    b1, b2 = bare_scaling()
     print(f"scaling: 1 process {r1:,.0f} steps/s, 2 processes {r2:,.0f} steps/s -> {r2 / r1:.2f}x "
-          f"(goal >= 1.8x: {'OK' if r2 / r1 >= 1.8 else 'MISSED'})")
+          f"(goal >= 1.8x: {'OK' if r2 / r1 >= 1.8 else 'MISSED'}); this machine's ceiling, a bare mj_step loop "
+          f"in 1 vs 2 processes: {b2 / b1:.2f}x -> harness reaches {(r2 / r1) / (b2 / b1):.2f} of it")
     if not a.skip_grid:
         wall, cache, n = full_grid(a.policy, a.grid_episodes)
         full = wall * 10 / a.grid_episodes

@@ -45,10 +45,6 @@ def _molds(out: Path, quick: bool, progress) -> list[str]:
     return [f"molds: {len(specs)} mold sets (base, core, 2 cavity halves, fabrication.md) -> {out / 'molds'}"]
 
 
-# Stage list; later stages append here (molds, hands, eval).
-STAGES = [_fingertips]
-STAGES.append(_molds)
-STAGES.append(_hands)
 
 
 def _eval(out: Path, quick: bool, progress) -> list[str]:
@@ -67,7 +63,8 @@ def _eval(out: Path, quick: bool, progress) -> list[str]:
         [f"eval: swap table -> {out / 'eval' / 'report' / 'swap.md'}"]
 
 
-STAGES.append(_eval)
+#: The pipeline, in order: fingertips -> molds -> hand variants -> swap evaluation + report.
+STAGES = [_fingertips, _molds, _hands, _eval]
 
 
 def run_demo(out: str | Path, quick: bool = False, progress=None) -> list[str]:
