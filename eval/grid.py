@@ -292,6 +292,7 @@ def _init_worker() -> None:
 
 
 def parse_list(text: str, what: str) -> list[str]:
+    """Split a comma-separated CLI value; raises EvalError naming ``--what`` when it is empty."""
     items = [s.strip() for s in str(text).split(",") if s.strip()]
     if not items:
         raise EvalError(f"--{what} is empty")

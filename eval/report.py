@@ -148,6 +148,8 @@ def _sel(eps, tip=None, obj=None, tilt=None):
 
 
 def swap_table(eps, tips, cap, name="swap", title=None) -> Table:
+    """The paper's fixed-policy swap table: Rot (turns), Std, Best (turns), TTT (s, capped at ``cap``),
+    TTFT (s), SR per fingertip, over the journal episodes ``eps`` (all objects and tilts pooled)."""
     rows = []
     for tp in tips:
         g = _metrics(_sel(eps, tip=tp), cap)
@@ -159,6 +161,8 @@ def swap_table(eps, tips, cap, name="swap", title=None) -> Table:
 
 
 def tilt_table(eps, tips, objs, tilts, cap) -> Table:
+    """The paper's per-tilt audit table: rows grouped by palm tilt (deg), one per fingertip; Rot (turns) /
+    TTT (s) per object, then SR, Timeout and Early counts over the tilt group."""
     rows = []
     for t in tilts:
         for tp in tips:
@@ -181,6 +185,8 @@ def tilt_table(eps, tips, objs, tilts, cap) -> Table:
 
 
 def extra_table(eps, tips, cap) -> Table:
+    """Extra metrics per fingertip: n, Rot and SR with bootstrap 95 % CIs, off-axis drift (deg), mean grasp
+    quality q = lambda_min(G G^T) (m^2), contact migration per tip (mm), unstable episodes."""
     rows = []
     for tp in tips:
         g = _metrics(_sel(eps, tip=tp), cap)

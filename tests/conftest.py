@@ -3,9 +3,14 @@ tests that need it skip only when it is absent outside CI (on CI, CI=true, it mu
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# Tests never read or fill the user's caches (~/.cache/tipcast): one fresh cache root per run,
+# inherited by subprocesses and worker processes.
+os.environ.setdefault("TIPCAST_CACHE", tempfile.mkdtemp(prefix="tipcast-test-cache-"))
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("TIPCAST_SHARED", REPO.parent / "shared"))
