@@ -1,7 +1,6 @@
 """Write fingertip designs to disk: meshes (STL + OBJ, mm) and a design JSON per design."""
 from __future__ import annotations
 
-import platform
 from pathlib import Path
 from typing import Callable, Iterable
 

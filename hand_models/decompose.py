@@ -198,14 +198,19 @@ def _coacd_version() -> str:
         return "unknown"
 
 
-def _save(path: Path, d: Decomposition) -> None:
-    arrays = {"report": np.frombuffer(json_bytes(d.report), dtype=np.uint8)}
-    for i, h in enumerate(d.hulls):
+def save_npz(path: Path, arrays: dict, hulls) -> None:
+    """Write ``arrays`` plus each hull's vertices (``v<i>``, m) and faces (``f<i>``) to ``path`` atomically."""
+    arrays = dict(arrays)
+    for i, h in enumerate(hulls):
         arrays[f"v{i}"] = np.asarray(h.vertices, dtype=np.float64)
         arrays[f"f{i}"] = np.asarray(h.faces, dtype=np.int64)
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def _save(path: Path, d: Decomposition) -> None:
+    save_npz(path, {"report": np.frombuffer(json_bytes(d.report), dtype=np.uint8)}, d.hulls)
 
 
 def _load(path: Path) -> Decomposition:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,9 +17,9 @@ import numpy as np
 import trimesh
 
 import fingertips as ft
-from fingertips.outputs import atomic_write_bytes, json_bytes
+from fingertips.outputs import json_bytes
 
-from .decompose import CoacdParams, Decomposition, cache_dir, decompose
+from .decompose import CoacdParams, Decomposition, cache_dir, decompose, save_npz
 from .inertia import Inertial, tip_inertial
 
 FORMAT = 2
@@ -97,12 +96,7 @@ def _save(path: Path, tip: TipGeometry) -> None:
     arrays = {"meta": np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8),
               "visual_v": np.asarray(tip.visual.vertices, dtype=np.float64),
               "visual_f": np.asarray(tip.visual.faces, dtype=np.int64)}
-    for i, h in enumerate(tip.hulls):
-        arrays[f"v{i}"] = np.asarray(h.vertices, dtype=np.float64)
-        arrays[f"f{i}"] = np.asarray(h.faces, dtype=np.int64)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    atomic_write_bytes(path, buf.getvalue())
+    save_npz(path, arrays, tip.hulls)
 
 
 def _load(path: Path, spec: ft.FingertipSpec) -> TipGeometry:

@@ -80,7 +80,7 @@ def _cut_sockets(layout: Layout, x_p: float) -> tuple[list, list, list, list]:
 @functools.lru_cache(maxsize=16)
 def build_base(layout: Layout) -> m3d.Manifold:
     """The base plate (shared): slab under the mount plane, registration pins, core pins."""
-    p, L = layout.params, layout
+    L = layout
     z0 = L.mount_z
     slab = box([L.block_lo[0], L.block_lo[1], z0 - L.base_thickness], [L.block_hi[0], L.block_hi[1], z0])
     base_pins, _, _, _ = _cut_sockets(layout, 0.5 * (L.base_pin_x[0] + L.base_pin_x[1]))

@@ -60,7 +60,7 @@ def _g(kg: float) -> str:
 
 def fabrication_md(ms: MoldSet, bom: dict) -> str:
     """The bench notes: parts to print, bill of materials and the casting steps (markdown)."""
-    spec, p, L = ms.spec, ms.params, ms.layout
+    spec, p = ms.spec, ms.params
     sil, pla, ins, bolts = bom["silicone"], bom["pla"], bom["inserts"], bom["bolts"]
     checks = ms.checks
     lines = [

@@ -8,8 +8,6 @@ import pytest
 
 from hand_models import CoacdParams
 
-REPO = Path(__file__).resolve().parents[2]
-SHARED = REPO.parent / "shared" / "allegro"
 UPSTREAM = {
     "menagerie": "menagerie_wonik_allegro/right_hand.xml",
     "simlab": "simlab_allegro_hand_description/allegro_hand_description_right.urdf",
@@ -27,16 +25,6 @@ def _cache(tmp_path_factory):
         os.environ.pop("TIPCAST_CACHE", None)
     else:
         os.environ["TIPCAST_CACHE"] = old
-
-
-@pytest.fixture(scope="session")
-def shared_allegro() -> Path:
-    """``../shared/allegro`` (upstream models); skipped only when absent and CI is unset."""
-    if not SHARED.is_dir():
-        if os.environ.get("CI"):
-            pytest.fail(f"{SHARED} is missing on CI")
-        pytest.skip(f"{SHARED} not present")
-    return SHARED
 
 
 @pytest.fixture(scope="session")
