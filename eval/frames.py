@@ -3,13 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def quat_to_mat(q) -> np.ndarray:
-    """3x3 rotation matrix of unit quaternion q = (w, x, y, z)."""
-    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+from hand_models.kinematics import quat_to_matrix as quat_to_mat  # noqa: F401  (one implementation)
 
 
 def mat_to_quat(r) -> np.ndarray:

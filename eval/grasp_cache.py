@@ -15,7 +15,6 @@ A grasp is xi = [q_h, p_o, q_o] (23 values, F_h) plus the 16 initial joint targe
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -24,7 +23,7 @@ import mujoco
 import numpy as np
 
 import fingertips as ft
-from fingertips.outputs import atomic_write_bytes, json_bytes, sha256_json
+from fingertips.outputs import atomic_write_bytes, cache_root, json_bytes, sha256_json
 
 from .frames import axis_angle, mat_to_quat, quat_to_mat
 from .objects import ObjectSpec
@@ -107,8 +106,7 @@ def canonical_grasp(scene: Scene, task_axis_h=(1.0, 0.0, 0.0)) -> GraspState:
 
 def default_cache_dir() -> Path:
     """``$TIPCAST_CACHE/grasps``, else ``~/.cache/tipcast/grasps`` (as hand_models' CoACD cache)."""
-    root = os.environ.get("TIPCAST_CACHE")
-    return (Path(root) if root else Path.home() / ".cache" / "tipcast") / "grasps"
+    return cache_root() / "grasps"
 
 
 def cache_key(tip: ft.FingertipSpec, obj: ObjectSpec, tilts, physics: PhysicsSpec, task_axis_h,

@@ -108,6 +108,12 @@ def write_mesh(path: str | os.PathLike, mesh: trimesh.Trimesh, scale: float = FI
     return hashlib.sha256(data).hexdigest()
 
 
+def cache_root() -> Path:
+    """Root of tipcast's on-disk caches: ``$TIPCAST_CACHE``, else ``~/.cache/tipcast``."""
+    root = os.environ.get("TIPCAST_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "tipcast"
+
+
 def sha256_file(path: str | os.PathLike) -> str:
     """sha256 hex digest of a file's bytes."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from fingertips.outputs import atomic_write_bytes, json_bytes
+from fingertips.outputs import atomic_write_bytes, cache_root, json_bytes
 
 from . import HandModelError
 
@@ -83,8 +83,7 @@ def cache_dir(override: str | os.PathLike | None = None) -> Path:
     """CoACD cache folder: ``override``, else ``$TIPCAST_CACHE/coacd``, else ``~/.cache/tipcast/coacd``."""
     if override is not None:
         return Path(override)
-    root = os.environ.get("TIPCAST_CACHE")
-    return (Path(root) if root else Path.home() / ".cache" / "tipcast") / "coacd"
+    return cache_root() / "coacd"
 
 
 def mesh_key(mesh: trimesh.Trimesh, params: CoacdParams) -> str:
