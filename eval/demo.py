@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+
 def _fingertips(out: Path, quick: bool, progress) -> list[str]:
     import fingertips as ft
     from fingertips import analysis
@@ -21,6 +22,7 @@ def _fingertips(out: Path, quick: bool, progress) -> list[str]:
     render_png([ft.build(s) for s in specs], out / "fingertips" / "preview.png")
     return [f"fingertips: {len(specs)} designs, analysis.md, preview.png -> {out / 'fingertips'}"]
 
+
 def _hands(out: Path, quick: bool, progress) -> list[str]:
     from fingertips.presets import all_presets
     from hand_models import CoacdParams
@@ -32,6 +34,7 @@ def _hands(out: Path, quick: bool, progress) -> list[str]:
                    on_done=(lambda _n: progress.advance(task)) if progress else None)
     return [f"hands: {len(specs)} variants (MJCF + URDF) -> {out / 'hands'}"]
 
+
 def _molds(out: Path, quick: bool, progress) -> list[str]:
     import fingertips as ft
     from molds import write_molds
@@ -40,6 +43,7 @@ def _molds(out: Path, quick: bool, progress) -> list[str]:
     task = progress.add_task("molds", total=len(specs)) if progress else None
     write_molds(specs, out / "molds", on_done=(lambda _n: progress.advance(task)) if progress else None)
     return [f"molds: {len(specs)} mold sets (base, core, 2 cavity halves, fabrication.md) -> {out / 'molds'}"]
+
 
 def _eval(out: Path, quick: bool, progress) -> list[str]:
     """Small fixed-policy swap evaluation (5 fingertips x cylinder) and its report -> out/eval/."""
@@ -56,8 +60,10 @@ def _eval(out: Path, quick: bool, progress) -> list[str]:
     return [line.replace(str(tmp), str(out / "eval")) for line in lines if not line.startswith("**")] + \
         [f"eval: swap table -> {out / 'eval' / 'report' / 'swap.md'}"]
 
+
 #: The pipeline, in order: fingertips -> molds -> hand variants -> swap evaluation + report.
 STAGES = [_fingertips, _molds, _hands, _eval]
+
 
 def run_demo(out: str | Path, quick: bool = False, progress=None) -> list[str]:
     """Run every stage into ``out``; returns the summary lines to print."""
