@@ -276,21 +276,32 @@ app.add_typer(policy_app, name="policy")
 @policy_app.command("tune")
 def policy_tune_cmd(
     seed: int = typer.Option(0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file."),
-    evals: Optional[int] = typer.Option(None, "--evals", help="Candidate evaluations per direction (default: the shipped budget)."),
-    minutes: Optional[float] = typer.Option(None, "--minutes", help="Wall-clock cap per direction (min); stopping early is not reproducible."),
+    evals: Optional[int] = typer.Option(None, "--evals", help="Stage 1: candidate evaluations per direction (default: the shipped budget)."),
+    object_evals: int = typer.Option(0, "--object-evals", help="Stage 2 (experimental): candidate evaluations of the cuboid's own gait, e.g. 400 (0 = off, as shipped)."),
+    reuse_stage1: Optional[Path] = typer.Option(None, "--reuse-stage1", help="Take stage 1 from this policy file (same seed) and run stage 2 only."),
+    workers: int = typer.Option(2, "--workers", help="Processes for stage 2 (the result does not depend on it)."),
+    minutes: Optional[float] = typer.Option(None, "--minutes", help="Stage-1 wall-clock cap per direction (min); stopping early is not reproducible."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output policy JSON (default: eval/policies/builtin_gait.json)."),
 ) -> None:
-    """Tune the built-in gait with CMA-ES on the stock fingertip (both directions) and write the policy JSON."""
+    """Tune the built-in policy with CMA-ES on the stock fingertip (stage 1: a gait per direction; stage 2: the
+    cuboid's own gait and the proprioceptive object classifier) and write the policy JSON."""
     from eval import tune
 
-    n_evals = tune.TuneConfig().evals if evals is None else evals
+    if workers < 1:
+        raise EvalError(f"--workers = {workers}; valid: >= 1")
+    n1 = 0 if reuse_stage1 is not None else (tune.TuneConfig().evals if evals is None else evals) * len(tune.TuneConfig().directions)
+    n2 = object_evals
     with progress() as bar:
-        task = bar.add_task("tuning (candidate evaluations)", total=n_evals * len(tune.TuneConfig().directions))
-        d = tune.tune(seed=seed, out=out, evals=evals, minutes=minutes,
+        task = bar.add_task("tuning (candidate evaluations)", total=n1 + n2)
+        d = tune.tune(seed=seed, out=out, evals=evals, minutes=minutes, object_evals=object_evals,
+                      reuse_stage1=reuse_stage1, workers=workers,
                       log=lambda s: bar.console.print(s, highlight=False), tick=lambda: bar.advance(task))
     for rec in d["provenance"]["directions"]:
         out_console.print(f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected {rec['selected']}, "
                           f"35 s selection turns {rec['selection_turns']}")
+    for rec in d["provenance"]["object_gaits"]:
+        out_console.print(f"{rec['object']} gait: {rec['evaluations']} evaluations, selected {rec['selected']}, "
+                          f"selection fitness {rec['selection_fitness']:+.3f}")
     out_console.print(f"policy -> {out if out is not None else tune.builtin.DEFAULT_PATH}")
 
 

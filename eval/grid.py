@@ -55,9 +55,13 @@ class GridSpec:
                 raise EvalError(f"duplicate {group} in the grid: {', '.join(names)}")
 
     def config(self) -> dict:
-        """JSON-able description (the journal header; its hash guards --resume)."""
+        """JSON-able description (the journal header; its hash guards --resume). ``policy_sha256``: the
+        policy file's digest (a re-tuned builtin or another ONNX file is another run)."""
+        from .policies import policy_digest
+
         return {"fingertips": [s.to_dict() for s in self.fingertips], "objects": [o.to_dict() for o in self.objects],
                 "tilts": list(self.tilts), "episodes": self.episodes, "seed": self.seed, "policy": self.policy,
+                "policy_sha256": policy_digest(self.policy),
                 "episode": self.episode.to_dict(), "physics": self.physics.to_dict(),
                 "grasp_cache": self.grasp_cache, "cache_candidates": self.cache_candidates}
 

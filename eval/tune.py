@@ -95,8 +95,10 @@ def run_episode(scene: Scene, data: mujoco.MjData, grasps: Sequence, policy: Gai
     held, dropped, unstable = n_ctrl, False, False
     dq, rv, neg = np.zeros(4), np.zeros(3), np.zeros(4)
     warn0 = scene.warnings(d)
+    obs = np.zeros(17)
     for k in range(n_ctrl):
-        d.ctrl[act] = policy.act(None)
+        obs[:16], obs[16] = d.qpos[scene.qadr], k  # the policy's proprioception: joint positions, step
+        d.ctrl[act] = policy.act(obs)
         mujoco.mj_step(m, d, sub)
         qo = d.qpos[a + 3:a + 7]
         mujoco.mju_negQuat(neg, prev_q)
@@ -176,15 +178,28 @@ class CartesianGait:
     a_n: Tuple[float, ...]
     d_r: Tuple[float, ...]
     d_n: Tuple[float, ...]
+    a_r2: Tuple[float, ...] = ()  # per finger, m: radial second harmonic (-a_r2 r cos 2 phi); empty = none
+    stiffness: Tuple[float, ...] = ()  # per finger, (0, 1]: PD stiffness scale; empty = 1
 
     def to_dict(self) -> dict:
-        return {"frequency_hz": self.frequency_hz, "phase_rad": list(self.phase), "a_t_m": list(self.a_t),
-                "a_r_m": list(self.a_r), "a_n_m": list(self.a_n), "d_r_m": list(self.d_r), "d_n_m": list(self.d_n)}
+        d = {"frequency_hz": self.frequency_hz, "phase_rad": list(self.phase), "a_t_m": list(self.a_t),
+             "a_r_m": list(self.a_r), "a_n_m": list(self.a_n), "d_r_m": list(self.d_r), "d_n_m": list(self.d_n)}
+        if self.a_r2:
+            d["a_r2_m"] = list(self.a_r2)
+        if self.stiffness:
+            d["stiffness_scale"] = list(self.stiffness)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "CartesianGait":
+        t = lambda k: tuple(float(v) for v in d.get(k, ()))  # noqa: E731
+        return cls(float(d["frequency_hz"]), t("phase_rad"), t("a_t_m"), t("a_r_m"), t("a_n_m"), t("d_r_m"),
+                   t("d_n_m"), t("a_r2_m"), t("stiffness_scale"))
 
     def joint_gait(self, basis: TipBasis, direction: int = 1) -> Gait:
         """The joint-space Gait (linearised at q0); ``direction`` -1 mirrors the tangential motion."""
         n = np.array([1.0, 0.0, 0.0])
-        off, amp, jph = [], [], []
+        off, amp, jph, amp2, ph2 = [], [], [], [], []
         for k in range(4):
             P, r, t = basis.pinv[k], basis.radial[k], basis.tangential[k]
             u = P @ (direction * self.a_t[k] * t)
@@ -192,7 +207,13 @@ class CartesianGait:
             off += list(P @ (-self.d_r[k] * r + self.d_n[k] * n))
             amp += list(np.hypot(u, v))
             jph += list(np.arctan2(v, u))
-        return Gait(self.frequency_hz, tuple(self.phase), tuple(off), tuple(amp), tuple(jph))
+            if self.a_r2:  # -a_r2 r cos(2 phi) = |w| sin(2 phi + sign(w) pi / 2), w = P (-a_r2 r)
+                w = P @ (-self.a_r2[k] * r)
+                amp2 += list(np.abs(w))
+                ph2 += list(np.arctan2(w, np.zeros(4)))
+        stiff = tuple(float(v) for v in np.repeat(self.stiffness, 4)) if self.stiffness else ()
+        return Gait(self.frequency_hz, tuple(self.phase), tuple(off), tuple(amp), tuple(jph), tuple(amp2),
+                    tuple(ph2), stiff)
 
 
 def decode(z: Sequence[float]) -> CartesianGait:
@@ -275,6 +296,37 @@ def _fmt(eps: Sequence[Episode], direction: int) -> str:
     return " ".join(f"{direction * e.turns:+.2f}{'x' if e.dropped else ''}" for e in eps)
 
 
+class _Snapshots:
+    """CMA-ES snapshots for the final selection: the start (zeros), then the mean and the best-so-far candidate
+    every ``every`` generations and at the end; tags say which generation they are from."""
+
+    def __init__(self, n: int, every: int):
+        self.items: List[Tuple[str, np.ndarray]] = [("start", np.zeros(n))]
+        self.best = (-np.inf, np.zeros(n), 0)
+        self.every = every
+
+    def update(self, gen: int, xs, fs, mean) -> int:
+        """Record generation ``gen`` (candidates ``xs``, fitnesses ``fs``, CMA mean); returns its best index."""
+        i = int(np.argmax(fs))
+        if fs[i] > self.best[0]:
+            self.best = (fs[i], np.array(xs[i]), gen)
+        if gen % self.every == 0:
+            self._take(gen, mean)
+        return i
+
+    def _take(self, gen: int, mean) -> None:
+        self.items.append((f"mean@{gen}", np.array(mean)))
+        self.items.append((f"best@{self.best[2]}", self.best[1].copy()))
+
+    def final(self, gen: int, mean) -> Dict[str, np.ndarray]:
+        """All snapshots after the last generation ``gen``, first occurrence of each tag kept."""
+        self._take(gen, mean)
+        uniq: Dict[str, np.ndarray] = {}
+        for tag, x in self.items:
+            uniq.setdefault(tag, x)
+        return uniq
+
+
 def tune_direction(cfg: TuneConfig, direction: int, scenes: Scenes, basis: TipBasis,
                    log: Callable[[str], None] = print, minutes: Optional[float] = None,
                    tick: Callable[[], None] = lambda: None) -> Tuple[Gait, dict]:
@@ -288,8 +340,7 @@ def tune_direction(cfg: TuneConfig, direction: int, scenes: Scenes, basis: TipBa
                                   {"seed": 1 + cfg.seed * 2 + (direction < 0), "popsize": cfg.popsize,
                                    "verbose": -9, "maxfevals": cfg.evals})
     rng = np.random.default_rng([cfg.seed, 1 if direction > 0 else 2])
-    snapshots: List[Tuple[str, np.ndarray]] = [("start", np.zeros(N_CART))]
-    best = (-np.inf, np.zeros(N_CART), 0)
+    snaps = _Snapshots(N_CART, cfg.snapshot_every)
     gen, t0 = 0, time.time()
     while gen * cfg.popsize < cfg.evals:
         if minutes is not None and time.time() - t0 > minutes * 60:
@@ -303,19 +354,10 @@ def tune_direction(cfg: TuneConfig, direction: int, scenes: Scenes, basis: TipBa
             tick()
         es.tell(xs, [-f for f in fs])
         gen += 1
-        i = int(np.argmax(fs))
-        if fs[i] > best[0]:
-            best = (fs[i], np.array(xs[i]), gen)
+        i = snaps.update(gen, xs, fs, es.mean)
         log(f"dir {direction:+d} gen {gen:3d}: best {fs[i]:+.3f} mean {np.mean(fs):+.3f} "
             f"f {decode(es.mean).frequency_hz:.2f} Hz  [{time.time() - t0:.0f} s]")
-        if gen % cfg.snapshot_every == 0:
-            snapshots.append((f"mean@{gen}", np.array(es.mean)))
-            snapshots.append((f"best@{best[2]}", best[1].copy()))
-    snapshots.append((f"mean@{gen}", np.array(es.mean)))
-    snapshots.append((f"best@{best[2]}", best[1].copy()))
-    uniq: Dict[str, np.ndarray] = {}
-    for tag, x in snapshots:
-        uniq.setdefault(tag, x)
+    uniq = snaps.final(gen, es.mean)
     # selection on full-length episodes with held-out seeds (the same for every snapshot)
     cells = _cells(np.random.default_rng([cfg.seed, 3 if direction > 0 else 4]), SELECT_CELLS)
     scored = []
@@ -333,27 +375,187 @@ def tune_direction(cfg: TuneConfig, direction: int, scenes: Scenes, basis: TipBa
     return cart.joint_gait(basis, direction), record
 
 
+# ---------------------------------------------------------------- stage 2: object gaits + classifier
+# The stage-1 gait turns the can and the ball but stalls the 60 mm cuboid at ~45 deg, where all corners meet the
+# fingers. Stage 2 tunes a gait of its own for the cuboid (slower, longer strokes, plus a radial second harmonic
+# and a per-finger PD stiffness scale), and a proprioceptive classifier picks it at the first control step.
+CLASS_OBJECTS = ("cylinder", "cuboid", "ball")
+N_EXT = N_CART + 8
+
+
+@dataclass(frozen=True)
+class ObjectTuneConfig:
+    """Stage-2 budget for ``obj``'s own gait (direction +1): CMA-ES over N_EXT values around the stage-1 gait
+    with its frequency x ``slow`` and tangential strokes x ``stroke``; each candidate = ``episodes`` episodes of
+    horizon_s s on ``obj`` palm up; snapshots every snapshot_every generations re-scored on ``select_episodes``
+    held-out episodes of select_horizon_s s. ``workers``: processes evaluating candidates (results do not
+    depend on it: every episode starts from mj_resetData)."""
+
+    obj: str = "cuboid"
+    evals: int = 400
+    popsize: int = 10
+    sigma0: float = 0.4
+    horizon_s: float = 25.0
+    episodes: int = 8
+    select_episodes: int = 10
+    select_horizon_s: float = 35.0
+    snapshot_every: int = 4
+    slow: float = 0.5
+    stroke: float = 1.5
+    workers: int = 2
+
+
+def object_base(stage1: CartesianGait, cfg: ObjectTuneConfig) -> CartesianGait:
+    """Stage 2's starting gait: ``stage1`` slowed by cfg.slow, tangential strokes x cfg.stroke, no second
+    harmonic, full stiffness."""
+    return CartesianGait(stage1.frequency_hz * cfg.slow, stage1.phase, tuple(a * cfg.stroke for a in stage1.a_t),
+                         stage1.a_r, stage1.a_n, stage1.d_r, stage1.d_n, (0.0,) * 4, (1.0,) * 4)
+
+
+def decode_ext(z: Sequence[float], base: CartesianGait) -> CartesianGait:
+    """CartesianGait from a stage-2 CMA-ES vector of N_EXT O(1) values (zeros = ``base``): the 25 stage-1 codes
+    as offsets from ``base``, then 4 radial second-harmonic amplitudes and 4 per-finger stiffness scales."""
+    z = np.asarray(z, dtype=float)
+    c = lambda v, lo, hi: tuple(float(x) for x in np.clip(v, lo, hi))  # noqa: E731
+    a = lambda v: np.asarray(v, dtype=float)  # noqa: E731
+    return CartesianGait(
+        frequency_hz=float(np.clip(base.frequency_hz + 0.2 * z[0], 0.2, 1.6)),
+        phase=tuple(float(b + x * math.pi / 4) for b, x in zip(base.phase, z[1:5])),
+        a_t=c(a(base.a_t) + 0.007 * z[5:9], 0.0, 0.04),
+        a_r=c(a(base.a_r) + 0.006 * z[9:13], -0.01, 0.03),
+        a_n=c(a(base.a_n) + 0.005 * z[13:17], -0.02, 0.02),
+        d_r=c(a(base.d_r) + 0.004 * z[17:21], -0.012, 0.012),
+        d_n=c(a(base.d_n) + 0.005 * z[21:25], -0.02, 0.02),
+        a_r2=c(a(base.a_r2) + 0.004 * z[25:29], -0.015, 0.015),
+        stiffness=c(a(base.stiffness) + 0.2 * z[29:33], 0.2, 1.0),
+    )
+
+
+def object_classifier(scenes: "Scenes", objects: Sequence[str] = CLASS_OBJECTS,
+                      tilts: Sequence[float] = TILTS_DEG) -> builtin.Classifier:
+    """1-NN references: the grasp deflection q - g (rad) after the SETTLE_S hold of every stock-tip grasp-cache
+    state of ``objects`` at ``tilts`` (nominal object parameters), rounded to 1e-6 rad."""
+    labels, refs = [], []
+    for obj in objects:
+        for tilt in tilts:
+            sc, d, grasps = scenes.get(obj, tilt)
+            sc.reset_model()
+            for g in grasps:
+                c0 = np.clip(np.asarray(g.ctrl if g.ctrl is not None else g.q, float), sc.q_low, sc.q_high)
+                sc.set_state(d, np.asarray(g.q, float), np.asarray(g.obj_pos), np.asarray(g.obj_quat))
+                d.ctrl[sc.act_ids] = c0
+                mujoco.mj_step(sc.model, d, int(round(SETTLE_S / sc.model.opt.timestep)))
+                labels.append(obj)
+                refs.append(tuple(round(float(v), 6) for v in d.qpos[sc.qadr] - c0))
+    return builtin.Classifier(tuple(labels), tuple(refs))
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(basis: TipBasis) -> None:
+    _WORKER["scenes"], _WORKER["basis"] = Scenes(), basis
+
+
+def _score(job) -> float:
+    z, base, cells, horizon_s = job
+    pol = as_policy(decode_ext(z, base).joint_gait(_WORKER["basis"], 1), 1)
+    return fitness(evaluate(_WORKER["scenes"], pol, cells, horizon_s), 1)
+
+
+def tune_object(cfg: ObjectTuneConfig, stage1: CartesianGait, basis: TipBasis, seed: int = 0,
+                log: Callable[[str], None] = print, tick: Callable[[], None] = lambda: None) -> Tuple[Gait, dict]:
+    """Stage 2: CMA-ES for ``cfg.obj``'s own gait (direction +1) from ``object_base(stage1)``; returns the
+    selected joint-space gait and its provenance record."""
+    import cma
+    from concurrent.futures import ProcessPoolExecutor
+
+    base = object_base(stage1, cfg)
+    es = cma.CMAEvolutionStrategy(np.zeros(N_EXT), cfg.sigma0, {"seed": 101 + seed, "popsize": cfg.popsize,
+                                                                 "verbose": -9, "maxfevals": cfg.evals})
+    rng = np.random.default_rng([seed, 5])
+    train = ((cfg.obj, 0.0),) * cfg.episodes
+    snaps = _Snapshots(N_EXT, cfg.snapshot_every)
+    gen, t0 = 0, time.time()
+    with ProcessPoolExecutor(max(1, cfg.workers), initializer=_worker_init, initargs=(basis,)) as pool:
+        while gen * cfg.popsize < cfg.evals:
+            cells = _cells(rng, train)
+            xs = es.ask()
+            fs = []
+            for f in pool.map(_score, [(x, base, cells, cfg.horizon_s) for x in xs]):
+                fs.append(f)
+                tick()
+            es.tell(xs, [-f for f in fs])
+            gen += 1
+            i = snaps.update(gen, xs, fs, es.mean)
+            log(f"{cfg.obj} gen {gen:3d}: best {fs[i]:+.3f} mean {np.mean(fs):+.3f} [{time.time() - t0:.0f} s]")
+        uniq = snaps.final(gen, es.mean)
+        sel = _cells(np.random.default_rng([seed, 6]), ((cfg.obj, 0.0),) * cfg.select_episodes)
+        scores = list(pool.map(_score, [(x, base, sel, cfg.select_horizon_s) for x in uniq.values()]))
+    for (tag, _), sc in zip(uniq.items(), scores):
+        log(f"{cfg.obj} select {tag:9s}: {sc:+.3f}")
+    k = int(np.argmax(scores))
+    tag, x = list(uniq.items())[k]
+    cart = decode_ext(x, base)
+    record = {"object": cfg.obj, "direction": 1, "generations": gen, "evaluations": gen * cfg.popsize,
+              "episodes_per_eval": cfg.episodes, "train_horizon_s": cfg.horizon_s, "popsize": cfg.popsize,
+              "sigma0": cfg.sigma0, "selected": tag, "selection_fitness": round(float(scores[k]), 6),
+              "select_episodes": cfg.select_episodes, "select_horizon_s": cfg.select_horizon_s,
+              "start": f"stage-1 gait (+1), frequency x {cfg.slow}, tangential strokes x {cfg.stroke}",
+              "cartesian_gait": cart.to_dict()}
+    return cart.joint_gait(basis, 1), record
+
+
 def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None, minutes: Optional[float] = None,
-         log: Callable[[str], None] = print, tick: Callable[[], None] = lambda: None) -> dict:
-    """Tune both directions on the stock fingertip and write the policy JSON to ``out`` (default: the shipped
-    ``eval/policies/builtin_gait.json``). Returns the written dict. ``minutes`` caps wall time per direction
-    (then the result depends on the machine and is marked not reproducible)."""
-    from fingertips.outputs import write_json
+         log: Callable[[str], None] = print, tick: Callable[[], None] = lambda: None,
+         object_evals: int = 0, reuse_stage1: Optional[Path] = None, workers: int = 2) -> dict:
+    """Tune the built-in policy on the stock fingertip and write the policy JSON to ``out`` (default: the shipped
+    ``eval/policies/builtin_gait.json``). Returns the written dict.
+
+    Stage 1: one gait per direction (``evals`` candidate evaluations each). Stage 2 (experimental, off by
+    default and not in the shipped file): the cuboid's own gait for direction +1 (``object_evals`` candidate
+    evaluations, e.g. ObjectTuneConfig().evals = 400; 0 skips it) and the proprioceptive classifier. ``reuse_stage1``: take stage 1
+    (gaits and records) from that policy file instead of re-running it (stage 1 is deterministic, so with the
+    shipped file and seed 0 this gives the same result as a full run). ``minutes`` caps stage-1 wall time per
+    direction (then the result depends on the machine and is marked not reproducible)."""
+    import json
+
+    from fingertips.outputs import json_bytes, write_json
 
     if seed < 0:
         raise EvalError(f"--seed = {seed}; valid: >= 0")
     cfg = TuneConfig(seed=seed) if evals is None else TuneConfig(seed=seed, evals=int(evals))
     if cfg.evals < cfg.popsize:
         raise EvalError(f"--evals = {cfg.evals}; valid: >= {cfg.popsize} (one generation)")
+    ocfg = ObjectTuneConfig(evals=int(object_evals), workers=max(1, int(workers)))
+    if ocfg.evals != 0 and ocfg.evals < ocfg.popsize:
+        raise EvalError(f"--object-evals = {object_evals}; valid: 0 (skip stage 2) or >= {ocfg.popsize}")
     if minutes is not None and not minutes > 0:
         raise EvalError(f"--minutes = {minutes}; valid: > 0")
     scenes = Scenes()
     basis = tip_basis(scenes.get("cylinder", 0.0)[0])
     gaits, records = {}, []
-    for direction in cfg.directions:
-        gait, rec = tune_direction(cfg, direction, scenes, basis, log, minutes, tick)
-        gaits[direction] = gait
-        records.append(rec)
+    if reuse_stage1 is not None:
+        prev = builtin.load(reuse_stage1)
+        prov = prev.meta or {}
+        if prov.get("seed") != seed or not prov.get("directions"):
+            raise EvalError(f"--reuse-stage1 {reuse_stage1}: its stage 1 is not from seed {seed}")
+        gaits, records = dict(prev.gaits), list(prov["directions"])
+        cfg = TuneConfig(seed=seed, evals=int(prov["evals_per_direction"]))
+        minutes = None if prov.get("reproducible", False) else 1.0
+    else:
+        for direction in cfg.directions:
+            gait, rec = tune_direction(cfg, direction, scenes, basis, log, minutes, tick)
+            gaits[direction] = gait
+            records.append(rec)
+    object_gaits, classifier, object_records = {}, None, []
+    if ocfg.evals > 0:
+        # the stage-1 gait as written to the file (canonical JSON rounding), so reuse and full runs agree
+        stage1 = CartesianGait.from_dict(json.loads(json_bytes(records[0]["cartesian_gait"])))
+        gait, rec = tune_object(ocfg, stage1, basis, seed, log, tick)
+        object_gaits = {1: {ocfg.obj: gait}}
+        object_records.append(rec)
+        classifier = object_classifier(scenes)
     provenance = {"tool": "tipcast policy tune", "seed": seed,
                   "hand": "eval.hands.hand_spec(stock) = hand_models.variant_spec(stock, base=builtin)",
                   "fingertip": "stock", "mujoco": mujoco.__version__, "optimizer": "CMA-ES (cma)",
@@ -366,7 +568,12 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
                   "randomisation": "object mass x U(0.8, 1.2), friction x U(0.85, 1.15)",
                   "fitness": "mean over episodes of direction * turns (0.5 s mean rate clipped to %.1f rad/s, counted "
                              "while held) + 0.5 * held fraction - 1 * dropped" % OMEGA_CLIP,
-                  "reproducible": minutes is None, "directions": records}
-    d = builtin.policy_dict(gaits, provenance, control_hz=CONTROL_HZ)
+                  "reproducible": minutes is None, "directions": records,
+                  "object_gaits": object_records,
+                  "classifier": ("1-NN on the settled grasp deflection q - g over the stock-tip grasp "
+                                 "cache of %s at tilts %s" % ("/".join(CLASS_OBJECTS), "/".join(f"{t:g}" for t in TILTS_DEG))
+                                 if classifier is not None else None)}
+    d = builtin.policy_dict(gaits, provenance, control_hz=CONTROL_HZ, object_gaits=object_gaits,
+                            classifier=classifier)
     write_json(Path(out) if out is not None else builtin.DEFAULT_PATH, d)
     return d

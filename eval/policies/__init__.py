@@ -72,4 +72,26 @@ def load_policy(ref: str, direction: int = 1):
     return policy
 
 
-__all__ = ["REGISTRY", "load_policy", "register"]
+def policy_digest(ref: str) -> str | None:
+    """sha256 of the file behind a policy reference (``builtin``: its shipped JSON; a .onnx / .npz path: that
+    file), so a journal made with another policy file is not resumed; None for code-only policies."""
+    import hashlib
+
+    ref = str(ref)
+    if ref == "builtin":
+        try:
+            from .builtin import DEFAULT_PATH
+        except ModuleNotFoundError:
+            return None
+        path = DEFAULT_PATH
+    elif ref in REGISTRY:
+        return None
+    else:
+        path = Path(ref)
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+__all__ = ["REGISTRY", "load_policy", "policy_digest", "register"]

@@ -15,7 +15,8 @@ from eval.policies import builtin, load_policy
 from eval.policy import JOINT_NAMES, check_policy
 from eval.runner import EpisodeSpec, run_episode
 from eval.scene import Q_CANONICAL, Scene
-from eval.grasp_cache import canonical_grasp
+from eval.grasp_cache import canonical_grasp, grasp_set
+from eval import tune
 
 CAP_S = 10.0
 SEEDS = (0, 1, 2)
@@ -38,7 +39,7 @@ def _episodes(scene, policy, direction=1):
 
 def test_file_is_complete_and_frozen_around_the_canonical_grasp():
     d = json.loads(builtin.DEFAULT_PATH.read_text())
-    assert d["version"] == builtin.FORMAT_VERSION and d["control_hz"] == 20.0
+    assert d["version"] in builtin.READS_VERSIONS and d["control_hz"] == 20.0
     assert d["joint_order"] == list(JOINT_NAMES)
     assert np.allclose(d["q0_rad"], Q_CANONICAL)
     assert set(d["gaits"]) == {"+1", "-1"}
@@ -47,6 +48,8 @@ def test_file_is_complete_and_frozen_around_the_canonical_grasp():
     assert [r["direction"] for r in prov["directions"]] == [1, -1]
     for r in prov["directions"]:
         assert r["evaluations"] == prov["evals_per_direction"]
+    # stage 2 (the cuboid's own gait + classifier) is experimental and off in the shipped file
+    assert "object_gaits" not in d and "classifier" not in d and prov["object_gaits"] == []
 
 
 def test_interface_and_registry():
@@ -82,6 +85,56 @@ def test_rotates_the_can_palm_up_in_the_commanded_direction(scene):
     assert sum(s["termination"] == "timeout" for s in fwd) >= 2
 
 
+@pytest.fixture(scope="module")
+def cached_grasps():
+    """The eval grid's start states (stock tip, palm up) for the can and the cuboid."""
+    out = {}
+    for obj in ("cylinder", "cuboid"):
+        sc = Scene.create("stock", PRESET_OBJECTS[obj], 0.0)
+        out[obj] = (sc, grasp_set("stock", sc.obj, (0.0, 45.0, 90.0, 180.0), sc.physics).for_tilt(0.0))
+    return out
+
+
+def test_object_gaits_are_chosen_from_joint_positions_only(cached_grasps, tmp_path):
+    """The stage-2 mechanism through the eval runner (observation = joint positions + step): with a classifier
+    recorded on the stock tip's grasp cache, the cuboid's grasps run the cuboid gait, the can's the default."""
+    shipped = load_policy("builtin")
+    scenes = tune.Scenes()
+    clf = tune.object_classifier(scenes, tilts=(0.0, 90.0))
+    basis = tune.tip_basis(scenes.get("cylinder", 0.0)[0])
+    stage1 = tune.CartesianGait.from_dict(shipped.meta["directions"][0]["cartesian_gait"])
+    box_gait = tune.object_base(stage1, tune.ObjectTuneConfig()).joint_gait(basis, 1)
+    pol = builtin.GaitPolicy(shipped.gaits, object_gaits={1: {"cuboid": box_gait}}, classifier=clf)
+    check_policy(pol)
+    for obj, (sc, grasps) in cached_grasps.items():
+        seen = []
+        for i, g in enumerate(grasps[:6]):
+            run_episode(sc, pol, g, i, EpisodeSpec(cap_s=0.2))
+            seen.append(pol.identified)
+            assert (pol._active is box_gait) == (pol.identified == "cuboid")
+        assert seen.count(obj) >= 5, (obj, seen)
+    pol.reset(0, None)
+    pol.act(None)
+    assert pol.identified is None and pol._active is pol.gait  # no observation: the default gait, open loop
+    # the file round trip keeps it
+    d = builtin.policy_dict(pol.gaits, {"seed": 0}, object_gaits=pol.object_gaits, classifier=clf)
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps(d))
+    back = builtin.load(path)
+    assert back.classifier == clf and back.object_gaits[1]["cuboid"] == box_gait
+
+
+def test_v1_files_still_load(tmp_path):
+    d = json.loads(builtin.DEFAULT_PATH.read_text())
+    v1 = {k: v for k, v in d.items() if k not in ("object_gaits", "classifier")}
+    v1["version"] = 1
+    (tmp_path / "v1.json").write_text(json.dumps(v1))
+    pol = builtin.load(tmp_path / "v1.json")
+    assert pol.classifier is None and not pol.object_gaits
+    pol.reset(0, Q_CANONICAL)
+    assert np.allclose(pol.act(np.zeros(17)), Q_CANONICAL)  # t = 0: the grasp itself
+
+
 def test_bad_input_is_one_clear_error(tmp_path):
     with pytest.raises(EvalError, match="direction"):
         builtin.load(direction=2)
@@ -90,4 +143,9 @@ def test_bad_input_is_one_clear_error(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"format": "other"}))
     with pytest.raises(EvalError, match="not a tipcast builtin gait"):
+        builtin.load(bad)
+    d = json.loads(builtin.DEFAULT_PATH.read_text())
+    d["gaits"]["+1"]["stiffness_scale"] = [1.5] * 16
+    bad.write_text(json.dumps(d))
+    with pytest.raises(EvalError, match="stiffness_scale"):
         builtin.load(bad)

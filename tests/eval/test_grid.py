@@ -18,8 +18,8 @@ from eval.report import tables
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def small(cache_dir, episodes=2, tilts="0,90", cap=1.0, **kw):
-    return make_grid("stock", "cylinder", tilts, episodes, seed=3, policy="hold", cap_s=cap,
+def small(cache_dir, episodes=2, tilts="0,90", cap=1.0, policy="hold", **kw):
+    return make_grid("stock", "cylinder", tilts, episodes, seed=3, policy=policy, cap_s=cap,
                      cache_candidates=3, cache_dir=str(cache_dir), **kw)
 
 
@@ -130,3 +130,19 @@ def test_trajectories_and_video(tmp_path):
     reader = imageio.get_reader(mp4)
     first = reader.get_data(0)
     assert reader.count_frames() == 11 and first.shape == (360, 480, 3) and first.std() > 5
+
+
+def test_the_policy_file_is_part_of_the_configuration(tmp_path):
+    """A re-tuned builtin or another policy file is another run: its sha256 is in the journal's config hash."""
+    import hashlib
+
+    from eval.policies import builtin
+
+    g = small(tmp_path / "cache", policy="builtin")
+    assert g.config()["policy_sha256"] == hashlib.sha256(builtin.DEFAULT_PATH.read_bytes()).hexdigest()
+    assert small(tmp_path / "cache").config()["policy_sha256"] is None  # code-only policy ("hold")
+    f = tmp_path / "p.npz"
+    f.write_bytes(b"one")
+    h1 = small(tmp_path / "cache", policy=str(f)).config_hash()
+    f.write_bytes(b"two")
+    assert small(tmp_path / "cache", policy=str(f)).config_hash() != h1
