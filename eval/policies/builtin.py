@@ -12,11 +12,12 @@ the control rate (20 Hz), clipped to the joint ranges:
 ``s_j`` < 1 lowers the joint's effective PD stiffness to s_j kp (the gait yields more to the object); s = 1 (and
 no second harmonic) is the plain position gait of format version 1.
 
-Object-aware gaits: the file may hold extra gaits per direction for some objects (``object_gaits``, e.g. the
-cuboid) and a proprioceptive classifier: at the first control step the policy compares the grasp deflection
-``q - g`` (measured joint positions minus the grasp targets after the grasp has settled) with per-object
-references recorded on the stock fingertip (1-nearest-neighbour) and runs the identified object's gait (the default gait when that object
-has none). This is the proprioceptive object identification an RL student does implicitly from its history.
+Object-aware gaits (experimental; the shipped file has none): a file may hold extra gaits per direction for
+some objects (``object_gaits``, e.g. the cuboid) and a proprioceptive classifier: at the first control step
+the policy compares the grasp deflection ``q - g`` (measured joint positions minus the grasp targets after
+the grasp has settled) with references recorded on the stock fingertip (1-nearest-neighbour) and runs the
+identified object's gait (the default gait when that object has none) for the episode. This is the
+proprioceptive object identification an RL student does implicitly from its history.
 
 ``g`` is the episode's grasp (the joint targets the grasp was closed with, given to ``reset``; default the
 canonical grasp ``q0`` the gait was designed around), ``ramp`` fades the gait in over ``ramp_s`` seconds.
@@ -156,7 +157,8 @@ class GaitPolicy:
     index. The policy keeps its own clock (control steps since ``reset`` / control_hz) and oscillates around
     ``reset``'s ``q_grasp`` (the episode's grasp joint targets); it never uses object state or contacts.
     ``direction`` +1 rotates the object right-handedly about the task axis (palm normal, +x of F_h), -1 reverses.
-    ``object_gaits`` {direction: {object: Gait}} and ``classifier``: see the module docstring.
+    ``object_gaits`` {direction: {object: Gait}} and ``classifier``: see the module docstring; after the first
+    ``act`` of an episode, ``identified`` holds the classifier's label (None without classifier or observation).
     """
 
     def __init__(self, gaits: Mapping[int, Gait], q0: np.ndarray = Q0, control_hz: float = 20.0,
