@@ -139,6 +139,7 @@ class TipBasis:
     pinv: Tuple[np.ndarray, ...]
     radial: Tuple[np.ndarray, ...]
     tangential: Tuple[np.ndarray, ...]
+    jac: Tuple[np.ndarray, ...] = ()  # per finger: the tip-site Jacobian (3x4, m/rad) in F_h
 
 
 def tip_basis(scene: Scene) -> TipBasis:
@@ -150,7 +151,7 @@ def tip_basis(scene: Scene) -> TipBasis:
     mujoco.mj_comPos(m, d)
     R = scene.R_wh
     centre = canonical_object_pose(scene)[0]
-    pinv, radial, tang = [], [], []
+    pinv, radial, tang, jacs = [], [], [], []
     for k, f in enumerate(FINGERS):
         sid = m.site(f"{f}_tip_site").id
         p = R.T @ d.site_xpos[sid]
@@ -162,7 +163,8 @@ def tip_basis(scene: Scene) -> TipBasis:
         pinv.append(J.T @ np.linalg.inv(J @ J.T + 1e-6 * np.eye(3)))
         radial.append(r)
         tang.append(np.cross([1.0, 0.0, 0.0], r))
-    return TipBasis(tuple(pinv), tuple(radial), tuple(tang))
+        jacs.append(J)
+    return TipBasis(tuple(pinv), tuple(radial), tuple(tang), tuple(jacs))
 
 
 @dataclass(frozen=True)
@@ -375,6 +377,24 @@ def tune_direction(cfg: TuneConfig, direction: int, scenes: Scenes, basis: TipBa
     return cart.joint_gait(basis, direction), record
 
 
+# ---------------------------------------------------------------- the cuboid's corner reflex
+REFLEX_GAIN = 2.0  # m of extra tangential push per m of radial tracking error
+REFLEX_THRESHOLD = 0.002  # m
+
+
+def with_reflex(gait: Gait, basis: TipBasis, gain: float = REFLEX_GAIN, threshold: float = REFLEX_THRESHOLD,
+                direction: int = 1) -> Gait:
+    """``gait`` plus the corner reflex (``builtin.reflex_push``): the radial rows r . J and the tangential
+    joint vectors pinv(J) (direction * t) of each finger at q0, rounded to 1e-9."""
+    from dataclasses import replace
+
+    rad = np.concatenate([basis.radial[k] @ basis.jac[k] for k in range(4)])
+    tan = np.concatenate([basis.pinv[k] @ (direction * basis.tangential[k]) for k in range(4)])
+    r = lambda v: tuple(round(float(x), 9) for x in v)  # noqa: E731
+    return replace(gait, reflex_gain=float(gain), reflex_threshold=float(threshold), reflex_radial=r(rad),
+                   reflex_tangential=r(tan))
+
+
 # ---------------------------------------------------------------- stage 2: object gaits + classifier
 # The stage-1 gait turns the can and the ball but stalls the 60 mm cuboid at ~45 deg, where all corners meet the
 # fingers. Stage 2 tunes a gait of its own for the cuboid (slower, longer strokes, plus a radial second harmonic
@@ -431,22 +451,40 @@ def decode_ext(z: Sequence[float], base: CartesianGait) -> CartesianGait:
     )
 
 
+class _DeflectionProbe:
+    """A policy that holds the grasp and records its first observation's deflection q - g (rad)."""
+
+    def __init__(self):
+        from eval.policy import PolicySpec
+
+        self.spec = PolicySpec(name="probe", obs_fields=("joint_pos", "step"), action_mode="absolute")
+        self.deflection = None
+
+    def reset(self, seed: int, q_grasp: np.ndarray) -> None:
+        self.q_grasp, self.deflection = np.asarray(q_grasp, float), None
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.deflection is None:
+            self.deflection = np.asarray(obs[:16], float) - self.q_grasp
+        return self.q_grasp
+
+
 def object_classifier(scenes: "Scenes", objects: Sequence[str] = CLASS_OBJECTS,
                       tilts: Sequence[float] = TILTS_DEG) -> builtin.Classifier:
-    """1-NN references: the grasp deflection q - g (rad) after the SETTLE_S hold of every stock-tip grasp-cache
-    state of ``objects`` at ``tilts`` (nominal object parameters), rounded to 1e-6 rad."""
+    """1-NN references: the grasp deflection q - g (rad) at the first control step of every stock-tip
+    grasp-cache state of ``objects`` at ``tilts``, recorded through the eval runner itself (its settle, no
+    randomisation), so the policy sees exactly these values in the eval grid; rounded to 1e-6 rad."""
+    from eval.runner import EpisodeSpec, run_episode as run_eval_episode
+
     labels, refs = [], []
+    probe = _DeflectionProbe()
     for obj in objects:
         for tilt in tilts:
-            sc, d, grasps = scenes.get(obj, tilt)
-            sc.reset_model()
+            sc, _, grasps = scenes.get(obj, tilt)
             for g in grasps:
-                c0 = np.clip(np.asarray(g.ctrl if g.ctrl is not None else g.q, float), sc.q_low, sc.q_high)
-                sc.set_state(d, np.asarray(g.q, float), np.asarray(g.obj_pos), np.asarray(g.obj_quat))
-                d.ctrl[sc.act_ids] = c0
-                mujoco.mj_step(sc.model, d, int(round(SETTLE_S / sc.model.opt.timestep)))
+                run_eval_episode(sc, probe, g, 0, EpisodeSpec(cap_s=0.05))
                 labels.append(obj)
-                refs.append(tuple(round(float(v), 6) for v in d.qpos[sc.qadr] - c0))
+                refs.append(tuple(round(float(v), 6) for v in probe.deflection))
     return builtin.Classifier(tuple(labels), tuple(refs))
 
 
@@ -508,14 +546,17 @@ def tune_object(cfg: ObjectTuneConfig, stage1: CartesianGait, basis: TipBasis, s
 
 def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None, minutes: Optional[float] = None,
          log: Callable[[str], None] = print, tick: Callable[[], None] = lambda: None,
-         object_evals: int = 0, reuse_stage1: Optional[Path] = None, workers: int = 2) -> dict:
+         object_evals: int = 0, reuse_stage1: Optional[Path] = None, workers: int = 2,
+         reflex_gain: float = REFLEX_GAIN) -> dict:
     """Tune the built-in policy on the stock fingertip and write the policy JSON to ``out`` (default: the shipped
     ``eval/policies/builtin_gait.json``). Returns the written dict.
 
     Stage 1: one gait per direction (``evals`` candidate evaluations each). Stage 2 (experimental, off by
     default and not in the shipped file): the cuboid's own gait for direction +1 (``object_evals`` candidate
     evaluations, e.g. ObjectTuneConfig().evals = 400; 0 skips it) and the proprioceptive classifier. ``reuse_stage1``: take stage 1
-    (gaits and records) from that policy file instead of re-running it (stage 1 is deterministic, so with the
+    (gaits and records) from that policy file instead of re-running it. ``reflex_gain`` > 0: the cuboid's gait
+    (stage 2's, else the stage-1 +1 gait) gets the corner reflex (``with_reflex``) and the classifier is
+    recorded; 0 and no stage 2: default gaits only (stage 1 is deterministic, so with the
     shipped file and seed 0 this gives the same result as a full run). ``minutes`` caps stage-1 wall time per
     direction (then the result depends on the machine and is marked not reproducible)."""
     import json
@@ -548,12 +589,21 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
             gait, rec = tune_direction(cfg, direction, scenes, basis, log, minutes, tick)
             gaits[direction] = gait
             records.append(rec)
+    if not reflex_gain >= 0:
+        raise EvalError(f"--reflex-gain = {reflex_gain}; valid: >= 0 (0 = off)")
     object_gaits, classifier, object_records = {}, None, []
+    box_gait, rec = None, {"object": ocfg.obj, "direction": 1, "gait": "the stage-1 +1 gait"}
     if ocfg.evals > 0:
         # the stage-1 gait as written to the file (canonical JSON rounding), so reuse and full runs agree
         stage1 = CartesianGait.from_dict(json.loads(json_bytes(records[0]["cartesian_gait"])))
-        gait, rec = tune_object(ocfg, stage1, basis, seed, log, tick)
-        object_gaits = {1: {ocfg.obj: gait}}
+        box_gait, rec = tune_object(ocfg, stage1, basis, seed, log, tick)
+    elif reflex_gain > 0:
+        box_gait = Gait.from_dict(json.loads(json_bytes(gaits[1].to_dict())))
+    if box_gait is not None:
+        if reflex_gain > 0:
+            box_gait = with_reflex(box_gait, basis, reflex_gain, REFLEX_THRESHOLD)
+            rec = {**rec, "reflex_gain": float(reflex_gain), "reflex_threshold_m": REFLEX_THRESHOLD}
+        object_gaits = {1: {ocfg.obj: box_gait}}
         object_records.append(rec)
         classifier = object_classifier(scenes)
     provenance = {"tool": "tipcast policy tune", "seed": seed,

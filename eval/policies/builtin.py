@@ -12,8 +12,10 @@ the control rate (20 Hz), clipped to the joint ranges:
 ``s_j`` < 1 lowers the joint's effective PD stiffness to s_j kp (the gait yields more to the object); s = 1 (and
 no second harmonic) is the plain position gait of format version 1.
 
-Object-aware gaits (experimental; the shipped file has none): a file may hold extra gaits per direction for
-some objects (``object_gaits``, e.g. the cuboid) and a proprioceptive classifier: at the first control step
+Object-aware gaits: a file may hold extra gaits per direction for some objects (``object_gaits``; the shipped
+file: the cuboid, direction +1 = the +1 gait plus the corner reflex of :func:`reflex_push`, added to the
+target after the fade-in from the previous target and the measured joints) and a proprioceptive classifier:
+at the first control step
 the policy compares the grasp deflection ``q - g`` (measured joint positions minus the grasp targets after
 the grasp has settled) with references recorded on the stock fingertip (1-nearest-neighbour) and runs the
 identified object's gait (the default gait when that object has none) for the episode. This is the
@@ -62,6 +64,10 @@ class Gait:
     harmonic2_amplitude: tuple = ()  # 16 values or empty
     harmonic2_phase: tuple = ()  # 16 values or empty
     stiffness: tuple = ()  # 16 values in (0, 1] or empty
+    reflex_gain: float = 0.0  # corner reflex (m of tangential push per m of radial error); 0 = off
+    reflex_threshold: float = 0.0  # m of radial tracking error before the reflex acts
+    reflex_radial: tuple = ()  # 16 values: per finger, d(radial tip displacement)/dq at q0 (m/rad)
+    reflex_tangential: tuple = ()  # 16 values: per finger, joint change per m of tangential tip motion (rad/m)
 
     @classmethod
     def from_vector(cls, x: Sequence[float]) -> "Gait":
@@ -83,13 +89,22 @@ class Gait:
             d["harmonic2_phase_rad"] = list(self.harmonic2_phase)
         if self.stiffness:
             d["stiffness_scale"] = list(self.stiffness)
+        if self.reflex_gain:
+            d["reflex"] = {"gain": self.reflex_gain, "threshold_m": self.reflex_threshold,
+                           "radial_m_per_rad": list(self.reflex_radial),
+                           "tangential_rad_per_m": list(self.reflex_tangential)}
         return d
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "Gait":
         f = lambda key: tuple(map(float, d.get(key, ())))  # noqa: E731
+        r = d.get("reflex") or {}
         g = cls(float(d["frequency_hz"]), f("finger_phase_rad"), f("offset_rad"), f("amplitude_rad"),
-                f("joint_phase_rad"), f("harmonic2_amplitude_rad"), f("harmonic2_phase_rad"), f("stiffness_scale"))
+                f("joint_phase_rad"), f("harmonic2_amplitude_rad"), f("harmonic2_phase_rad"), f("stiffness_scale"),
+                float(r.get("gain", 0.0)), float(r.get("threshold_m", 0.0)),
+                tuple(map(float, r.get("radial_m_per_rad", ()))), tuple(map(float, r.get("tangential_rad_per_m", ()))))
+        if g.reflex_gain and (len(g.reflex_radial) != 16 or len(g.reflex_tangential) != 16):
+            raise EvalError("gait reflex needs 16 radial_m_per_rad and 16 tangential_rad_per_m values")
         sizes = {"finger_phase_rad": (len(g.finger_phase), (4,)), "offset_rad": (len(g.offset), (16,)),
                  "amplitude_rad": (len(g.amplitude), (16,)), "joint_phase_rad": (len(g.joint_phase), (16,)),
                  "harmonic2_amplitude_rad": (len(g.harmonic2_amplitude), (0, 16)),
@@ -120,6 +135,18 @@ def gait_targets(gait: Gait, t: float, q_grasp: np.ndarray = Q0, ramp_s: float =
         qm = np.asarray(q_meas, dtype=float)
         q = np.clip(qm + np.asarray(gait.stiffness) * (q - qm), ranges[:, 0], ranges[:, 1])
     return q
+
+
+def reflex_push(gait: Gait, q_meas: np.ndarray, prev_target: np.ndarray) -> np.ndarray:
+    """Corner reflex (rad, THE joint order): per finger, the radial tracking error e = radial . (q_meas -
+    prev_target) (m, > 0 when the object pushes the fingertip out, e.g. a cuboid corner) drives an extra
+    tangential push gain * max(0, e - threshold) in the rotation direction, through the q0 Jacobian maps."""
+    err = np.asarray(q_meas, float) - np.asarray(prev_target, float)
+    rad = np.asarray(gait.reflex_radial).reshape(4, 4)
+    tan = np.asarray(gait.reflex_tangential).reshape(4, 4)
+    e = np.einsum("kj,kj->k", rad, err.reshape(4, 4))
+    push = gait.reflex_gain * np.maximum(0.0, e - gait.reflex_threshold)
+    return (tan * push[:, None]).reshape(16)
 
 
 @dataclass(frozen=True)
@@ -185,6 +212,7 @@ class GaitPolicy:
         self._step = 0
         self._q_start = self.q0.copy()
         self._active: Optional[Gait] = None
+        self._prev: Optional[np.ndarray] = None
         self.identified: Optional[str] = None
 
     @property
@@ -208,7 +236,7 @@ class GaitPolicy:
         """Start a new episode: clock to 0, gait centred on ``q_grasp`` (16 grasp joint targets, rad, THE joint
         order; None or all zeros = q0). ``seed`` is unused (the policy is deterministic)."""
         self._step = 0
-        self._active, self.identified = None, None
+        self._active, self.identified, self._prev = None, None, None
         q = self.q0 if q_grasp is None else np.asarray(q_grasp, dtype=float).reshape(16)
         if not np.all(np.isfinite(q)) or np.allclose(q, 0.0):
             q = self.q0
@@ -222,7 +250,11 @@ class GaitPolicy:
             self._active = self._choose(q_meas)
         t = self._step / self.control_hz
         self._step += 1
-        return gait_targets(self._active, t, self._q_start, self.ramp_s, self.ranges, q_meas)
+        q = gait_targets(self._active, t, self._q_start, self.ramp_s, self.ranges, q_meas)
+        if self._active.reflex_gain and q_meas is not None and self._prev is not None and t > self.ramp_s:
+            q = np.clip(q + reflex_push(self._active, q_meas, self._prev), self.ranges[:, 0], self.ranges[:, 1])
+        self._prev = q.copy()
+        return q
 
 
 def policy_dict(gaits: Mapping[int, Gait], provenance: dict, q0: np.ndarray = Q0, control_hz: float = 20.0,

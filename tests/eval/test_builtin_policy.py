@@ -24,6 +24,7 @@ SEEDS = (0, 1, 2)
 # -1.51 / -1.66 / -1.57 (direction -1) in 10 s. The threshold sits well inside both that and the bar
 # (>= 1 turn per 35 s episode on average, ~0.29 turns per 10 s).
 MIN_TURNS_10S = 0.5
+MIN_CUBOID_TURNS = 0.15
 
 
 @pytest.fixture(scope="module")
@@ -48,8 +49,15 @@ def test_file_is_complete_and_frozen_around_the_canonical_grasp():
     assert [r["direction"] for r in prov["directions"]] == [1, -1]
     for r in prov["directions"]:
         assert r["evaluations"] == prov["evals_per_direction"]
-    # stage 2 (the cuboid's own gait + classifier) is experimental and off in the shipped file
-    assert "object_gaits" not in d and "classifier" not in d and prov["object_gaits"] == []
+    # the cuboid runs the +1 gait plus the corner reflex, picked by the proprioceptive classifier (no stage 2)
+    assert set(d["object_gaits"]) == {"+1"} and set(d["object_gaits"]["+1"]) == {"cuboid"}
+    box = builtin.Gait.from_dict(d["object_gaits"]["+1"]["cuboid"])
+    plus = builtin.Gait.from_dict(d["gaits"]["+1"])
+    assert box.reflex_gain == tune.REFLEX_GAIN and box.reflex_threshold == tune.REFLEX_THRESHOLD
+    assert box.to_vector().tolist() == plus.to_vector().tolist() and not box.stiffness
+    assert set(d["classifier"]["labels"]) == {"cylinder", "cuboid", "ball"}
+    (rec,) = prov["object_gaits"]
+    assert rec["object"] == "cuboid" and rec["reflex_gain"] == tune.REFLEX_GAIN
 
 
 def test_interface_and_registry():
@@ -122,6 +130,33 @@ def test_object_gaits_are_chosen_from_joint_positions_only(cached_grasps, tmp_pa
     path.write_text(json.dumps(d))
     back = builtin.load(path)
     assert back.classifier == clf and back.object_gaits[1]["cuboid"] == box_gait
+
+
+def test_rotates_the_cuboid_palm_up(cached_grasps):
+    """The shipped policy on the eval grid's own start states (cuboid, palm up): identified as the cuboid, the
+    corner reflex turns it (grasps 0-5, measured: 0.35 0.38 0.02 0.08 0.27 0.18 turns, mean 0.21)."""
+    sc, grasps = cached_grasps["cuboid"]
+    pol = load_policy("builtin")
+    rot = []
+    for i in range(6):
+        rot.append(run_episode(sc, pol, grasps[i], 20 + i, EpisodeSpec(cap_s=35.0)).summary["rot_turns"])
+        assert pol.identified == "cuboid"
+    assert np.mean(rot) > MIN_CUBOID_TURNS, rot
+
+
+def test_the_reflex_pushes_only_when_a_finger_is_pushed_out():
+    pol = load_policy("builtin")
+    box = pol.object_gaits[1]["cuboid"]
+    prev = Q_CANONICAL.copy()
+    assert np.array_equal(builtin.reflex_push(box, prev, prev), np.zeros(16))  # tracking: no push
+    rad = np.asarray(box.reflex_radial).reshape(4, 4)
+    out = prev.copy()
+    out[:4] += 0.01 * rad[0] / np.linalg.norm(rad[0]) ** 2  # ff pushed 10 mm radially outward
+    push = builtin.reflex_push(box, out, prev)
+    assert np.abs(push[4:]).max() == 0.0 and np.abs(push[:4]).max() > 0.0
+    expect = box.reflex_gain * (0.01 - box.reflex_threshold) * np.asarray(box.reflex_tangential[:4])
+    assert np.allclose(push[:4], expect)
+    assert np.array_equal(builtin.reflex_push(box, 2 * prev - out, prev), np.zeros(16))  # pulled in: none
 
 
 def test_v1_files_still_load(tmp_path):

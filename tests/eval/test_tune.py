@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import tempfile
+from pathlib import Path
 from dataclasses import replace
 
 import numpy as np
@@ -111,7 +113,8 @@ def test_bad_tuning_input_is_one_clear_error(tmp_path):
 
 
 def test_cli_rewrites_the_shipped_file_byte_identically_from_its_stage1(tmp_path, capsys):
-    """``tipcast policy tune --reuse-stage1 SHIPPED`` (stage 2 off, as shipped) writes the same bytes."""
+    """``tipcast policy tune --reuse-stage1 SHIPPED`` (stage 2 off, reflex on, as shipped) writes the same
+    bytes: the cuboid gait, its reflex maps and the classifier references are recomputed deterministically."""
     out = tmp_path / "gait.json"
     code, stdout, _ = run_cli(["policy", "tune", "--reuse-stage1", builtin.DEFAULT_PATH, "--out", out], capsys)
     assert code == 0, stdout
@@ -128,3 +131,17 @@ def test_tiny_stage1_run_is_deterministic(scenes, basis):
     assert r1["evaluations"] == 4 and r1["direction"] == -1 and r1["generations"] == 2
     assert r1["selected"] in {"start", "mean@1", "best@1", "mean@2", "best@2"}
     assert len(r1["selection_turns"]) == len(tune.SELECT_CELLS)
+
+
+def test_reflex_maps_are_the_finger_jacobians(basis):
+    """The reflex's radial rows measure radial tip motion; its tangential columns move the tip tangentially."""
+    g = tune.with_reflex(builtin.load().gait, basis)
+    rad = np.asarray(g.reflex_radial).reshape(4, 4)
+    tan = np.asarray(g.reflex_tangential).reshape(4, 4)
+    for k in range(4):
+        J = basis.jac[k]
+        assert np.allclose(J @ tan[k], basis.tangential[k], atol=2e-3)  # 1 m of tangential tip motion (damped pinv)
+        assert abs(rad[k] @ tan[k]) < 2e-3  # ... that is not radial
+        assert np.allclose(rad[k], basis.radial[k] @ J, atol=1e-8)
+    with pytest.raises(EvalError, match="--reflex-gain"):
+        tune.tune(reflex_gain=-1.0, out=Path(tempfile.mkdtemp()) / "x.json", reuse_stage1=builtin.DEFAULT_PATH)
