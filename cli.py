@@ -280,7 +280,7 @@ def policy_tune_cmd(
     object_evals: int = typer.Option(0, "--object-evals", help="Stage 2 (experimental): candidate evaluations of the cuboid's own gait, e.g. 400 (0 = off, as shipped)."),
     reuse_stage1: Optional[Path] = typer.Option(None, "--reuse-stage1", help="Take stage 1 from this policy file (same seed) and run stage 2 only."),
     workers: int = typer.Option(2, "--workers", help="Processes for stage 2 (the result does not depend on it)."),
-    reflex_gain: float = typer.Option(2.0, "--reflex-gain", help="Corner-reflex gain of the cuboid's gait (m/m; 0 = no cuboid gait, default gaits only)."),
+    reflex_gain: Optional[float] = typer.Option(None, "--reflex-gain", help="Corner-reflex gain of the cuboid's gait (m/m; default eval.tune.REFLEX_GAIN = 2; 0 = no cuboid gait, default gaits only)."),
     minutes: Optional[float] = typer.Option(None, "--minutes", help="Stage-1 wall-clock cap per direction (min); stopping early is not reproducible."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output policy JSON (default: eval/policies/builtin_gait.json)."),
 ) -> None:
@@ -295,7 +295,8 @@ def policy_tune_cmd(
     with progress() as bar:
         task = bar.add_task("tuning (candidate evaluations)", total=n1 + n2)
         d = tune.tune(seed=seed, out=out, evals=evals, minutes=minutes, object_evals=object_evals,
-                      reuse_stage1=reuse_stage1, workers=workers, reflex_gain=reflex_gain,
+                      reuse_stage1=reuse_stage1, workers=workers,
+                      reflex_gain=tune.REFLEX_GAIN if reflex_gain is None else reflex_gain,
                       log=lambda s: bar.console.print(s, highlight=False), tick=lambda: bar.advance(task))
     for rec in d["provenance"]["directions"]:
         out_console.print(f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected {rec['selected']}, "

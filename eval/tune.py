@@ -551,14 +551,13 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
     """Tune the built-in policy on the stock fingertip and write the policy JSON to ``out`` (default: the shipped
     ``eval/policies/builtin_gait.json``). Returns the written dict.
 
-    Stage 1: one gait per direction (``evals`` candidate evaluations each). Stage 2 (experimental, off by
-    default and not in the shipped file): the cuboid's own gait for direction +1 (``object_evals`` candidate
-    evaluations, e.g. ObjectTuneConfig().evals = 400; 0 skips it) and the proprioceptive classifier. ``reuse_stage1``: take stage 1
-    (gaits and records) from that policy file instead of re-running it. ``reflex_gain`` > 0: the cuboid's gait
-    (stage 2's, else the stage-1 +1 gait) gets the corner reflex (``with_reflex``) and the classifier is
-    recorded; 0 and no stage 2: default gaits only (stage 1 is deterministic, so with the
-    shipped file and seed 0 this gives the same result as a full run). ``minutes`` caps stage-1 wall time per
-    direction (then the result depends on the machine and is marked not reproducible)."""
+    Stage 1: one gait per direction (``evals`` candidate evaluations each); ``minutes`` caps its wall time per
+    direction (then the result depends on the machine and is marked not reproducible). ``reuse_stage1``: take
+    stage 1 (gaits and records) from that policy file instead of re-running it (stage 1 is deterministic, so
+    with the shipped file and seed 0 this gives the same result as a full run). The cuboid's gait (direction
+    +1): stage 2's tuned gait when ``object_evals`` > 0 (experimental, off by default), else the stage-1 +1
+    gait; with ``reflex_gain`` > 0 it gets the corner reflex (``with_reflex``). Whenever there is a cuboid
+    gait the proprioceptive classifier is recorded; ``reflex_gain`` 0 and no stage 2: default gaits only."""
     import json
 
     from fingertips.outputs import json_bytes, write_json
@@ -573,6 +572,8 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
         raise EvalError(f"--object-evals = {object_evals}; valid: 0 (skip stage 2) or >= {ocfg.popsize}")
     if minutes is not None and not minutes > 0:
         raise EvalError(f"--minutes = {minutes}; valid: > 0")
+    if not reflex_gain >= 0:
+        raise EvalError(f"--reflex-gain = {reflex_gain}; valid: >= 0 (0 = off)")
     scenes = Scenes()
     basis = tip_basis(scenes.get("cylinder", 0.0)[0])
     gaits, records = {}, []
@@ -583,14 +584,13 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
             raise EvalError(f"--reuse-stage1 {reuse_stage1}: its stage 1 is not from seed {seed}")
         gaits, records = dict(prev.gaits), list(prov["directions"])
         cfg = TuneConfig(seed=seed, evals=int(prov["evals_per_direction"]))
-        minutes = None if prov.get("reproducible", False) else 1.0
+        reproducible = bool(prov.get("reproducible", False))
     else:
+        reproducible = minutes is None
         for direction in cfg.directions:
             gait, rec = tune_direction(cfg, direction, scenes, basis, log, minutes, tick)
             gaits[direction] = gait
             records.append(rec)
-    if not reflex_gain >= 0:
-        raise EvalError(f"--reflex-gain = {reflex_gain}; valid: >= 0 (0 = off)")
     object_gaits, classifier, object_records = {}, None, []
     box_gait, rec = None, {"object": ocfg.obj, "direction": 1, "gait": "the stage-1 +1 gait"}
     if ocfg.evals > 0:
@@ -618,7 +618,7 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
                   "randomisation": "object mass x U(0.8, 1.2), friction x U(0.85, 1.15)",
                   "fitness": "mean over episodes of direction * turns (0.5 s mean rate clipped to %.1f rad/s, counted "
                              "while held) + 0.5 * held fraction - 1 * dropped" % OMEGA_CLIP,
-                  "reproducible": minutes is None, "directions": records,
+                  "reproducible": reproducible, "directions": records,
                   "object_gaits": object_records,
                   "classifier": ("1-NN on the settled grasp deflection q - g over the stock-tip grasp "
                                  "cache of %s at tilts %s" % ("/".join(CLASS_OBJECTS), "/".join(f"{t:g}" for t in TILTS_DEG))
