@@ -74,8 +74,9 @@ def throughput(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tuple[
 
 
 def landing_cost(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tuple[float, float]:
-    """(episode wall with contact landing, without it), best of ``repeats`` (s): the runner with its
-    per-contact recording and landing post-processing switched off for the second figure."""
+    """(episode wall with contact landing, without it), best of ``repeats`` (s): the runner with its landing
+    post-processing switched off for the second figure (the raw contacts are recorded either way: the
+    in-contact masks, mean contact points and grasp quality are computed from them)."""
     from eval import runner
     from eval.policies import load_policy
     from eval.runner import EpisodeSpec, run_episode
@@ -93,26 +94,14 @@ def landing_cost(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tupl
         return out
 
     with_landing = best()
-    rec, land = runner.Episode._record, runner.Episode._landing
-
-    def record_without(self):  # the pre-landing recording: mean contact point per tip only
-        d, sc, r = self.data, self.scene, self._rec
-        b = sc.obj_body
-        r["xpos"].append(d.xpos[b].copy())
-        r["xquat"].append(d.xquat[b].copy())
-        r["com"].append(d.xipos[b].copy())
-        mask, cp = sc.tip_contacts(d)
-        r["mask"].append(mask)
-        r["cp"].append(cp)
-        tp, tr = sc.tip_frames(d)
-        r["tp"].append(tp.copy())
-        r["tr"].append(tr.copy())
-
-    runner.Episode._record, runner.Episode._landing = record_without, lambda self, tp, tr: {}
+    land = runner.Episode._landing
+    # without landing: the same raw contact recording (the in-contact masks and mean points need it anyway),
+    # none of the per-contact tip-frame transforms and region classification
+    runner.Episode._landing = lambda self, *args: {}
     try:
         without = best()
     finally:
-        runner.Episode._record, runner.Episode._landing = rec, land
+        runner.Episode._landing = land
     return with_landing, without
 
 

@@ -114,40 +114,37 @@ class Episode:
         self.termination = "timeout"
         self.done = self.n_steps == 0
         self.bad_actions = 0
-        self._rec = {"xpos": [], "xquat": [], "com": [], "mask": [], "cp": [], "tp": [], "tr": []}
-        self._contacts: list = []
+        self._rec = {"xpos": [], "xquat": [], "com": [], "tp": [], "tr": []}
+        self._contacts: list = []  # raw contacts per recorded sample: (sample, geom pairs, points, normals)
         self._prev_quat = d.xquat[scene.obj_body].copy()
         self._record()
         self.obs = self._builder(d.qpos[scene.qadr], self.targets, 0.0, 0)
 
     def _record(self) -> None:
+        """Keep the object pose, the tip frames and the raw contacts of the current state (processed in
+        :meth:`result`: the loop itself never needs them, so a sample costs a few array copies)."""
         if not self.record:
             return
         d, sc, rec = self.data, self.scene, self._rec
         b = sc.obj_body
+        k = len(rec["xpos"])
         rec["xpos"].append(d.xpos[b].copy())
         rec["xquat"].append(d.xquat[b].copy())
         rec["com"].append(d.xipos[b].copy())
-        in_contact, contact_w, each = sc.object_contacts(d)
-        rec["mask"].append(in_contact)
-        rec["cp"].append(contact_w)
-        tip_pos_w, world_R_tip = sc.tip_frames(d)
-        rec["tp"].append(tip_pos_w.copy())
-        rec["tr"].append(world_R_tip.copy())
-        if each is not None:
-            self._contacts.append((len(rec["mask"]) - 1, *each))
+        tip_pos_w, world_R_tip = sc.tip_frames(d)  # fresh arrays (fancy-indexed)
+        rec["tp"].append(tip_pos_w)
+        rec["tr"].append(world_R_tip)
+        if d.ncon:
+            con = d.contact
+            self._contacts.append((k, con.geom.copy(), con.pos.copy(), con.frame[:, :3].copy()))
 
     @property
     def last_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The latest recorded sample's fingertip-object contacts: in-contact mask (4,), mean contact point per tip
-        (4, 3; world, NaN where none) and the object CoM (3; world). Read-only: views into the recording (the RL
-        environment's grasp-quality reward reads them instead of recomputing the contacts). Without recording
-        they are computed from the current state, which is the latest sample."""
-        if not self.record:
-            mask, cp, _ = self.scene.object_contacts(self.data)
-            return mask, cp, self.data.xipos[self.scene.obj_body]
-        rec = self._rec
-        return rec["mask"][-1], rec["cp"][-1], rec["com"][-1]
+        (4, 3; world, NaN where none) and the object CoM (3; world; a read-only view), computed from the current
+        state, which is the latest sample (the RL environment's grasp-quality reward)."""
+        mask, cp, _ = self.scene.object_contacts(self.data)
+        return mask, cp, self.data.xipos[self.scene.obj_body]
 
     def step(self, action) -> bool:
         """Apply ``action`` (policy order; see :func:`eval.policy.action_to_targets`), advance one control step,
@@ -198,8 +195,8 @@ class Episode:
         q_wh = mat_to_quat(sc.R_wh)
         quats = quat_mul_batch(np.broadcast_to(q_wh * [1, -1, -1, -1], xquat.shape), xquat)  # F_h orientations
         poss = (np.asarray(rec["xpos"]) - sc.p_wh) @ R_hw.T
-        masks = np.asarray(rec["mask"])
-        contact_w = np.asarray(rec["cp"])  # mean contact point per tip, world (NaN where none)
+        steps, tips, pos_w, normal_w = self._tip_contacts()
+        masks, contact_w = per_sample_contacts(self.k + 1, steps, tips, pos_w)  # mean point per tip, world
         com_w = np.asarray(rec["com"])
         qual = grasp_quality_batch((contact_w - com_w[:, None, :]) @ R_hw.T, masks)
         tip_pos_w, world_R_tip = np.asarray(rec["tp"]), np.asarray(rec["tr"])
@@ -219,7 +216,7 @@ class Episode:
             "q_mean": float(np.mean(qual)),
             "migration": [float(x) for x in contact_migration(tip_points, window=max(1, int(round(0.5 / self.dt))))],
             "contact_fraction": [float(x) for x in np.mean(masks, axis=0)],
-            "landing": self._landing(tip_pos_w, world_R_tip),
+            "landing": self._landing(steps, tips, pos_w, normal_w, tip_pos_w, world_R_tip),
             "final_pos_h": [float(x) for x in poss[-1]],
             "final_quat_h": [float(x) for x in quats[-1]],
             "start_q": [float(x) for x in self.q_start],
@@ -228,20 +225,37 @@ class Episode:
         }
         return EpisodeResult(summary, t, cum, poss, quats, qual, masks, tip_points, frames or [])
 
-    def _landing(self, tip_pos_w: np.ndarray, world_R_tip: np.ndarray) -> dict:
-        """Contact landing from the recorded individual contacts (world) expressed in their tip frames."""
-        if self._contacts:
-            steps = np.concatenate([np.full(len(c[1]), c[0]) for c in self._contacts])
-            tips = np.concatenate([c[1] for c in self._contacts])
-            pos_w = np.concatenate([c[2] for c in self._contacts])
-            normal_w = np.concatenate([c[3] for c in self._contacts])
-            R = world_R_tip[steps, tips]
-            pts = np.einsum("nji,nj->ni", R, pos_w - tip_pos_w[steps, tips])
-            nrm = np.einsum("nji,nj->ni", R, normal_w)
-        else:
-            steps = tips = np.zeros(0, np.int64)
-            pts = nrm = np.zeros((0, 3))
+    def _tip_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """All recorded fingertip-object contacts: sample index (n,), fingertip index (n,), point (n, 3) and unit
+        normal from the fingertip into the object (n, 3), world frame."""
+        if not self._contacts:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3))
+        steps = np.concatenate([np.full(len(c[1]), c[0]) for c in self._contacts])
+        geom = np.concatenate([c[1] for c in self._contacts])
+        pos_w = np.concatenate([c[2] for c in self._contacts])
+        frame = np.concatenate([c[3] for c in self._contacts])
+        keep, tips, normal_w = self.scene.tip_object_rows(geom, frame)
+        return steps[keep], tips, pos_w[keep], normal_w
+
+    def _landing(self, steps, tips, pos_w, normal_w, tip_pos_w: np.ndarray, world_R_tip: np.ndarray) -> dict:
+        """Contact landing from the individual contacts (world) expressed in their tip frames."""
+        R = world_R_tip[steps, tips]
+        pts = np.einsum("nji,nj->ni", R, pos_w - tip_pos_w[steps, tips])
+        nrm = np.einsum("nji,nj->ni", R, normal_w)
         return landing_summary(self.scene.patch, steps, tips, pts, nrm, self.dt)
+
+
+def per_sample_contacts(n: int, steps: np.ndarray, tips: np.ndarray, pos_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """In-contact mask (n, 4) and mean contact point per fingertip (n, 4, 3; NaN where none) of ``n`` samples
+    from individual contacts (sample index, fingertip index, point; any frame, kept)."""
+    cnt = np.zeros((n, 4))
+    sums = np.zeros((n, 4, 3))
+    np.add.at(cnt, (steps, tips), 1.0)
+    np.add.at(sums, (steps, tips), pos_w)
+    mask = cnt > 0
+    pts = np.full((n, 4, 3), np.nan)
+    pts[mask] = sums[mask] / cnt[mask][:, None]
+    return mask, pts
 
 
 def run_episode(scene: Scene, policy, grasp: GraspState, seed: int, spec: EpisodeSpec = EpisodeSpec(),
@@ -261,4 +275,4 @@ def run_episode(scene: Scene, policy, grasp: GraspState, seed: int, spec: Episod
 
 
 __all__ = ["Episode", "EpisodeResult", "EpisodeSpec", "GraspState", "Randomization", "check_policy",
-           "muted_warnings", "run_episode"]
+           "muted_warnings", "per_sample_contacts", "run_episode"]

@@ -195,6 +195,10 @@ class Scene:
         self._bodies = np.array(self.tip_bodies)
         self._offsets = np.array([TIP_OFFSET[f] for f in FINGERS])
         self._four = np.arange(4)
+        # (geom, geom) -> fingertip index where the pair is fingertip-object (either order), else -1
+        self._pair_tip = np.full((m.ngeom, m.ngeom), -1, dtype=np.int8)
+        self._pair_tip[self.obj_geom, :] = self.tip_of_geom
+        self._pair_tip[:, self.obj_geom] = self.tip_of_geom
         # the object's CoM may be moved per episode: it must not be compiled as a "simple" body
         m.body_simple[self.obj_body] = 0
         m.body_sameframe[self.obj_body] = 0
@@ -292,26 +296,28 @@ class Scene:
         """Fingertip-object contacts: in-contact mask (4,), mean contact point per tip (4, 3; world, NaN where
         none) and the individual contacts as (tip index (n,), point (n, 3), normal (n, 3)), all world frame;
         the normal is unit and points from the fingertip into the object. None when there is no tip contact."""
-        pts = np.full((4, 3), np.nan)
         if d.ncon == 0:
-            return np.zeros(4, bool), pts, None
+            return np.zeros(4, bool), np.full((4, 3), np.nan), None
         con = d.contact
-        geom = con.geom
-        og = self.obj_geom
-        g0, g1 = geom[:, 0], geom[:, 1]
-        tip = self.tip_of_geom[np.where(g0 == og, g1, g0)]
-        sel = ((g0 == og) | (g1 == og)) & (tip >= 0)
-        if not sel.any():
-            return np.zeros(4, bool), pts, None
-        tip = tip[sel]
-        pos = con.pos[sel]
-        # MuJoCo's contact normal (frame row 0) points from geom 0 to geom 1
-        normal = con.frame[sel, :3] * np.where(g0[sel] == og, -1.0, 1.0)[:, None]
+        keep, tip, normal = self.tip_object_rows(con.geom, con.frame)
+        if tip.size == 0:
+            return np.zeros(4, bool), np.full((4, 3), np.nan), None
+        pos = con.pos[keep]
         onehot = (tip[:, None] == self._four).astype(float)  # (n, 4)
         cnt = onehot.sum(axis=0)
         mask = cnt > 0
+        pts = np.full((4, 3), np.nan)
         pts[mask] = (onehot.T @ pos)[mask] / cnt[mask, None]
         return mask, pts, (tip, pos, normal)
+
+    def tip_object_rows(self, geom: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Which of MuJoCo's contacts (geom pairs (n, 2), contact frames (n, >= 3), world) are fingertip-object:
+        their row indices, fingertip index and unit normal from the fingertip into the object (world)."""
+        tip = self._pair_tip[geom[:, 0], geom[:, 1]]  # fingertip index of a fingertip-object pair, else -1
+        keep = np.flatnonzero(tip >= 0)
+        # MuJoCo's contact normal (frame row 0) points from geom 0 to geom 1
+        normal = frame[keep, :3] * np.where(geom[keep, 0] == self.obj_geom, -1.0, 1.0)[:, None]
+        return keep, tip[keep].astype(np.int64), normal
 
     def penetration(self, d) -> float:
         """Deepest contact penetration in the scene (m, >= 0)."""
@@ -331,4 +337,4 @@ class Scene:
 
     def warnings(self, d) -> int:
         """Total count of MuJoCo warnings so far (bad qacc/qpos/qvel, contact/constraint buffer full, ...)."""
-        return int(np.sum(d.warning.number))
+        return int(d.warning.number.sum())
