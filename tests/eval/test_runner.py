@@ -83,3 +83,46 @@ def test_blow_up_is_marked_unstable_not_raised(cyl_scene, cyl_grasp):
     r = run_episode(cyl_scene, HoldPolicy(), deep, seed=0, spec=EpisodeSpec(cap_s=2.0, settle_s=0.0))
     assert r.summary["termination"] == "unstable"
     assert not r.summary["success"]
+
+
+def test_recorded_contacts_match_the_per_state_contacts(cyl_scene, cyl_grasp):
+    """The runner keeps raw contacts and classifies them once at the end: every sample's in-contact mask and mean
+    contact point equal what Scene.object_contacts returns on that state, and normals point into the object."""
+    from eval.policy import check_policy
+    from eval.runner import Episode, muted_warnings
+
+    pol = SinePolicy()
+    with muted_warnings():
+        ep = Episode(cyl_scene, check_policy(pol), cyl_grasp, seed=3, spec=EpisodeSpec(cap_s=1.0))
+        pol.reset(ep.policy_seed, ep.policy_grasp)
+        live = [cyl_scene.object_contacts(ep.data)]
+        while not ep.done:
+            ep.step(pol.act(ep.obs))
+            live.append(cyl_scene.object_contacts(ep.data))
+        r = ep.result()
+    assert len(live) == len(r.t) and r.tip_mask.any()
+    for k, (mask, pts, each) in enumerate(live):
+        np.testing.assert_array_equal(r.tip_mask[k], mask)
+        tip_pos_w, world_R_tip = cyl_scene.tip_frames(ep.data) if k == len(live) - 1 else (None, None)
+        if tip_pos_w is not None and mask.any():  # the last sample, in its tip frames
+            want = np.einsum("kji,kj->ki", world_R_tip, pts - tip_pos_w)
+            np.testing.assert_allclose(r.tip_points[k][mask], want[mask], atol=1e-12)
+        if each is not None:  # unit normals from the fingertip into the object (towards its centre)
+            tip, pos, normal = each
+            np.testing.assert_allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-9)
+    steps, tips, pos_w, normal_w = ep._tip_contacts()
+    centre = np.asarray([ep._rec["com"][k] for k in steps])
+    assert np.all(np.einsum("ni,ni->n", centre - pos_w, normal_w) > 0)
+
+
+def test_per_sample_contacts_means_by_hand():
+    from eval.runner import per_sample_contacts
+
+    steps = np.array([0, 0, 2, 2, 2])
+    tips = np.array([1, 1, 0, 3, 3])
+    pos = np.array([[0, 0, 0], [2, 4, 6], [1, 1, 1], [1, 0, 0], [0, 1, 0]], float)
+    mask, pts = per_sample_contacts(3, steps, tips, pos)
+    assert mask.tolist() == [[False, True, False, False], [False] * 4, [True, False, False, True]]
+    np.testing.assert_array_equal(pts[0, 1], [1, 2, 3])
+    np.testing.assert_array_equal(pts[2, 3], [0.5, 0.5, 0])
+    assert np.isnan(pts[1]).all() and np.isnan(pts[0, 0]).all()
