@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -62,6 +64,8 @@ class PhysicsSpec:
     kp: float = 3.0          # N m / rad
     damping: float = 0.1     # N m s / rad (joint damping = the paper's D gain)
     force_limit: float = 0.5  # N m
+    armature: float = 0.0     # kg m^2, hand joints (a --hand variant's own value from its base is replaced)
+    frictionloss: float = 0.0  # N m, hand joints (likewise: e.g. the SimLab URDF's 5-12 N m would lock 0.5 N m motors)
 
     def __post_init__(self):
         from hand_models import HandModelError
@@ -70,6 +74,10 @@ class PhysicsSpec:
             self.sim_options()
         except HandModelError as exc:
             raise EvalError(str(exc)) from None
+        for name in ("armature", "frictionloss"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= 10.0):
+                raise EvalError(f"{name} = {v!r}; valid: 0 to 10 (hand joints; kg m^2 / N m)")
         if not (0.01 <= self.link_friction <= 10.0):
             raise EvalError(f"link_friction = {self.link_friction}; valid: 0.01 to 10")
         if not (0.5 <= self.control_hz <= 1.0 / self.timestep):
@@ -132,8 +140,9 @@ def build_spec(hand: mujoco.MjSpec, obj: ObjectSpec, tilt_deg: float, physics: P
 
 
 def _link_contacts(hand: mujoco.MjSpec, physics: PhysicsSpec) -> None:
-    """Give every colliding hand geom that is not a fingertip (palm, phalanges) ``link_friction`` and a priority
-    above the object's, so the object's contacts with them use it (the tips keep the object's silicone friction)."""
+    """Give every colliding hand geom that is not a fingertip (palm, phalanges) ``link_friction``, the contact
+    solref/solimp, and a priority above the object's, so the object's contacts with them use these (the tips
+    keep the object's silicone friction); a --hand variant of another base so gets the evaluation's contacts."""
     for g in hand.geoms:
         name = g.name or ""
         if name == "object_geom" or "_tip_collision" in name:
@@ -142,6 +151,8 @@ def _link_contacts(hand: mujoco.MjSpec, physics: PhysicsSpec) -> None:
             continue
         g.priority = LINK_PRIORITY
         g.friction = [physics.link_friction, physics.torsional_friction, physics.rolling_friction]
+        g.solref = list(physics.solref)  # the embedded hand's own values; other bases' (e.g. MuJoCo's 0.02 s) replaced
+        g.solimp = list(physics.solimp) + [0.5, 2.0]
 
 
 class Scene:
@@ -207,6 +218,9 @@ class Scene:
         self.nominal = {"mass": float(m.body_mass[self.obj_body]), "inertia": m.body_inertia[self.obj_body].copy(),
                         "ipos": m.body_ipos[self.obj_body].copy(), "friction": m.geom_friction[self.obj_geom].copy()}
         self.set_gains(physics.kp, physics.damping)
+        # the evaluation's joint dynamics, whatever base model the hand came from (gains and damping above)
+        m.dof_armature[self.dofadr] = physics.armature
+        m.dof_frictionloss[self.dofadr] = physics.frictionloss
         m.actuator_forcelimited[self.act_ids] = 1
         m.actuator_forcerange[self.act_ids] = [-physics.force_limit, physics.force_limit]
         self.palm_top = self._palm_top()

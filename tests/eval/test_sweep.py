@@ -7,6 +7,8 @@ import json
 import math
 import socket
 
+import numpy as np
+
 import pytest
 
 import fingertips as ft
@@ -112,6 +114,39 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
     for bad, needle in ((tmp_path / "nothing", "does not exist"), (tmp_path, "no .tipcast marker")):
         with pytest.raises(EvalError, match=needle):
             hand_ref(bad)
+
+
+@pytest.mark.parametrize("base", ["simlab_allegro_hand_description/allegro_hand_description_right.urdf",
+                                  "menagerie_wonik_allegro/right_hand.xml"])
+def test_hand_folder_of_an_upstream_base_runs_under_the_evaluation_physics(tmp_path, shared_allegro, base):
+    """A variant built on an upstream model keeps its base's geometry, but the evaluation pins the joint dynamics
+    and the link contacts: the SimLab URDF's friction loss (5-12 N m) would otherwise lock the 0.5 N m motors."""
+    import mujoco
+
+    from eval.api import make_grid
+    from eval.grid import run_grid
+    from eval.objects import PRESET_OBJECTS
+    from eval.scene import PhysicsSpec, Scene
+    from eval.variants import hand_ref
+    from hand_models.variant import write_variant
+
+    folder = write_variant(ft.preset("aligned"), tmp_path / "hand", base=str(shared_allegro / base))
+    raw = mujoco.MjModel.from_xml_path(str(folder / "hand.xml"))
+    ref, _ = hand_ref(folder)
+    sc = Scene.create("aligned", PRESET_OBJECTS["cylinder"], 0.0, hand=ref)
+    m, ph = sc.model, PhysicsSpec()
+    if "simlab" in base:
+        assert raw.dof_frictionloss.max() > 1.0  # what the file says
+    assert np.all(m.dof_frictionloss[sc.dofadr] == ph.frictionloss) and np.all(m.dof_armature[sc.dofadr] == ph.armature)
+    assert np.all(m.dof_damping[sc.dofadr] == ph.damping)
+    assert np.all(m.actuator_gainprm[sc.act_ids, 0] == ph.kp) and np.all(m.actuator_forcerange[sc.act_ids, 1] == ph.force_limit)
+    links = [g for g in range(m.ngeom) if m.geom_priority[g] == 10]
+    assert links and np.allclose(m.geom_solref[links], ph.solref)
+    # and it is evaluated end to end (its own grasp cache, one short episode of the built-in gait)
+    grid = make_grid(None, "cylinder", "0", 1, cap_s=1.0, cache_candidates=2, cache_dir=str(tmp_path / "grasps"),
+                     hands=[str(folder)])
+    run = run_grid(grid, tmp_path / "run", workers=1)
+    assert run.n_run == 1 and read_journal(tmp_path / "run")[1][0]["tip"].startswith("aligned-")
 
 
 # ---------------------------------------------------------------- grid sweep, end to end
