@@ -8,7 +8,6 @@ import math
 import socket
 
 import numpy as np
-
 import pytest
 
 import fingertips as ft
