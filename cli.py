@@ -513,7 +513,7 @@ def policy_train_cmd(
 @policy_app.command("study")
 def policy_study_cmd(
     out: str = typer.Option(..., "--out", help="Study folder: runs/, eval/, summary/ (resumable)."),
-    steps: int = typer.Option(1_000_000, "--steps", help="Env steps per training run (each arm x seed; 1e6 = 13.9 simulated h)."),
+    steps: int = typer.Option(100_000, "--steps", help="Env steps per training run (each arm x seed; 1e5 = 1.39 simulated h, about 9 min on 2 idle cores)."),
     seeds: str = typer.Option("0,1,2", "--seeds", help="Comma-separated training seeds."),
     residual: str = typer.Option("builtin", "--residual", help="Residual base gait (builtin or a pad-gait JSON), or none (from scratch)."),
     workers: int = typer.Option(2, "--workers", help="Environment / evaluation worker processes."),

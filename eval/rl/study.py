@@ -37,7 +37,7 @@ class StudyConfig:
     ``residual`` base (None = from scratch), ``workers``; evaluation: ``fingertips``, ``tilts`` (deg),
     ``episodes`` per cell, 35 s cap (the evaluation's), the evaluation's grasp cache (seed 0)."""
 
-    steps: int = 1_000_000
+    steps: int = 100_000
     seeds: tuple[int, ...] = (0, 1, 2)
     fingertip: str = "stock"
     object: str = "cylinder"
