@@ -45,3 +45,18 @@ def test_grid_config_hash_follows_physics_and_version():
     assert g.config()["physics"]["mujoco"] == mujoco.__version__
     other = replace(g, physics=PhysicsSpec(multiccd=False))
     assert isinstance(other, GridSpec) and other.config_hash() != g.config_hash()
+
+
+def test_joint_dynamics_are_part_of_the_physics_and_checked():
+    from dataclasses import replace
+
+    from eval import EvalError
+    from eval.api import make_grid
+    from eval.scene import PhysicsSpec
+
+    g = make_grid("stock", "cylinder", "0", 1, policy="hold")
+    assert g.config()["physics"]["frictionloss"] == 0.0 and g.config()["physics"]["armature"] == 0.0
+    assert replace(g, physics=PhysicsSpec(frictionloss=0.01)).config_hash() != g.config_hash()
+    for bad in ({"armature": -1.0}, {"frictionloss": float("nan")}, {"frictionloss": 11.0}):
+        with pytest.raises(EvalError, match=next(iter(bad))):
+            PhysicsSpec(**bad)
