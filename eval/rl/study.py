@@ -2,10 +2,11 @@
 then every trained policy swap-evaluated zero-shot on the fingertips (``tipcast policy study``).
 
 Folder ``OUT``: ``runs/<arm>-s<seed>/`` (training runs, :mod:`eval.rl.train`), ``eval/<arm>-s<seed>/`` (the
-evaluation grid of each policy, ``tipcast eval``'s journal and report), ``summary/``: ``curves.csv`` (per arm:
+evaluation grid of each policy, ``tipcast eval``'s journal and report; ``eval/base/``: the residual's base gait
+alone on the same cells, for reference), ``summary/``: ``curves.csv`` (per arm:
 mean episode return, turns and success over seeds with a 95 % bootstrap CI, on a common env-step grid),
 ``curves.png``, ``swap.csv`` and ``summary.md`` (per arm and fingertip: SR and Rot pooled over seeds, tilts and
-episodes with bootstrap CIs, and the GQ - vanilla difference). Everything resumes: an interrupted study
+episodes with bootstrap CIs, the GQ - vanilla difference, and the base gait's SR and Rot). Everything resumes: an interrupted study
 continues each run and each grid where it stopped.
 """
 from __future__ import annotations
@@ -28,6 +29,7 @@ from .settings import EnvSettings, RewardWeights
 from .train import TrainConfig, read_curves, train
 
 ARMS = ("vanilla", "gq")
+BASE = "base"  # the evaluation of the residual's base gait (no training), for reference
 ALL_TIPS = ("stock", "flat", "sphere", "aligned", "orth")
 
 
@@ -82,10 +84,12 @@ def run_study(cfg: StudyConfig, out, log: Callable[[str], None] = print,
                     on_progress=(lambda d, t, _r, n=name: on_progress(n, d, t)) if on_progress else None, log=log)
         log(f"train {name}: done ({res.steps} env steps, {res.timing['train_s']:.0f} s this session)")
     if evaluate_policies:
-        for arm, seed in configs:
-            name = f"{arm}-s{seed}"
+        evals = [(f"{arm}-s{seed}", str(out / "runs" / f"{arm}-s{seed}" / "policy.npz")) for arm, seed in configs]
+        if cfg.residual:  # the reference: the residual's base gait alone, on the same cells and seeds
+            evals.append((BASE, cfg.residual))
+        for name, policy in evals:
             grid = make_grid(",".join(cfg.fingertips), cfg.object, ",".join(f"{t:g}" for t in cfg.tilts),
-                             cfg.episodes, 0, str(out / "runs" / name / "policy.npz"))
+                             cfg.episodes, 0, policy)
             lines, _ = evaluate(grid, out / "eval" / name, resume=True, workers=max(1, cfg.workers), plots=False)
             log(f"eval {name}: {lines[-2] if len(lines) > 1 else lines[-1]}")
     return write_summary(cfg, out)
@@ -134,15 +138,15 @@ def write_summary(cfg: StudyConfig, out) -> Path:
     _plot_curves(grid, table, summ / "curves.png")
     # swap evaluation
     outcomes: dict = {}
-    for arm in ARMS:
-        for s in cfg.seeds:
-            jdir = out / "eval" / f"{arm}-s{s}"
-            if not (jdir / "journal.jsonl").exists():
-                continue
-            _, eps = read_journal(jdir)
-            for e in eps:
-                outcomes.setdefault((arm, e["tip"]), []).append((float(e["summary"]["rot_turns"]),
-                                                                 float(bool(e["summary"]["success"]))))
+    folders = [(arm, out / "eval" / f"{arm}-s{s}") for arm in ARMS for s in cfg.seeds] + [(BASE, out / "eval" / BASE)]
+    for arm, jdir in folders:
+        if not (jdir / "journal.jsonl").exists():
+            continue
+        _, eps = read_journal(jdir)
+        for e in eps:
+            outcomes.setdefault((arm, e["tip"]), []).append((float(e["summary"]["rot_turns"]),
+                                                             float(bool(e["summary"]["success"]))))
+    has_base = any(k[0] == BASE for k in outcomes)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["arm", "fingertip", "episodes", "sr", "sr_lo", "sr_hi", "rot", "rot_lo", "rot_hi"])
@@ -153,11 +157,12 @@ def write_summary(cfg: StudyConfig, out) -> Path:
              f"Evaluation: {cfg.object}, tilts {', '.join(f'{t:g}' for t in cfg.tilts)} deg, {cfg.episodes} episodes "
              "per cell and seed, 35 s cap, the evaluation grasp cache (seed 0). CIs: 95 % bootstrap over episodes "
              "(seeds pooled).", "",
-             "| Fingertip | vanilla SR | GQ SR | vanilla Rot (turns) | GQ Rot (turns) | GQ - vanilla Rot [95 % CI] |",
-             "|---|---|---|---|---|---|"]
+             "| Fingertip | vanilla SR | GQ SR | vanilla Rot (turns) | GQ Rot (turns) | GQ - vanilla Rot [95 % CI] |"
+             + (" base gait SR | base gait Rot |" if has_base else ""),
+             "|---|---|---|---|---|---|" + ("---|---|" if has_base else "")]
     for tip in cfg.fingertips:
         cells = {}
-        for arm in ARMS:
+        for arm in ARMS + ((BASE,) if has_base else ()):
             v = outcomes.get((arm, tip), [])
             rot = [x[0] for x in v]
             sr = [x[1] for x in v]
@@ -168,8 +173,12 @@ def write_summary(cfg: StudyConfig, out) -> Path:
                         _f(np.mean(rot) if rot else math.nan), _f(rlo), _f(rhi)])
         d, lo, hi = diff_ci(cells["gq"][0], cells["vanilla"][0])
         lines.append(f"| {tip} | {_pct(cells['vanilla'][1])} | {_pct(cells['gq'][1])} | {_rot(cells['vanilla'][0])} | "
-                     f"{_rot(cells['gq'][0])} | {d:+.2f} [{lo:+.2f}, {hi:+.2f}] |")
+                     f"{_rot(cells['gq'][0])} | {d:+.2f} [{lo:+.2f}, {hi:+.2f}] |"
+                     + (f" {_pct(cells[BASE][1])} | {_rot(cells[BASE][0])} |" if has_base else ""))
     atomic_write_bytes(summ / "swap.csv", buf.getvalue().encode())
+    if has_base:
+        lines += ["", f"Base gait: the residual's base ({cfg.residual}) run alone (no training, no residual) on the same "
+                  "cells, seeds and grasps: one evaluation (its episodes do not depend on a training seed)."]
     lines += ["", "Learning curves: `summary/curves.csv` (mean over seeds, 95 % bootstrap CI over seeds) and `summary/curves.png` (mean, band = range over seeds)."]
     path = summ / "summary.md"
     atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
@@ -221,7 +230,8 @@ def _plot(grid, table, path: Path) -> None:
                 ax.fill_between(grid, np.nanmin(ys, axis=0), np.nanmax(ys, axis=0), color=color, alpha=0.2)
         ax.set_xlabel("env steps")
         ax.set_title(label)
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:  # a study without finished runs draws empty panels
+            ax.legend(fontsize=8)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
@@ -229,4 +239,4 @@ def _plot(grid, table, path: Path) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-__all__ = ["ARMS", "StudyConfig", "run_study", "write_summary"]
+__all__ = ["ARMS", "BASE", "StudyConfig", "run_study", "write_summary"]

@@ -37,3 +37,29 @@ def test_summary_from_curves(tmp_path):
     last = [l.split(",") for l in lines if l.startswith("300,gq,return_mean")][0]
     assert float(last[3]) == pytest.approx(3.5) and int(last[6]) == 2 and not math.isnan(float(last[4]))
     assert (tmp_path / "summary" / "curves.png").stat().st_size > 1000
+
+
+def test_summary_swap_table_with_the_base_gait(tmp_path):
+    """Per arm and fingertip, SR and Rot pooled over seeds; the residual's base gait as its own columns."""
+    from eval.api import make_grid
+    from eval.grid import no_grasp_summary
+    from eval.journal import Journal
+
+    cfg = StudyConfig(steps=300, seeds=(0, 1), fingertips=("stock", "orth"))
+    grid = make_grid("stock,orth", "cylinder", "0", 3, policy="hold")
+    rot = {"vanilla": 1.0, "gq": 1.5, "base": 0.5}
+    for name in ("vanilla-s0", "vanilla-s1", "gq-s0", "gq-s1", "base"):
+        arm = name.split("-")[0]
+        with Journal(tmp_path / "eval" / name, grid.config(), grid.config_hash(), False) as j:
+            for t in grid.tasks():
+                summ = {**no_grasp_summary(), "rot_turns": rot[arm] + 0.1 * t.index, "success": arm != "base",
+                        "termination": "timeout", "duration": 35.0}
+                j.append({"key": t.key, "tip": t.tip, "object": t.obj, "tilt": t.tilt, "index": t.index,
+                          "seed": t.seed, "grasp_source": "cache", "n_grasps": 1, "policy": "hold",
+                          "grasp_index": 0, "summary": summ})
+    text = write_summary(cfg, tmp_path).read_text()
+    row = [l for l in text.splitlines() if l.startswith("| orth |")][0].split("|")
+    assert "base gait Rot" in text and row[3].strip().startswith("100 %")
+    assert row[6].strip().startswith("+0.50") and row[7].strip().startswith("0 %") and row[8].strip().startswith("0.60")
+    csv_rows = (tmp_path / "summary" / "swap.csv").read_text().splitlines()
+    assert any(r.startswith("base,stock,3,") for r in csv_rows) and any(r.startswith("gq,orth,6,") for r in csv_rows)
