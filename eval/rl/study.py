@@ -138,14 +138,16 @@ def write_summary(cfg: StudyConfig, out) -> Path:
     _plot_curves(grid, table, summ / "curves.png")
     # swap evaluation
     outcomes: dict = {}
-    folders = [(arm, out / "eval" / f"{arm}-s{s}") for arm in ARMS for s in cfg.seeds] + [(BASE, out / "eval" / BASE)]
-    for arm, jdir in folders:
+    per_seed: dict = {}  # (arm, seed) -> Rot of every episode of that policy
+    folders = [(arm, s, out / "eval" / f"{arm}-s{s}") for arm in ARMS for s in cfg.seeds] + [(BASE, None, out / "eval" / BASE)]
+    for arm, seed, jdir in folders:
         if not (jdir / "journal.jsonl").exists():
             continue
         _, eps = read_journal(jdir)
         for e in eps:
             outcomes.setdefault((arm, e["tip"]), []).append((float(e["summary"]["rot_turns"]),
                                                              float(bool(e["summary"]["success"]))))
+            per_seed.setdefault((arm, seed), []).append(float(e["summary"]["rot_turns"]))
     has_base = any(k[0] == BASE for k in outcomes)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -179,10 +181,46 @@ def write_summary(cfg: StudyConfig, out) -> Path:
     if has_base:
         lines += ["", f"Base gait: the residual's base ({cfg.residual}) run alone (no training, no residual) on the same "
                   "cells, seeds and grasps: one evaluation (its episodes do not depend on a training seed)."]
+    lines += _seed_lines(cfg, per_seed) + _transfer_lines(cfg, outcomes)
     lines += ["", "Learning curves: `summary/curves.csv` (mean over seeds, 95 % bootstrap CI over seeds) and `summary/curves.png` (mean, band = range over seeds)."]
     path = summ / "summary.md"
     atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
     return path
+
+
+def _seed_lines(cfg: StudyConfig, per_seed: dict) -> list[str]:
+    """Per training seed: each arm's mean Rot over every fingertip, tilt and episode, and the paired difference
+    (seed s gives both arms the same initial networks and environment seeds). The episode-pooled CIs above do
+    not contain the seed-to-seed variation; this table shows it."""
+    seeds = [s for s in cfg.seeds if ("vanilla", s) in per_seed and ("gq", s) in per_seed]
+    if not seeds:
+        return []
+    out = ["", "Per training seed (mean Rot over all fingertips, tilts and episodes of that policy, turns):", "",
+           "| seed | vanilla | GQ | GQ - vanilla |", "|---|---|---|---|"]
+    diffs = []
+    for s in seeds:
+        v, g = float(np.mean(per_seed[("vanilla", s)])), float(np.mean(per_seed[("gq", s)]))
+        diffs.append(g - v)
+        out.append(f"| {s} | {v:.2f} | {g:.2f} | {g - v:+.2f} |")
+    better = sum(d > 0 for d in diffs)
+    out += ["", f"GQ above vanilla in {better} of {len(diffs)} seeds; mean paired difference {np.mean(diffs):+.2f} turns"
+            + (f" (seed std {np.std(diffs, ddof=1):.2f})." if len(diffs) > 1 else ".")]
+    return out
+
+
+def _transfer_lines(cfg: StudyConfig, outcomes: dict) -> list[str]:
+    """Zero-shot transfer: each arm's mean Rot on the other fingertips relative to the training fingertip."""
+    others = [t for t in cfg.fingertips if t != cfg.fingertip]
+    rows = []
+    for arm in ARMS + (BASE,):
+        base = [x[0] for x in outcomes.get((arm, cfg.fingertip), [])]
+        rest = [x[0] for t in others for x in outcomes.get((arm, t), [])]
+        if base and rest and np.mean(base) > 0:
+            rows.append(f"{arm} {np.mean(rest) / np.mean(base):.2f}")
+    if not rows or not others:
+        return []
+    return ["", f"Transfer (mean Rot on {', '.join(others)} / mean Rot on {cfg.fingertip}, the training tip): "
+            + ", ".join(rows) + "."]
 
 
 def _f(x) -> str:

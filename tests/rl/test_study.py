@@ -61,5 +61,7 @@ def test_summary_swap_table_with_the_base_gait(tmp_path):
     row = [l for l in text.splitlines() if l.startswith("| orth |")][0].split("|")
     assert "base gait Rot" in text and row[3].strip().startswith("100 %")
     assert row[6].strip().startswith("+0.50") and row[7].strip().startswith("0 %") and row[8].strip().startswith("0.60")
+    assert "| 1 | 1.10 | 1.60 | +0.50 |" in text and "GQ above vanilla in 2 of 2 seeds" in text  # per seed, paired
+    assert "vanilla 1.00, gq 1.00, base 1.00." in text  # transfer: orth turns as much as the training tip
     csv_rows = (tmp_path / "summary" / "swap.csv").read_text().splitlines()
     assert any(r.startswith("base,stock,3,") for r in csv_rows) and any(r.startswith("gq,orth,6,") for r in csv_rows)
