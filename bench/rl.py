@@ -5,7 +5,8 @@
    the bare loop replays its joint targets and push forces from the same initial state with
    ``mj_step(m, d, 25)`` per control step, so both do the same physics; the environment's time includes the
    action mapping, the base gait, the episode loop's checks and recording, the reward and the observations.
-   Each repeat is one episode and its replay, back to back; the median ratio of ``--repeats`` pairs.
+   The two alternate in slices of 10 control steps (0.5 s simulated, about 60 ms of wall time), which cancels
+   the speed drift of a shared machine; each repeat is one episode; the median ratio of ``--repeats``.
 2. 2 worker processes vs 1 (goal >= 1.7x): :class:`eval.rl.vec.ProcBatchEnv` with ``--envs-per-worker``
    environments per worker, random actions, env steps/s; the two run alternately in slices (medians).
 3. PPO update share of the training wall time at the default settings (goal <= 20 %): a short
@@ -28,9 +29,11 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def env_vs_bare(repeats: int = 3, steps: int = 400) -> list[tuple[float, float]]:
-    """[(bare control steps/s, environment steps/s)] per repeat, each pair measured back to back on the same
-    episode (see the module doc); compare the ratios of pairs: a loaded machine makes absolute rates noisy."""
+def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10) -> list[tuple[float, float]]:
+    """[(bare control steps/s, environment steps/s)] per repeat (one episode each; see the module doc). The
+    environment and its replay run in alternating slices of ``chunk`` control steps (the environment first,
+    then the bare loop repeats exactly those steps on its own MjData), so a machine whose speed drifts over
+    seconds slows both alike; compare the ratios, not the absolute rates."""
     from eval.rl.env import RotationEnv
     from eval.rl.settings import EnvSettings
     from eval.runner import muted_warnings
@@ -44,29 +47,30 @@ def env_vs_bare(repeats: int = 3, steps: int = 400) -> list[tuple[float, float]]
     for r in range(repeats):
         env.reset(seed=r)
         d = env.data
-        state = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.ctrl.copy(), d.time)
-        ctrl, force = [], []
-        n = 0
-        with muted_warnings():
-            t0 = time.perf_counter()
-            while True:
-                _, _, te, tr, _ = env.step(zero)
-                n += 1
-                ctrl.append(d.ctrl.copy())
-                force.append(d.xfrc_applied[sc.obj_body].copy())
-                if te or tr:
-                    break
-            t_env = time.perf_counter() - t0
         d2 = mujoco.MjData(m)
-        d2.qpos[:], d2.qvel[:], d2.qacc_warmstart[:], d2.ctrl[:], d2.time = state
+        d2.qpos[:], d2.qvel[:], d2.qacc_warmstart[:], d2.ctrl[:], d2.time = (
+            d.qpos, d.qvel, d.qacc_warmstart, d.ctrl, d.time)
         mujoco.mj_forward(m, d2)
+        n, t_env, t_bare, done = 0, 0.0, 0.0, False
         with muted_warnings():
-            t0 = time.perf_counter()
-            for c, f in zip(ctrl, force):
-                d2.ctrl[:] = c
-                d2.xfrc_applied[sc.obj_body] = f
-                mujoco.mj_step(m, d2, nsub)
-            t_bare = time.perf_counter() - t0
+            while not done:
+                ctrl, force = [], []
+                t0 = time.perf_counter()
+                for _ in range(chunk):
+                    _, _, te, tr, _ = env.step(zero)
+                    ctrl.append(d.ctrl.copy())
+                    force.append(d.xfrc_applied[sc.obj_body].copy())
+                    if te or tr:
+                        done = True
+                        break
+                t_env += time.perf_counter() - t0
+                t0 = time.perf_counter()
+                for c, f in zip(ctrl, force):
+                    d2.ctrl[:] = c
+                    d2.xfrc_applied[sc.obj_body] = f
+                    mujoco.mj_step(m, d2, nsub)
+                t_bare += time.perf_counter() - t0
+                n += len(ctrl)
         if not np.array_equal(d2.qpos, d.qpos):
             print(f"   note: repeat {r}: the replay diverged from the episode", flush=True)
         pairs.append((n / t_bare, n / t_env))

@@ -145,11 +145,15 @@ class ObsBuilder:
     q_grasp: np.ndarray  # episode's initial joint positions (rad), runner order
     _frames: list = field(default_factory=list)
 
+    def __post_init__(self) -> None:
+        self._span = self.q_high - self.q_low
+        self._perm = self.spec.perm
+
     def _norm(self, q: np.ndarray) -> np.ndarray:
-        return 2.0 * (q - self.q_low) / (self.q_high - self.q_low) - 1.0
+        return 2.0 * (q - self.q_low) / self._span - 1.0
 
     def frame(self, q: np.ndarray, prev_targets: np.ndarray, t: float, step: int) -> np.ndarray:
-        perm = self.spec.perm
+        perm = self._perm
         parts = []
         for f in self.spec.obs_fields:
             if f == "joint_pos":
@@ -163,13 +167,15 @@ class ObsBuilder:
             elif f == "grasp_q":
                 parts.append(self.q_grasp[perm])
             elif f == "time":
-                parts.append([t])
+                parts.append(np.array([t], float))
             elif f == "step":
-                parts.append([float(step)])
-        return np.concatenate([np.asarray(p, float) for p in parts]) if parts else np.zeros(0)
+                parts.append(np.array([step], float))
+        return np.concatenate(parts).astype(float, copy=False) if parts else np.zeros(0)
 
     def __call__(self, q, prev_targets, t, step) -> np.ndarray:
         fr = self.frame(q, prev_targets, t, step)
+        if self.spec.history == 1:
+            return fr
         if not self._frames:
             self._frames = [fr] * self.spec.history
         else:
@@ -188,7 +194,7 @@ def action_to_targets(spec: PolicySpec, action: np.ndarray, prev_targets: np.nda
         tgt = prev_targets + spec.action_scale * a
     else:
         tgt = q_grasp + spec.action_scale * a
-    return np.clip(tgt, q_low, q_high)
+    return np.minimum(np.maximum(tgt, q_low), q_high)  # np.clip's values (NaN kept), less call overhead
 
 
 def check_policy(policy) -> PolicySpec:

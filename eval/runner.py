@@ -27,7 +27,7 @@ from .landing import landing_summary
 from .metrics import TURN, axis_drift, contact_migration, is_success, rotation_increments, time_to_first_turn
 from .policy import ObsBuilder, PolicySpec, action_to_targets, check_policy
 from .quality import grasp_quality_batch
-from .scene import Scene
+from .scene import Scene, per_sample_contacts
 
 
 @dataclass
@@ -116,7 +116,7 @@ class Episode:
         self.bad_actions = 0
         self._rec = {"xpos": [], "xquat": [], "com": [], "tp": [], "tr": []}
         self._contacts: list = []  # raw contacts per recorded sample: (sample, geom pairs, points, normals)
-        self._prev_quat = d.xquat[scene.obj_body].copy()
+        self._prev_quat = d.xquat[scene.obj_body].tolist()  # w x y z, world
         self._record()
         self.obs = self._builder(d.qpos[scene.qadr], self.targets, 0.0, 0)
 
@@ -143,7 +143,7 @@ class Episode:
         """The latest recorded sample's fingertip-object contacts: in-contact mask (4,), mean contact point per tip
         (4, 3; world, NaN where none) and the object CoM (3; world; a read-only view), computed from the current
         state, which is the latest sample (the RL environment's grasp-quality reward)."""
-        mask, cp, _ = self.scene.object_contacts(self.data)
+        mask, cp = self.scene.tip_contacts(self.data)
         return mask, cp, self.data.xipos[self.scene.obj_body]
 
     def step(self, action) -> bool:
@@ -161,15 +161,17 @@ class Episode:
         self.targets = action_to_targets(self.pspec, a, self.targets, self.grasp_targets, sc.q_low, sc.q_high)
         d.ctrl[sc.act_ids] = self.targets
         mujoco.mj_step(m, d, self.nsub)
-        vel = d.qvel[sc.obj_dofadr:sc.obj_dofadr + 6]
-        quat = d.xquat[sc.obj_body]
-        turned = 2.0 * math.acos(min(1.0, abs(float(quat @ self._prev_quat))))
-        if (sc.warnings(d) != self._warn0 or not np.isfinite(vel).all() or vel[:3] @ vel[:3] > spec.max_speed ** 2
-                or vel[3:] @ vel[3:] > spec.max_ang_speed ** 2 or turned > MAX_STEP_ROTATION
+        vx, vy, vz, wx, wy, wz = d.qvel[sc.obj_dofadr:sc.obj_dofadr + 6].tolist()  # small: Python floats
+        quat = d.xquat[sc.obj_body].tolist()
+        aw, ax, ay, az = self._prev_quat
+        turned = 2.0 * math.acos(min(1.0, abs(quat[0] * aw + quat[1] * ax + quat[2] * ay + quat[3] * az)))
+        lin, ang = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz  # NaN or inf: not finite below
+        if (sc.warnings(d) != self._warn0 or not math.isfinite(lin + ang) or lin > spec.max_speed ** 2
+                or ang > spec.max_ang_speed ** 2 or turned > MAX_STEP_ROTATION
                 or sc.penetration(d) > spec.max_penetration):
             self.termination, self.done = "unstable", True
             return True
-        self._prev_quat = quat.copy()
+        self._prev_quat = quat
         self.k += 1
         self._record()
         pos_w = d.xpos[sc.obj_body]
@@ -243,19 +245,6 @@ class Episode:
         pts = np.einsum("nji,nj->ni", R, pos_w - tip_pos_w[steps, tips])
         nrm = np.einsum("nji,nj->ni", R, normal_w)
         return landing_summary(self.scene.patch, steps, tips, pts, nrm, self.dt)
-
-
-def per_sample_contacts(n: int, steps: np.ndarray, tips: np.ndarray, pos_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """In-contact mask (n, 4) and mean contact point per fingertip (n, 4, 3; NaN where none) of ``n`` samples
-    from individual contacts (sample index, fingertip index, point; any frame, kept)."""
-    cnt = np.zeros((n, 4))
-    sums = np.zeros((n, 4, 3))
-    np.add.at(cnt, (steps, tips), 1.0)
-    np.add.at(sums, (steps, tips), pos_w)
-    mask = cnt > 0
-    pts = np.full((n, 4, 3), np.nan)
-    pts[mask] = sums[mask] / cnt[mask][:, None]
-    return mask, pts
 
 
 def run_episode(scene: Scene, policy, grasp: GraspState, seed: int, spec: EpisodeSpec = EpisodeSpec(),

@@ -14,9 +14,8 @@ PD control by position actuators kp 3 N m/rad, joint damping 0.1 N m s/rad, torq
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -205,7 +204,6 @@ class Scene:
         self._sites = np.array(self.tip_sites) if min(self.tip_sites) >= 0 else None
         self._bodies = np.array(self.tip_bodies)
         self._offsets = np.array([TIP_OFFSET[f] for f in FINGERS])
-        self._four = np.arange(4)
         # (geom, geom) -> fingertip index where the pair is fingertip-object (either order), else -1
         self._pair_tip = np.full((m.ngeom, m.ngeom), -1, dtype=np.int8)
         self._pair_tip[self.obj_geom, :] = self.tip_of_geom
@@ -302,27 +300,26 @@ class Scene:
 
     def tip_contacts(self, d) -> tuple[np.ndarray, np.ndarray]:
         """Per fingertip: in-contact mask (4,) and mean point of its contacts with the object (4, 3; world,
-        NaN where none)."""
-        mask, pts, _ = self.object_contacts(d)
-        return mask, pts
-
-    def object_contacts(self, d) -> tuple[np.ndarray, np.ndarray, tuple | None]:
-        """Fingertip-object contacts: in-contact mask (4,), mean contact point per tip (4, 3; world, NaN where
-        none) and the individual contacts as (tip index (n,), point (n, 3), normal (n, 3)), all world frame;
-        the normal is unit and points from the fingertip into the object. None when there is no tip contact."""
+        NaN where none). The same arithmetic as the evaluation's recording (:func:`per_sample_contacts`)."""
         if d.ncon == 0:
-            return np.zeros(4, bool), np.full((4, 3), np.nan), None
+            return np.zeros(4, bool), np.full((4, 3), np.nan)
         con = d.contact
-        keep, tip, normal = self.tip_object_rows(con.geom, con.frame)
-        if tip.size == 0:
-            return np.zeros(4, bool), np.full((4, 3), np.nan), None
-        pos = con.pos[keep]
-        onehot = (tip[:, None] == self._four).astype(float)  # (n, 4)
-        cnt = onehot.sum(axis=0)
-        mask = cnt > 0
-        pts = np.full((4, 3), np.nan)
-        pts[mask] = (onehot.T @ pos)[mask] / cnt[mask, None]
-        return mask, pts, (tip, pos, normal)
+        g = con.geom
+        tips = self._pair_tip[g[:, 0], g[:, 1]].tolist()  # fingertip index of a fingertip-object pair, else -1
+        # one state has a handful of contacts: summed in Python floats, in the contacts' order, which is
+        # per_sample_contacts' arithmetic (its np.bincount sums in that order too), so both give equal bits
+        cnt, sums = [0, 0, 0, 0], [[0.0, 0.0, 0.0] for _ in range(4)]
+        for t, (x, y, z) in zip(tips, con.pos.tolist()):
+            if t >= 0:
+                s = sums[t]
+                cnt[t] += 1
+                s[0] += x
+                s[1] += y
+                s[2] += z
+        nan = math.nan
+        mask = np.array([c > 0 for c in cnt])
+        pts = np.array([[v / c for v in s] if c else [nan, nan, nan] for c, s in zip(cnt, sums)])
+        return mask, pts
 
     def tip_object_rows(self, geom: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Which of MuJoCo's contacts (geom pairs (n, 2), contact frames (n, >= 3), world) are fingertip-object:
@@ -352,3 +349,17 @@ class Scene:
     def warnings(self, d) -> int:
         """Total count of MuJoCo warnings so far (bad qacc/qpos/qvel, contact/constraint buffer full, ...)."""
         return int(d.warning.number.sum())
+
+
+def per_sample_contacts(n: int, steps: np.ndarray, tips: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """In-contact mask (n, 4) and mean contact point per fingertip (n, 4, 3; NaN where none) of ``n`` samples
+    from individual contacts: sample index (c,), fingertip index 0..3 (c,), point (c, 3; any frame, kept).
+    Sums run in the contacts' order (``np.bincount``), so one state and a whole recording give equal bits."""
+    slot = np.asarray(steps, np.int64) * 4 + np.asarray(tips, np.int64) if len(tips) else np.zeros(0, np.int64)
+    cnt = np.bincount(slot, minlength=4 * n).reshape(n, 4)
+    mask = cnt > 0
+    pts = np.full((n, 4, 3), np.nan)
+    if len(slot):
+        sums = np.stack([np.bincount(slot, pos[:, j], 4 * n) for j in range(3)], axis=1).reshape(n, 4, 3)
+        pts[mask] = sums[mask] / cnt[mask][:, None]
+    return mask, pts

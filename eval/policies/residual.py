@@ -37,7 +37,8 @@ def composite_spec(base_spec: PolicySpec, name: str = "residual") -> PolicySpec:
 
 def compose(base_targets, action, scale: float) -> np.ndarray:
     """Joint targets (rad, before the runner's clip to the joint ranges): base + scale * clip(action, -1, 1)."""
-    return np.asarray(base_targets, float).reshape(16) + scale * np.clip(np.asarray(action, float).reshape(16), -1, 1)
+    a = np.asarray(action, float).reshape(16)
+    return np.asarray(base_targets, float).reshape(16) + scale * np.minimum(np.maximum(a, -1.0), 1.0)
 
 
 def load_base(ref: str, direction: int = 1) -> tuple:

@@ -40,6 +40,17 @@ from .settings import N_PRIVILEGED, EnvSettings
 DROPS = ("fell", "displaced", "unstable")
 TURN = 2.0 * math.pi
 
+try:  # the LAPACK gufunc behind np.linalg.eigvalsh, called without its argument checks (same values, a third
+    from numpy.linalg import _umath_linalg  # of the cost on a 6 x 6)
+    _EIGVALSH_LO = _umath_linalg.eigvalsh_lo
+except (ImportError, AttributeError):  # pragma: no cover - other numpy layouts
+    _EIGVALSH_LO = None
+
+
+def _eigvalsh(a: np.ndarray) -> np.ndarray:
+    """Eigenvalues (ascending) of the symmetric float64 matrix ``a`` (its lower triangle)."""
+    return _EIGVALSH_LO(a, signature="d->d") if _EIGVALSH_LO is not None else np.linalg.eigvalsh(a)
+
 
 def training_grasps(settings: EnvSettings, physics: PhysicsSpec = PhysicsSpec()) -> list[GraspState]:
     """The training start states: the grasp cache of (fingertip, object) built with ``settings.cache_seed`` (1 by
@@ -119,6 +130,7 @@ class RotationEnv(gymnasium.Env):
         self.episode: Episode | None = None
         self._gravity_w = np.array([0.0, 0.0, -1.0])
         self._force = np.zeros(3)
+        self._priv = np.zeros(N_PRIVILEGED)
         #: mute MuJoCo's warning printer around each step (the Episode reads the warning counters); a caller that
         #: mutes it around many steps (:class:`eval.rl.vec.BatchEnv`) sets this False
         self.mute = True
@@ -160,7 +172,7 @@ class RotationEnv(gymnasium.Env):
         if ep is None or ep.done:
             raise EvalError("step() before reset() or after the episode ended; call reset()")
         sc, d, s = self.scene, self.data, self.settings
-        a = np.clip(np.asarray(action, float).reshape(16), -1.0, 1.0)  # NaN stays: the Episode handles it
+        a = np.minimum(np.maximum(np.asarray(action, float).reshape(16), -1.0), 1.0)  # NaN stays: the Episode handles it
         self._push(ep.dt)
         d.xfrc_applied[sc.obj_body, :3] = self._force
         if self.mute:
@@ -217,14 +229,16 @@ class RotationEnv(gymnasium.Env):
                 self._force = p.scale * mass * self.np_random.normal(size=3)
 
     def _reward(self, dropped: bool):
+        """This step's :class:`eval.rl.reward.RewardTerms` (the hot path: small vectors as Python floats)."""
         sc, d, ep = self.scene, self.data, self.episode
-        vel = d.qvel[sc.obj_dofadr:sc.obj_dofadr + 6]
-        omega_w = d.xmat[sc.obj_body].reshape(3, 3) @ vel[3:]  # free joint: angular velocity in the body frame
+        b, a = sc.obj_body, sc.obj_dofadr
+        vel = d.qvel[a:a + 6]
+        omega_w = d.xmat[b].reshape(3, 3) @ vel[3:]  # free joint: angular velocity in the body frame
+        lam = 0.0
         if self.weights.gq:
-            mask, cp, com = ep.last_contacts
-            lam = grasp_lambda_fast(((cp[mask] - com) @ sc.R_wh).tolist())
-        else:
-            lam = 0.0
+            mask, cp = sc.tip_contacts(d)
+            if mask.sum() >= 3:  # fewer contacts: lambda_min = 0 exactly (grasp_lambda_fast)
+                lam = grasp_lambda_fast(((cp[mask] - d.xipos[b]) @ sc.R_wh).tolist())
         tau = d.actuator_force[sc.act_ids]
         dq = d.qpos[sc.qadr] - self._q_cache
         v = vel[:3]
@@ -236,13 +250,19 @@ class RotationEnv(gymnasium.Env):
         """Observations; the privileged part in the training scene's world frame, in which the hand is fixed
         (F_h up to the constant rotation R_wh; see PRIVILEGED_FIELDS)."""
         sc, d, m = self.scene, self.data, self.scene.model
-        b = sc.obj_body
-        priv = np.concatenate([d.xpos[b] - self._p0_w, d.xmat[b, :6], d.qvel[sc.obj_dofadr:sc.obj_dofadr + 6],
-                               self._gravity_w, (self.obj_scale, m.body_mass[b], m.geom_friction[sc.obj_geom, 0]),
-                               m.body_ipos[b] - sc.nominal["ipos"], self._force]).astype(np.float32)
-        if not np.isfinite(priv).all():  # only after an unstable step
-            priv = np.nan_to_num(priv, posinf=1e3, neginf=-1e3)
-        return {"policy": self.episode.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": priv}
+        b, a = sc.obj_body, sc.obj_dofadr
+        priv = self._priv  # filled in place (float64), then one cast
+        priv[0:3] = d.xpos[b] - self._p0_w
+        priv[3:9] = d.xmat[b, :6]
+        priv[9:15] = d.qvel[a:a + 6]
+        priv[15:18] = self._gravity_w
+        priv[18], priv[19], priv[20] = self.obj_scale, m.body_mass[b], m.geom_friction[sc.obj_geom, 0]
+        priv[21:24] = m.body_ipos[b] - sc.nominal["ipos"]
+        priv[24:27] = self._force
+        out = priv.astype(np.float32)
+        if not np.isfinite(out).all():  # only after an unstable step
+            out = np.nan_to_num(out, posinf=1e3, neginf=-1e3)
+        return {"policy": self.episode.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": out}
 
 
 def grasp_lambda_fast(r) -> float:
@@ -273,7 +293,7 @@ def grasp_lambda_fast(r) -> float:
          [0.0, -sz, sy, t - xx, -xy, -xz],
          [sz, 0.0, -sx, -xy, t - yy, -yz],
          [-sy, sx, 0.0, -xz, -yz, t - zz]]
-    return max(float(np.linalg.eigvalsh(np.array(m))[0]), 0.0)
+    return max(float(_eigvalsh(np.array(m))[0]), 0.0)
 
 
 __all__ = ["RotationEnv", "policy_spec", "spaces", "training_grasps"]

@@ -87,7 +87,7 @@ def test_blow_up_is_marked_unstable_not_raised(cyl_scene, cyl_grasp):
 
 def test_recorded_contacts_match_the_per_state_contacts(cyl_scene, cyl_grasp):
     """The runner keeps raw contacts and classifies them once at the end: every sample's in-contact mask and mean
-    contact point equal what Scene.object_contacts returns on that state, and normals point into the object."""
+    contact point equal what Scene.tip_contacts returns on that state, and normals point into the object."""
     from eval.policy import check_policy
     from eval.runner import Episode, muted_warnings
 
@@ -95,22 +95,20 @@ def test_recorded_contacts_match_the_per_state_contacts(cyl_scene, cyl_grasp):
     with muted_warnings():
         ep = Episode(cyl_scene, check_policy(pol), cyl_grasp, seed=3, spec=EpisodeSpec(cap_s=1.0))
         pol.reset(ep.policy_seed, ep.policy_grasp)
-        live = [cyl_scene.object_contacts(ep.data)]
+        live = [cyl_scene.tip_contacts(ep.data)]
         while not ep.done:
             ep.step(pol.act(ep.obs))
-            live.append(cyl_scene.object_contacts(ep.data))
+            live.append(cyl_scene.tip_contacts(ep.data))
         r = ep.result()
     assert len(live) == len(r.t) and r.tip_mask.any()
-    for k, (mask, pts, each) in enumerate(live):
+    for k, (mask, pts) in enumerate(live):
         np.testing.assert_array_equal(r.tip_mask[k], mask)
         tip_pos_w, world_R_tip = cyl_scene.tip_frames(ep.data) if k == len(live) - 1 else (None, None)
         if tip_pos_w is not None and mask.any():  # the last sample, in its tip frames
             want = np.einsum("kji,kj->ki", world_R_tip, pts - tip_pos_w)
             np.testing.assert_allclose(r.tip_points[k][mask], want[mask], atol=1e-12)
-        if each is not None:  # unit normals from the fingertip into the object (towards its centre)
-            tip, pos, normal = each
-            np.testing.assert_allclose(np.linalg.norm(normal, axis=1), 1.0, atol=1e-9)
     steps, tips, pos_w, normal_w = ep._tip_contacts()
+    np.testing.assert_allclose(np.linalg.norm(normal_w, axis=1), 1.0, atol=1e-9)  # unit, into the object
     centre = np.asarray([ep._rec["com"][k] for k in steps])
     assert np.all(np.einsum("ni,ni->n", centre - pos_w, normal_w) > 0)
 
