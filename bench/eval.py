@@ -2,7 +2,9 @@
 
 1. Harness physics throughput vs a bare ``mj_step(m, d, 25)`` loop on the same model (goal >= 0.9): the bare
    loop replays the harness episode's joint targets from the same state (same physics work; the harness time
-   includes the policy, observation building, contact extraction and post-processing; settle steps are counted).
+   includes the policy, observation building, checks, contact recording and post-processing; the settle, pure
+   physics in both, is left out of both). The two alternate in slices of 10 control steps, which cancels a
+   shared machine's speed drift; medians of 5 episodes.
    Also the cost of the contact-landing bookkeeping: the same episodes with it switched off (goal <= 5 %).
 2. Scaling from 1 to 2 worker processes (episodes/s ratio, goal >= 1.8x).
 3. Wall time of the full grid 5 fingertips x 3 objects x 4 tilts x 10 episodes at 35 s on 2 processes
@@ -22,6 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 
 def _scene_and_grasp(tip="stock", obj="cylinder", tilt=0.0):
@@ -33,44 +36,54 @@ def _scene_and_grasp(tip="stock", obj="cylinder", tilt=0.0):
     return scene, canonical_grasp(scene)
 
 
-def throughput(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tuple[float, float]:
-    """(bare steps/s, harness steps/s), best of ``repeats``. The bare loop replays the harness episode's joint
-    targets from the same initial state with ``mj_step(m, d, 25)`` per control step, so both do the same physics."""
+def throughput(policy_ref: str, cap_s: float = 35.0, repeats: int = 5, chunk: int = 10) -> tuple[float, float]:
+    """(bare steps/s, harness steps/s), medians over ``repeats`` episodes. The harness runs the episode loop of
+    :func:`eval.runner.run_episode` (policy, observations, checks, contact recording) and its post-processing;
+    the bare loop repeats exactly its joint targets from the same state after the settle with
+    ``mj_step(m, d, 25)`` per control step (same physics; the settle, pure physics in both, is left out of
+    both). The two alternate in slices of ``chunk`` control steps, so a shared machine's speed drift slows
+    both alike."""
     from eval.policies import load_policy
-    from eval.runner import EpisodeSpec, run_episode
+    from eval.runner import Episode, EpisodeSpec, muted_warnings
 
     scene, grasp = _scene_and_grasp()
     policy = load_policy(policy_ref)
     m = scene.model
     spec = EpisodeSpec(cap_s=cap_s)
     nsub = scene.physics.substeps
-    rec = {"ctrl": []}
-
-    def recorder(_m, d):
-        if "state" not in rec:  # first call: the state the policy starts from
-            rec["state"] = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.ctrl.copy(), d.time)
-        else:
-            rec["ctrl"].append(d.ctrl.copy())
-        return None
-
-    run_episode(scene, policy, grasp, seed=0, spec=spec, renderer=recorder)
-    n_ctrl = len(rec["ctrl"])
-    bare, harness = 0.0, 0.0
+    rates = []
     for _ in range(repeats):
-        d = mujoco.MjData(m)
-        qpos, qvel, warm, ctrl, t = rec["state"]
-        d.qpos[:], d.qvel[:], d.qacc_warmstart[:], d.ctrl[:], d.time = qpos, qvel, warm, ctrl, t
-        mujoco.mj_forward(m, d)
-        t0 = time.perf_counter()
-        for c in rec["ctrl"]:
-            d.ctrl[:] = c
-            mujoco.mj_step(m, d, nsub)
-        bare = max(bare, n_ctrl * nsub / (time.perf_counter() - t0))
-        t0 = time.perf_counter()
-        r = run_episode(scene, policy, grasp, seed=0, spec=spec)
-        settle = int(round(spec.settle_s / m.opt.timestep))  # the harness also runs the settle physics
-        harness = max(harness, ((len(r.t) - 1) * nsub + settle) / (time.perf_counter() - t0))
-    return bare, harness
+        with muted_warnings():
+            ep = Episode(scene, policy.spec, grasp, 0, spec)
+            policy.reset(ep.policy_seed, ep.policy_grasp)
+            d, d2 = ep.data, mujoco.MjData(m)
+            d2.qpos[:], d2.qvel[:], d2.qacc_warmstart[:], d2.ctrl[:], d2.time = (
+                d.qpos, d.qvel, d.qacc_warmstart, d.ctrl, d.time)
+            mujoco.mj_forward(m, d2)
+            t_h = t_b = 0.0
+            n = 0
+            while not ep.done:
+                ctrl = []
+                t0 = time.perf_counter()
+                for _ in range(chunk):
+                    ep.step(policy.act(ep.obs))
+                    ctrl.append(d.ctrl.copy())
+                    if ep.done:
+                        break
+                t_h += time.perf_counter() - t0
+                t0 = time.perf_counter()
+                for c in ctrl:
+                    d2.ctrl[:] = c
+                    mujoco.mj_step(m, d2, nsub)
+                t_b += time.perf_counter() - t0
+                n += len(ctrl)
+            t0 = time.perf_counter()
+            ep.result()
+            t_h += time.perf_counter() - t0
+        if not np.array_equal(d2.qpos, d.qpos):
+            print("   note: the replay diverged from the episode", flush=True)
+        rates.append((n * nsub / t_b, n * nsub / t_h))
+    return float(np.median([b for b, _ in rates])), float(np.median([h for _, h in rates]))
 
 
 def landing_cost(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tuple[float, float]:

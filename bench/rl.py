@@ -7,6 +7,9 @@
    action mapping, the base gait, the episode loop's checks and recording, the reward and the observations.
    The two alternate in slices of 10 control steps (0.5 s simulated, about 60 ms of wall time), which cancels
    the speed drift of a shared machine; each repeat is one episode; the median ratio of ``--repeats``.
+   1b. The same in a child process whose numpy and OpenBLAS load without their AVX-512 kernels (on a CPU that has
+   AVX-512): 512-bit instructions lower an Intel core's clock for a while afterwards, and the environment's
+   many small numpy calls per step then slow the ``mj_step`` that follows (docs/rl.md, "Speed").
 2. 2 worker processes vs 1 (goal >= 1.7x): :class:`eval.rl.vec.ProcBatchEnv` with ``--envs-per-worker``
    environments per worker, random actions, env steps/s; the two run alternately in slices (medians).
 3. PPO update share of the training wall time at the default settings (goal <= 20 %): a short
@@ -14,10 +17,13 @@
    iterations (set-up and export excluded), with and without the first update (JAX compiles it).
 
     python bench/rl.py [--repeats 5] [--seconds 8] [--envs-per-worker 8] [--train-steps 4096] [--skip-train]
+                       [--env-only]
 """
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -77,6 +83,27 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10) -> list[tup
     return pairs
 
 
+def avx2_env() -> dict | None:
+    """The environment variables that keep numpy's and OpenBLAS's kernels off AVX-512 (numpy's AVX-512 dispatch
+    targets disabled, OpenBLAS's Haswell = AVX2 kernels), or None where the CPU has no AVX-512 (or no AVX2)."""
+    try:
+        from numpy._core import _multiarray_umath as mu
+    except ImportError:  # numpy < 2
+        from numpy.core import _multiarray_umath as mu
+    feats = mu.__cpu_features__
+    if not (feats.get("AVX512F") and feats.get("AVX2")):
+        return None
+    off = [n for n in mu.__cpu_dispatch__ if "AVX512" in n or n == "X86_V4"]
+    return {"NPY_DISABLE_CPU_FEATURES": " ".join(off), "OPENBLAS_CORETYPE": "Haswell"}
+
+
+def env_line(pairs) -> str:
+    ratios = sorted(e / b for b, e in pairs)
+    bare, env = np.median([b for b, _ in pairs]), np.median([e for _, e in pairs])
+    return (f"env steps/s {env:.0f} vs bare physics+PD {bare:.0f} (medians); per-episode ratios "
+            f"{', '.join(f'{r:.2f}' for r in ratios)}: median {np.median(ratios):.2f}x (goal >= 0.85x)")
+
+
 def workers_scaling(seconds: float = 8.0, per_worker: int = 8, rounds: int = 3) -> tuple[float, float]:
     """(env steps/s with 1 worker, with 2 workers), ``per_worker`` environments each, random actions; both
     vector envs run alternately for ``rounds`` slices of ``seconds / rounds`` (a load that changes over time
@@ -126,12 +153,20 @@ def main(argv=None) -> None:
     ap.add_argument("--envs-per-worker", type=int, default=8)
     ap.add_argument("--train-steps", type=int, default=4096)
     ap.add_argument("--skip-train", action="store_true")
+    ap.add_argument("--env-only", action="store_true", help="figure 1 only (used for the AVX2-kernel child run)")
     args = ap.parse_args(argv)
-    pairs = env_vs_bare(args.repeats)
-    ratios = sorted(e / b for b, e in pairs)
-    bare, env = np.median([b for b, _ in pairs]), np.median([e for _, e in pairs])
-    print(f"1. env steps/s {env:.0f} vs bare physics+PD {bare:.0f} (medians); per-episode ratios "
-          f"{', '.join(f'{r:.2f}' for r in ratios)}: median {np.median(ratios):.2f}x (goal >= 0.85x)", flush=True)
+    print(f"1. {env_line(env_vs_bare(args.repeats))}", flush=True)
+    if args.env_only:
+        return
+    extra = avx2_env()
+    if extra is None:
+        print("1b. (no AVX-512 on this CPU: nothing to switch off)", flush=True)
+    else:  # the same figure in a fresh process whose numpy and OpenBLAS load without their AVX-512 kernels
+        out = subprocess.run([sys.executable, __file__, "--env-only", "--repeats", str(args.repeats)],
+                             env={**os.environ, **extra}, capture_output=True, text=True, check=True).stdout
+        line = out.strip().splitlines()[-1].split(". ", 1)[1]
+        print(f"1b. numpy/OpenBLAS AVX-512 kernels off ({' '.join(f'{k}={v!r}' for k, v in extra.items())}): "
+              f"{line}", flush=True)
     one, two = workers_scaling(args.seconds, args.envs_per_worker)
     print(f"2. {args.envs_per_worker} envs/worker: 1 worker {one:.0f} steps/s, 2 workers {two:.0f}: "
           f"{two / one:.2f}x (goal >= 1.7x)", flush=True)

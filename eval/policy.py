@@ -194,7 +194,7 @@ def action_to_targets(spec: PolicySpec, action: np.ndarray, prev_targets: np.nda
         tgt = prev_targets + spec.action_scale * a
     else:
         tgt = q_grasp + spec.action_scale * a
-    return np.minimum(np.maximum(tgt, q_low), q_high)  # np.clip's values (NaN kept), less call overhead
+    return np.clip(tgt, q_low, q_high)
 
 
 def check_policy(policy) -> PolicySpec:

@@ -33,7 +33,6 @@ FORMAT = "tipcast-pad-gait"
 FORMAT_VERSION = 1
 PAD_TIP = np.array([0.012, 0.0, 0.0])  # m, tip frame
 JOINT_RANGES = joint_ranges()
-_LOW, _HIGH = JOINT_RANGES[:, 0].copy(), JOINT_RANGES[:, 1].copy()
 DAMPING = 1e-6  # m^2, of the pad Jacobians' pseudo-inverse
 
 
@@ -155,13 +154,6 @@ class PadGaitPolicy:
             raise EvalError("pad gait: the grasp joint targets are not finite")
         self._g = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
         self._frames = pad_frames(self._g, self.task_axis_h, self.direction)
-        # the per-step arrays of act(), stacked over the fingers (F_h; the pinv of finger k maps m to its 4 joints)
-        g = self.gait
-        self._n = np.array([f[0] for f in self._frames])      # (4, 3) pad normals
-        self._t = np.array([f[1] for f in self._frames])      # (4, 3) sweep directions
-        self._pinv = np.array([f[2] for f in self._frames])   # (4, 4, 3)
-        self._a_t, self._a_r = np.array(g.a_t)[:, None], np.array(g.a_r)[:, None]
-        self._squeeze = np.array(g.d_r)[:, None] * self._n     # d_r,k n_k (m)
 
     def act(self, obs: Optional[np.ndarray] = None) -> np.ndarray:
         """Joint position targets (rad, THE joint order, within the joint ranges) for the next control step."""
@@ -169,13 +161,12 @@ class PadGaitPolicy:
         t = self._step / self.control_hz
         self._step += 1
         ramp = min(1.0, t / self.ramp_s) if self.ramp_s > 0 else 1.0
-        w = 2.0 * math.pi * g.frequency_hz * t
-        psi = [w + ph for ph in g.phase]
-        sin = np.array([[math.sin(p)] for p in psi])
-        cos = np.array([[math.cos(p)] for p in psi])
-        dp = ramp * (self._a_t * sin * self._t + self._a_r * cos * self._n) + self._squeeze  # (4, 3) pad moves, m
-        q = self._g + np.matmul(self._pinv, dp[:, :, None]).reshape(16)
-        return np.minimum(np.maximum(q, _LOW), _HIGH)  # np.clip's values, less call overhead
+        q = self._g.copy()
+        for k, (n, tang, pinv) in enumerate(self._frames):
+            psi = 2.0 * math.pi * g.frequency_hz * t + g.phase[k]
+            dp = ramp * (g.a_t[k] * math.sin(psi) * tang + g.a_r[k] * math.cos(psi) * n) + g.d_r[k] * n
+            q[4 * k:4 * k + 4] += pinv @ dp
+        return np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
 
 
 def policy_dict(gaits: Mapping[int, PadGait], provenance: dict, task_axis_h=TASK_AXIS_H,

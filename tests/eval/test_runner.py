@@ -113,6 +113,31 @@ def test_recorded_contacts_match_the_per_state_contacts(cyl_scene, cyl_grasp):
     assert np.all(np.einsum("ni,ni->n", centre - pos_w, normal_w) > 0)
 
 
+def test_one_state_and_a_recording_average_contacts_with_the_same_bits(cyl_scene, cyl_grasp):
+    """Scene.tip_contacts (one state, Python floats) and per_sample_contacts (a recording, np.bincount) are one
+    arithmetic: equal bits on every state of an episode, NaN where a fingertip has no contact."""
+    from eval.policy import check_policy
+    from eval.runner import Episode, muted_warnings
+    from eval.scene import per_sample_contacts
+
+    pol = SinePolicy()
+    seen = 0
+    with muted_warnings():
+        ep = Episode(cyl_scene, check_policy(pol), cyl_grasp, seed=5, spec=EpisodeSpec(cap_s=1.0))
+        pol.reset(ep.policy_seed, ep.policy_grasp)
+        while not ep.done:
+            d = ep.data
+            mask, pts = cyl_scene.tip_contacts(d)
+            con = d.contact
+            keep, tips, _ = cyl_scene.tip_object_rows(con.geom, con.frame)
+            want_mask, want_pts = per_sample_contacts(1, np.zeros(len(tips), np.int64), tips, con.pos[keep])
+            np.testing.assert_array_equal(mask, want_mask[0])
+            np.testing.assert_array_equal(pts, want_pts[0])  # NaN == NaN here
+            seen += int(mask.sum() >= 2)
+            ep.step(pol.act(ep.obs))
+    assert seen > 0
+
+
 def test_per_sample_contacts_means_by_hand():
     from eval.runner import per_sample_contacts
 
