@@ -229,16 +229,15 @@ class RotationEnv(gymnasium.Env):
                 self._force = p.scale * mass * self.np_random.normal(size=3)
 
     def _reward(self, dropped: bool):
-        """This step's :class:`eval.rl.reward.RewardTerms` (the hot path: small vectors as Python floats)."""
+        """This step's :class:`eval.rl.reward.RewardTerms`."""
         sc, d, ep = self.scene, self.data, self.episode
         b, a = sc.obj_body, sc.obj_dofadr
         vel = d.qvel[a:a + 6]
         omega_w = d.xmat[b].reshape(3, 3) @ vel[3:]  # free joint: angular velocity in the body frame
         lam = 0.0
         if self.weights.gq:
-            mask, cp = sc.tip_contacts(d)
-            if mask.sum() >= 3:  # fewer contacts: lambda_min = 0 exactly (grasp_lambda_fast)
-                lam = grasp_lambda_fast(((cp[mask] - d.xipos[b]) @ sc.R_wh).tolist())
+            mask, cp, com = ep.last_contacts
+            lam = grasp_lambda_fast(((cp[mask] - com) @ sc.R_wh).tolist())
         tau = d.actuator_force[sc.act_ids]
         dq = d.qpos[sc.qadr] - self._q_cache
         v = vel[:3]
