@@ -1,17 +1,22 @@
 """Benchmarks of the RL environment and trainer (issue #14). Prints each figure as a ratio against its goal.
 
 1. Environment steps/s vs the bare physics-plus-PD loop on the same scene (goal >= 0.85x): one episode of
-   the environment (residual on the built-in gait, zero residual, pushes and randomisation on) is recorded;
+   the environment (residual on the built-in gait, zero residual, pushes and randomisation on; line 1c: the
+   plain environment, no residual, uniform random actions in [-1, 1]) is recorded;
    the bare loop replays its joint targets and push forces from the same initial state with
    ``mj_step(m, d, 25)`` per control step, so both do the same physics; the environment's time includes the
    action mapping, the base gait, the episode loop's checks and recording, the reward and the observations.
    The two alternate in slices of 10 control steps (0.5 s simulated, about 60 ms of wall time), which cancels
-   the speed drift of a shared machine; each repeat is one episode; the median ratio of ``--repeats``.
+   the speed drift of a shared machine; each repeat is one episode; the median ratio of ``--repeats``. The
+   line also gives the env's own ``mj_step`` time over the replay's: the env's Python must not slow the
+   physics that follows it (1.00 = it does not).
    1b. The same in a child process whose numpy and OpenBLAS load without their AVX-512 kernels (on a CPU that has
-   AVX-512): 512-bit instructions lower an Intel core's clock for a while afterwards, and the environment's
-   many small numpy calls per step then slow the ``mj_step`` that follows (docs/rl.md, "Speed").
+   AVX-512): 512-bit instructions lower an Intel core's clock for a while afterwards, so numpy arithmetic in the
+   step would slow the ``mj_step`` that follows; the step does its small arithmetic in Python floats
+   (:mod:`eval.smalldot`), and 1b checks that switching the kernels off no longer gains anything.
 2. 2 worker processes vs 1 (goal >= 1.7x): :class:`eval.rl.vec.ProcBatchEnv` with ``--envs-per-worker``
-   environments per worker, random actions, env steps/s; the two run alternately in slices (medians).
+   environments per worker, random actions, env steps/s; the two run alternately in slices (medians). Beside
+   it the machine's own ceiling: bare ``mj_step`` loops in 2 processes vs 1, measured the same way.
 3. PPO update share of the training wall time at the default settings (goal <= 20 %): a short
    ``eval.rl.train`` run (``--train-steps`` env steps) into a temporary folder; update time / wall time of the
    iterations (set-up and export excluded), with and without the first update (JAX compiles it).
@@ -35,21 +40,33 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10) -> list[tuple[float, float]]:
-    """[(bare control steps/s, environment steps/s)] per repeat (one episode each; see the module doc). The
-    environment and its replay run in alternating slices of ``chunk`` control steps (the environment first,
-    then the bare loop repeats exactly those steps on its own MjData), so a machine whose speed drifts over
-    seconds slows both alike; compare the ratios, not the absolute rates."""
+def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: str | None = "builtin",
+                random_actions: bool = False) -> list[tuple[float, float, float]]:
+    """[(bare control steps/s, environment steps/s, the env's mj_step time / the replay's)] per repeat (one
+    episode each; see the module doc). The environment and its replay run in alternating slices of ``chunk``
+    control steps (the environment first, then the bare loop repeats exactly those steps on its own MjData), so
+    a machine whose speed drifts over seconds slows both alike; compare the ratios, not the absolute rates. The
+    third figure times the environment's own ``mj_step`` calls: above 1 the env's Python slows the physics that
+    follows it (the AVX-512 clock drop of docs/rl.md, "Speed"), not only adds its own time."""
     from eval.rl.env import RotationEnv
     from eval.rl.settings import EnvSettings
     from eval.runner import muted_warnings
 
-    env = RotationEnv(EnvSettings(residual="builtin", cap_s=steps / 20.0))
+    env = RotationEnv(EnvSettings(residual=residual, cap_s=steps / 20.0))
     env.mute = False  # muted around the whole loop, as eval.rl.vec.BatchEnv does
     sc, m = env.scene, env.scene.model
     nsub = sc.physics.substeps
     pairs = []
     zero = np.zeros(16)
+    rng = np.random.default_rng(0)
+    step = mujoco.mj_step
+    phys = [0.0]
+
+    def timed_step(m_, d_, n_=1):  # the env's mj_step calls (eval.runner calls mujoco.mj_step)
+        t = time.perf_counter()
+        step(m_, d_, n_)
+        phys[0] += time.perf_counter() - t
+
     for r in range(repeats):
         env.reset(seed=r)
         d = env.data
@@ -58,28 +75,31 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10) -> list[tup
             d.qpos, d.qvel, d.qacc_warmstart, d.ctrl, d.time)
         mujoco.mj_forward(m, d2)
         n, t_env, t_bare, done = 0, 0.0, 0.0, False
+        phys[0] = 0.0
         with muted_warnings():
             while not done:
                 ctrl, force = [], []
+                mujoco.mj_step = timed_step
                 t0 = time.perf_counter()
                 for _ in range(chunk):
-                    _, _, te, tr, _ = env.step(zero)
+                    _, _, te, tr, _ = env.step(rng.uniform(-1.0, 1.0, 16) if random_actions else zero)
                     ctrl.append(d.ctrl.copy())
                     force.append(d.xfrc_applied[sc.obj_body].copy())
                     if te or tr:
                         done = True
                         break
                 t_env += time.perf_counter() - t0
+                mujoco.mj_step = step
                 t0 = time.perf_counter()
                 for c, f in zip(ctrl, force):
                     d2.ctrl[:] = c
                     d2.xfrc_applied[sc.obj_body] = f
-                    mujoco.mj_step(m, d2, nsub)
+                    step(m, d2, nsub)
                 t_bare += time.perf_counter() - t0
                 n += len(ctrl)
         if not np.array_equal(d2.qpos, d.qpos):
             print(f"   note: repeat {r}: the replay diverged from the episode", flush=True)
-        pairs.append((n / t_bare, n / t_env))
+        pairs.append((n / t_bare, n / t_env, phys[0] / t_bare))
     return pairs
 
 
@@ -98,10 +118,12 @@ def avx2_env() -> dict | None:
 
 
 def env_line(pairs) -> str:
-    ratios = sorted(e / b for b, e in pairs)
-    bare, env = np.median([b for b, _ in pairs]), np.median([e for _, e in pairs])
+    ratios = sorted(e / b for b, e, _ in pairs)
+    bare, env = np.median([b for b, _, _ in pairs]), np.median([e for _, e, _ in pairs])
+    slow = np.median([p for _, _, p in pairs])
     return (f"env steps/s {env:.0f} vs bare physics+PD {bare:.0f} (medians); per-episode ratios "
-            f"{', '.join(f'{r:.2f}' for r in ratios)}: median {np.median(ratios):.2f}x (goal >= 0.85x)")
+            f"{', '.join(f'{r:.2f}' for r in ratios)}: median {np.median(ratios):.2f}x (goal >= 0.85x); "
+            f"the env's mj_step takes {slow:.3f}x the replay's (median)")
 
 
 def workers_scaling(seconds: float = 8.0, per_worker: int = 8, rounds: int = 3) -> tuple[float, float]:
@@ -133,6 +155,41 @@ def workers_scaling(seconds: float = 8.0, per_worker: int = 8, rounds: int = 3) 
         for v in venvs:
             v.close()
     return float(np.median(rates[0])), float(np.median(rates[1]))
+
+
+def _bare_slice(args) -> int:
+    """Worker of :func:`bare_ceiling`: bare ``mj_step(m, d, 25)`` on the training scene, a held grasp, from
+    ``start_at`` for ``seconds``; returns the control steps done."""
+    seconds, start_at = args
+    from eval.rl.env import RotationEnv
+    from eval.rl.settings import EnvSettings
+
+    env = RotationEnv(EnvSettings())
+    env.reset(seed=0)
+    m, d = env.scene.model, env.data
+    while time.time() < start_at:
+        time.sleep(0.001)
+    n = 0
+    while time.time() < start_at + seconds:
+        mujoco.mj_step(m, d, 25)
+        n += 1
+    return n
+
+
+def bare_ceiling(seconds: float = 8.0, rounds: int = 3) -> float:
+    """This machine's own 1 -> 2 process ceiling: control steps/s of bare ``mj_step`` loops in 2 processes over
+    1 (alternating slices of ``seconds / rounds``, medians), the limit figure 2 is read against."""
+    import multiprocessing as mp
+
+    rates: list[list[float]] = [[], []]
+    with mp.get_context("spawn").Pool(2) as pool:
+        pool.map(_bare_slice, [(0.1, 0.0)] * 2)  # warm the workers up
+        for _ in range(rounds):
+            for i, k in enumerate((1, 2)):
+                sl = seconds / rounds
+                start = time.time() + 1.0
+                rates[i].append(sum(pool.map(_bare_slice, [(sl, start)] * k, chunksize=1)) / sl)
+    return float(np.median(rates[1]) / np.median(rates[0]))
 
 
 def update_share(steps: int = 8192) -> dict:
@@ -167,9 +224,13 @@ def main(argv=None) -> None:
         line = out.strip().splitlines()[-1].split(". ", 1)[1]
         print(f"1b. numpy/OpenBLAS AVX-512 kernels off ({' '.join(f'{k}={v!r}' for k, v in extra.items())}): "
               f"{line}", flush=True)
+    print(f"1c. plain environment (no residual), uniform random actions: "
+          f"{env_line(env_vs_bare(args.repeats, residual=None, random_actions=True))}", flush=True)
     one, two = workers_scaling(args.seconds, args.envs_per_worker)
+    ceiling = bare_ceiling(args.seconds)
     print(f"2. {args.envs_per_worker} envs/worker: 1 worker {one:.0f} steps/s, 2 workers {two:.0f}: "
-          f"{two / one:.2f}x (goal >= 1.7x)", flush=True)
+          f"{two / one:.2f}x (goal >= 1.7x); this machine's ceiling, bare mj_step loops in 2 processes vs 1: "
+          f"{ceiling:.2f}x", flush=True)
     if not args.skip_train:
         t = update_share(args.train_steps)
         rows = t["rows"]

@@ -148,29 +148,36 @@ class ObsBuilder:
     def __post_init__(self) -> None:
         self._span = self.q_high - self.q_low
         self._perm = self.spec.perm
+        self._low, self._spans = self.q_low.tolist(), self._span.tolist()
+        self._perm_list, self._grasp = [int(i) for i in self._perm], np.asarray(self.q_grasp, float).tolist()
 
-    def _norm(self, q: np.ndarray) -> np.ndarray:
-        return 2.0 * (q - self.q_low) / self._span - 1.0
+    def _norm(self, q: list) -> list:
+        # 2 (q - low) / span - 1 element by element in Python floats: numpy's arithmetic (equal bits) would run its
+        # AVX-512 kernels on the episode loop's path (eval.smalldot)
+        return [2.0 * (x - lo) / sp - 1.0 for x, lo, sp in zip(q, self._low, self._spans)]
 
     def frame(self, q: np.ndarray, prev_targets: np.ndarray, t: float, step: int) -> np.ndarray:
-        perm = self._perm
-        parts = []
+        perm = self._perm_list
+        q, prev = q.tolist(), prev_targets.tolist()
+        out: list = []
         for f in self.spec.obs_fields:
             if f == "joint_pos":
-                parts.append(q[perm])
+                out += [q[i] for i in perm]
             elif f == "joint_pos_normalised":
-                parts.append(self._norm(q)[perm])
+                v = self._norm(q)
+                out += [v[i] for i in perm]
             elif f == "prev_targets":
-                parts.append(prev_targets[perm])
+                out += [prev[i] for i in perm]
             elif f == "prev_targets_normalised":
-                parts.append(self._norm(prev_targets)[perm])
+                v = self._norm(prev)
+                out += [v[i] for i in perm]
             elif f == "grasp_q":
-                parts.append(self.q_grasp[perm])
+                out += [self._grasp[i] for i in perm]
             elif f == "time":
-                parts.append(np.array([t], float))
+                out.append(float(t))
             elif f == "step":
-                parts.append(np.array([step], float))
-        return np.concatenate(parts).astype(float, copy=False) if parts else np.zeros(0)
+                out.append(float(step))
+        return np.array(out, float)
 
     def __call__(self, q, prev_targets, t, step) -> np.ndarray:
         fr = self.frame(q, prev_targets, t, step)
@@ -190,10 +197,9 @@ def action_to_targets(spec: PolicySpec, action: np.ndarray, prev_targets: np.nda
     a[spec.perm] = np.asarray(action, float).reshape(16)
     if spec.action_mode == "absolute":
         tgt = a
-    elif spec.action_mode == "delta":
-        tgt = prev_targets + spec.action_scale * a
-    else:
-        tgt = q_grasp + spec.action_scale * a
+    else:  # base + scale * a element by element in Python floats (equal bits; see ObsBuilder._norm)
+        base, k = (prev_targets if spec.action_mode == "delta" else q_grasp).tolist(), spec.action_scale
+        tgt = np.array([b + k * x for b, x in zip(base, a.tolist())])
     return np.clip(tgt, q_low, q_high)
 
 

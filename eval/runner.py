@@ -28,6 +28,7 @@ from .metrics import TURN, axis_drift, contact_migration, is_success, rotation_i
 from .policy import ObsBuilder, PolicySpec, action_to_targets, check_policy
 from .quality import grasp_quality_batch
 from .scene import Scene, per_sample_contacts
+from .smalldot import dot3
 
 
 @dataclass
@@ -108,6 +109,7 @@ class Episode:
         self.policy_grasp = c0[pspec.perm]
         self._warn0 = scene.warnings(d)
         self.p0 = d.xpos[scene.obj_body].copy()
+        self._p0 = self.p0.tolist()
         self._fall_z = self.p0[2] - spec.fall_depth
         self.n_steps = int(math.ceil(spec.cap_s / self.dt - 1e-9))
         self.k = 0  # control steps done (and recorded)
@@ -139,12 +141,12 @@ class Episode:
             self._contacts.append((k, con.geom.copy(), con.pos.copy(), con.frame[:, :3].copy()))
 
     @property
-    def last_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The latest recorded sample's fingertip-object contacts: in-contact mask (4,), mean contact point per tip
-        (4, 3; world, NaN where none) and the object CoM (3; world; a read-only view), computed from the current
-        state, which is the latest sample (the RL environment's grasp-quality reward)."""
-        mask, cp = self.scene.tip_contacts(self.data)
-        return mask, cp, self.data.xipos[self.scene.obj_body]
+    def last_contacts(self) -> tuple[list, list[float]]:
+        """The latest recorded sample's fingertip-object contacts: per tip (4) the mean contact point ([x, y, z],
+        m, world) or None where it has none (:meth:`eval.scene.Scene.tip_contact_means`), and the object CoM
+        ([x, y, z], m, world), computed from the current state, which is the latest sample (the RL environment's
+        grasp-quality reward; Python floats, as its step arithmetic is)."""
+        return self.scene.tip_contact_means(self.data), self.data.xipos[self.scene.obj_body].tolist()
 
     def step(self, action) -> bool:
         """Apply ``action`` (policy order; see :func:`eval.policy.action_to_targets`), advance one control step,
@@ -155,7 +157,7 @@ class Episode:
         a = np.asarray(action, float).reshape(-1)
         if a.size != 16:
             raise EvalError(f"policy {self.pspec.name!r} returned an action of size {a.size}; expected 16")
-        if not np.isfinite(a).all():
+        if not all(map(math.isfinite, a.tolist())):  # the loop avoids numpy's SIMD kernels (eval.smalldot)
             self.bad_actions += 1
             a = np.where(np.isfinite(a), a, 0.0) if self.pspec.action_mode != "absolute" else self.targets[self.pspec.perm]
         self.targets = action_to_targets(self.pspec, a, self.targets, self.grasp_targets, sc.q_low, sc.q_high)
@@ -174,11 +176,11 @@ class Episode:
         self._prev_quat = quat
         self.k += 1
         self._record()
-        pos_w = d.xpos[sc.obj_body]
-        dp = pos_w - self.p0
+        pos_w = d.xpos[sc.obj_body].tolist()
+        dp = [a - b for a, b in zip(pos_w, self._p0)]
         if pos_w[2] < self._fall_z:
             self.termination, self.done = "fell", True
-        elif dp @ dp > spec.max_displacement ** 2:
+        elif dot3(dp, dp) > spec.max_displacement ** 2:
             self.termination, self.done = "displaced", True
         elif self.k >= self.n_steps:
             self.done = True

@@ -205,6 +205,7 @@ class Scene:
         self._bodies = np.array(self.tip_bodies)
         self._offsets = np.array([TIP_OFFSET[f] for f in FINGERS])
         # (geom, geom) -> fingertip index where the pair is fingertip-object (either order), else -1
+        self._tip_of_list = self.tip_of_geom.tolist()
         self._pair_tip = np.full((m.ngeom, m.ngeom), -1, dtype=np.int8)
         self._pair_tip[self.obj_geom, :] = self.tip_of_geom
         self._pair_tip[:, self.obj_geom] = self.tip_of_geom
@@ -298,28 +299,32 @@ class Scene:
         rot = d.xmat[self._bodies].reshape(4, 3, 3)  # Menagerie-style tip bodies with the distal frame
         return d.xpos[self._bodies] + rot[:, :, 2] * self._offsets[:, None], rot
 
-    def tip_contacts(self, d) -> tuple[np.ndarray, np.ndarray]:
-        """Per fingertip: in-contact mask (4,) and mean point of its contacts with the object (4, 3; world,
-        NaN where none). The same arithmetic as the evaluation's recording (:func:`per_sample_contacts`)."""
+    def tip_contact_means(self, d) -> list:
+        """Per fingertip (4): the mean point of its contacts with the object ([x, y, z], m, world) or None where
+        it has none. Summed in Python floats in the contacts' order: the arithmetic of the evaluation's recording
+        (:func:`per_sample_contacts`, whose np.bincount sums in that order too), so both give equal bits."""
         if d.ncon == 0:
-            return np.zeros(4, bool), np.full((4, 3), np.nan)
+            return [None, None, None, None]
         con = d.contact
-        g = con.geom
-        tips = self._pair_tip[g[:, 0], g[:, 1]].tolist()  # fingertip index of a fingertip-object pair, else -1
-        # one state has a handful of contacts: summed in Python floats, in the contacts' order, which is
-        # per_sample_contacts' arithmetic (its np.bincount sums in that order too), so both give equal bits
+        obj, tip_of = self.obj_geom, self._tip_of_list
         cnt, sums = [0, 0, 0, 0], [[0.0, 0.0, 0.0] for _ in range(4)]
-        for t, (x, y, z) in zip(tips, con.pos.tolist()):
+        for (g0, g1), (x, y, z) in zip(con.geom.tolist(), con.pos.tolist()):
+            t = tip_of[g1] if g0 == obj else tip_of[g0] if g1 == obj else -1  # a fingertip-object pair's tip
             if t >= 0:
                 s = sums[t]
                 cnt[t] += 1
                 s[0] += x
                 s[1] += y
                 s[2] += z
+        return [[v / c for v in s] if c else None for c, s in zip(cnt, sums)]
+
+    def tip_contacts(self, d) -> tuple[np.ndarray, np.ndarray]:
+        """Per fingertip: in-contact mask (4,) and mean point of its contacts with the object (4, 3; world,
+        NaN where none): :meth:`tip_contact_means` as arrays."""
+        means = self.tip_contact_means(d)
         nan = math.nan
-        mask = np.array([c > 0 for c in cnt])
-        pts = np.array([[v / c for v in s] if c else [nan, nan, nan] for c, s in zip(cnt, sums)])
-        return mask, pts
+        return (np.array([p is not None for p in means]),
+                np.array([p if p is not None else [nan, nan, nan] for p in means]))
 
     def tip_object_rows(self, geom: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Which of MuJoCo's contacts (geom pairs (n, 2), contact frames (n, >= 3), world) are fingertip-object:
@@ -334,7 +339,7 @@ class Scene:
         """Deepest contact penetration in the scene (m, >= 0)."""
         if d.ncon == 0:
             return 0.0
-        return float(max(0.0, -d.contact.dist.min()))
+        return max(0.0, -min(d.contact.dist.tolist()))  # Python floats: off numpy's SIMD kernels (eval.smalldot)
 
     def tip_palm_contact(self, d) -> bool:
         """True if any fingertip geom touches a palm geom."""
@@ -348,7 +353,7 @@ class Scene:
 
     def warnings(self, d) -> int:
         """Total count of MuJoCo warnings so far (bad qacc/qpos/qvel, contact/constraint buffer full, ...)."""
-        return int(d.warning.number.sum())
+        return sum(d.warning.number.tolist())
 
 
 def per_sample_contacts(n: int, steps: np.ndarray, tips: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

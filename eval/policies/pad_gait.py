@@ -28,6 +28,7 @@ from hand_models.kinematics import FINGERS, JOINT_NAMES, TIP_SITES, joint_ranges
 
 from ..errors import EvalError
 from ..episode import TASK_AXIS_H
+from ..smalldot import FixedRows
 
 FORMAT = "tipcast-pad-gait"
 FORMAT_VERSION = 1
@@ -136,6 +137,7 @@ class PadGaitPolicy:
         self._step = 0
         self._g = np.zeros(16)
         self._frames: list = []
+        self._g_list: list = []
 
     @property
     def gait(self) -> PadGait:
@@ -153,7 +155,10 @@ class PadGaitPolicy:
         if not np.all(np.isfinite(q)):
             raise EvalError("pad gait: the grasp joint targets are not finite")
         self._g = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
-        self._frames = pad_frames(self._g, self.task_axis_h, self.direction)
+        # (n, t, pinv) as Python floats: act() runs off numpy's AVX-512 kernels, with equal bits (eval.smalldot)
+        self._frames = [(n.tolist(), t.tolist(), FixedRows(pinv.tolist()))
+                        for n, t, pinv in pad_frames(self._g, self.task_axis_h, self.direction)]
+        self._g_list = self._g.tolist()
 
     def act(self, obs: Optional[np.ndarray] = None) -> np.ndarray:
         """Joint position targets (rad, THE joint order, within the joint ranges) for the next control step."""
@@ -161,12 +166,15 @@ class PadGaitPolicy:
         t = self._step / self.control_hz
         self._step += 1
         ramp = min(1.0, t / self.ramp_s) if self.ramp_s > 0 else 1.0
-        q = self._g.copy()
+        q = list(self._g_list)
         for k, (n, tang, pinv) in enumerate(self._frames):
             psi = 2.0 * math.pi * g.frequency_hz * t + g.phase[k]
-            dp = ramp * (g.a_t[k] * math.sin(psi) * tang + g.a_r[k] * math.cos(psi) * n) + g.d_r[k] * n
-            q[4 * k:4 * k + 4] += pinv @ dp
-        return np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
+            st, cr, dr = g.a_t[k] * math.sin(psi), g.a_r[k] * math.cos(psi), g.d_r[k]
+            # dp = ramp (a_t sin(psi) t + a_r cos(psi) n) + d_r n (m, F_h); q_finger += pinv @ dp
+            dp = [ramp * (st * tj + cr * nj) + dr * nj for tj, nj in zip(tang, n)]
+            for i, dq in enumerate(pinv.times(dp)):
+                q[4 * k + i] += dq
+        return np.clip(np.array(q), JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
 
 
 def policy_dict(gaits: Mapping[int, PadGait], provenance: dict, task_axis_h=TASK_AXIS_H,

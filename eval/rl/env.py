@@ -33,6 +33,7 @@ from ..policy import PolicySpec
 from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose, load_base
 from ..runner import Episode, muted_warnings
 from ..scene import PhysicsSpec, Scene
+from ..smalldot import FixedRight, dot3, dot16, matvec3, sum16
 from .curriculum import rotated_gravity, sample_rotation
 from .reward import GqScale, step_reward
 from .settings import N_PRIVILEGED, EnvSettings
@@ -124,13 +125,15 @@ class RotationEnv(gymnasium.Env):
         self.weights = settings.reward
         self.gq_scale = GqScale(self.weights.gq_beta_ema, self.weights.gq_eps, self.weights.gq_m_star)
         self.axis_w = sc.R_wh @ self.episode_spec.axis_h  # the hand stays put: n_target is constant
+        self._axis_w = self.axis_w.tolist()
+        self._R_wh = FixedRight(sc.R_wh.tolist())
         g = sc.obj_geom
         self._size0, self._rbound0, self._aabb0 = m.geom_size[g].copy(), float(m.geom_rbound[g]), m.geom_aabb[g].copy()
         self._scalable = sc.obj.shape in ("cylinder", "box", "sphere")
         self.episode: Episode | None = None
-        self._gravity_w = np.array([0.0, 0.0, -1.0])
-        self._force = np.zeros(3)
-        self._priv = np.zeros(N_PRIVILEGED)
+        self._gravity_w = [0.0, 0.0, -1.0]
+        self._ipos0 = sc.nominal["ipos"].tolist()
+        self._force = [0.0, 0.0, 0.0]  # push force on the object (N, world)
         #: mute MuJoCo's warning printer around each step (the Episode reads the warning counters); a caller that
         #: mutes it around many steps (:class:`eval.rl.vec.BatchEnv`) sets this False
         self.mute = True
@@ -149,7 +152,7 @@ class RotationEnv(gymnasium.Env):
         gi = int(rng.integers(len(self.grasps)))
         rot = sample_rotation(rng, self.max_angle_deg)
         m.opt.gravity[:] = rotated_gravity(rot)
-        self._gravity_w = m.opt.gravity / np.linalg.norm(m.opt.gravity)
+        self._gravity_w = (m.opt.gravity / np.linalg.norm(m.opt.gravity)).tolist()
         self.obj_scale = 1.0 + float(rng.uniform(-s.scale_jitter, s.scale_jitter)) if (s.randomize and self._scalable) else 1.0
         self._apply_scale(self.obj_scale)
         with muted_warnings():
@@ -158,9 +161,10 @@ class RotationEnv(gymnasium.Env):
         if self.base is not None:
             self.base.reset(ep.policy_seed, ep.policy_grasp)
         self._q_cache = np.asarray(self.grasps[gi].q, float)
-        self._p0_w = self.data.xpos[sc.obj_body].copy()
-        self._prev_quat = self.data.xquat[sc.obj_body].copy()
-        self._force[:] = 0.0
+        self._q_cache_list = self._q_cache.tolist()
+        self._p0_w = self.data.xpos[sc.obj_body].tolist()
+        self._prev_quat = self.data.xquat[sc.obj_body].tolist()
+        self._force = [0.0, 0.0, 0.0]
         self._push_clock = 0.0
         self.turns = 0.0
         self.ep_return = 0.0
@@ -171,8 +175,10 @@ class RotationEnv(gymnasium.Env):
         ep = self.episode
         if ep is None or ep.done:
             raise EvalError("step() before reset() or after the episode ended; call reset()")
-        sc, d, s = self.scene, self.data, self.settings
-        a = np.minimum(np.maximum(np.asarray(action, float).reshape(16), -1.0), 1.0)  # NaN stays: the Episode handles it
+        sc, d = self.scene, self.data
+        # clip to [-1, 1] in Python floats (NaN stays: the Episode handles it); the step avoids numpy's AVX-512
+        # kernels, whose clock drop would slow the mj_step that follows (eval.smalldot)
+        a = [min(max(x, -1.0), 1.0) for x in np.asarray(action, float).reshape(16).tolist()]
         self._push(ep.dt)
         d.xfrc_applied[sc.obj_body, :3] = self._force
         if self.mute:
@@ -189,9 +195,9 @@ class RotationEnv(gymnasium.Env):
             terms = self._reward(dropped)
             reward = terms.total
             info = {"terms": terms.to_dict()}
-            quat = d.xquat[sc.obj_body]
-            self.turns += _quat_turn(quat, self._prev_quat, self.axis_w) / TURN
-            self._prev_quat = quat.copy()
+            quat = d.xquat[sc.obj_body].tolist()
+            self.turns += _quat_turn(quat, self._prev_quat, self._axis_w) / TURN
+            self._prev_quat = quat
         self.ep_return += reward
         self.ep_length += 1
         terminated, truncated = done and why != "timeout", done and why == "timeout"
@@ -202,11 +208,11 @@ class RotationEnv(gymnasium.Env):
         return self._obs(), float(reward), bool(terminated), bool(truncated), info
 
     # ---------------------------------------------------------------- internals
-    def _advance(self, ep: Episode, a: np.ndarray) -> None:
+    def _advance(self, ep: Episode, a: list) -> None:
         if self.base is not None:
             ep.step(compose(self.base.act(ep.obs[N_RESIDUAL_OBS:]), a, self.settings.residual_scale))
         else:
-            ep.step(a)
+            ep.step(np.array(a))
 
     def _apply_scale(self, k: float) -> None:
         """Object size = nominal * k (primitive shapes; bounding sphere and box follow)."""
@@ -223,43 +229,46 @@ class RotationEnv(gymnasium.Env):
         self._push_clock += dt
         while self._push_clock >= p.interval_s - 1e-12:
             self._push_clock -= p.interval_s
-            self._force *= p.decay
+            self._force = [f * p.decay for f in self._force]  # Python floats: numpy's bits, off its SIMD kernels
             if self.np_random.random() < p.probability:
-                mass = float(self.scene.model.body_mass[self.scene.obj_body])
-                self._force = p.scale * mass * self.np_random.normal(size=3)
+                k = p.scale * float(self.scene.model.body_mass[self.scene.obj_body])
+                self._force = [k * f for f in self.np_random.normal(size=3).tolist()]
 
     def _reward(self, dropped: bool):
         """This step's :class:`eval.rl.reward.RewardTerms`."""
         sc, d, ep = self.scene, self.data, self.episode
         b, a = sc.obj_body, sc.obj_dofadr
-        vel = d.qvel[a:a + 6]
-        omega_w = d.xmat[b].reshape(3, 3) @ vel[3:]  # free joint: angular velocity in the body frame
+        # Python floats with the bits of the numpy expressions in the comments (eval.smalldot: off the AVX-512 kernels)
+        vel = d.qvel[a:a + 6].tolist()
+        xm = d.xmat[b].tolist()
+        omega_w = matvec3((xm[0:3], xm[3:6], xm[6:9]), vel[3:])  # xmat @ w: free joint's w is in the body frame
         lam = 0.0
         if self.weights.gq:
-            mask, cp, com = ep.last_contacts
-            lam = grasp_lambda_fast(((cp[mask] - com) @ sc.R_wh).tolist())
-        tau = d.actuator_force[sc.act_ids]
-        dq = d.qpos[sc.qadr] - self._q_cache
+            means, (cx, cy, cz) = ep.last_contacts
+            r_w = [(p[0] - cx, p[1] - cy, p[2] - cz) for p in means if p is not None]
+            lam = grasp_lambda_fast(self._R_wh.left_times(r_w))  # (cp[mask] - com) @ R_wh
+        tau = d.actuator_force[sc.act_ids].tolist()
+        dq = [x - y for x, y in zip(d.qpos[sc.qadr].tolist(), self._q_cache_list)]  # qpos - q_cache
         v = vel[:3]
-        reg = {"vel": float(v @ v), "pose": float(dq @ dq), "tau": float(tau @ tau),
-               "work": float(np.abs(tau) @ np.abs(d.qvel[sc.dofadr])) * ep.dt}
-        return step_reward(self.weights, omega_w, self.axis_w, lam, self.gq_scale, reg, dropped)
+        reg = {"vel": dot3(v, v), "pose": dot16(dq, dq), "tau": dot16(tau, tau),  # |tau| @ |qdot| below
+               "work": sum16([abs(x * y) for x, y in zip(tau, d.qvel[sc.dofadr].tolist())]) * ep.dt}
+        return step_reward(self.weights, omega_w, self._axis_w, lam, self.gq_scale, reg, dropped)
 
     def _obs(self) -> dict:
         """Observations; the privileged part in the training scene's world frame, in which the hand is fixed
         (F_h up to the constant rotation R_wh; see PRIVILEGED_FIELDS)."""
         sc, d, m = self.scene, self.data, self.scene.model
         b, a = sc.obj_body, sc.obj_dofadr
-        priv = self._priv  # filled in place (float64), then one cast
-        priv[0:3] = d.xpos[b] - self._p0_w
-        priv[3:9] = d.xmat[b, :6]
-        priv[9:15] = d.qvel[a:a + 6]
-        priv[15:18] = self._gravity_w
-        priv[18], priv[19], priv[20] = self.obj_scale, m.body_mass[b], m.geom_friction[sc.obj_geom, 0]
-        priv[21:24] = m.body_ipos[b] - sc.nominal["ipos"]
-        priv[24:27] = self._force
-        out = priv.astype(np.float32)
-        if not np.isfinite(out).all():  # only after an unstable step
+        # the fields in float64 Python floats (the differences element by element: numpy's bits), then one cast
+        priv = [x - y for x, y in zip(d.xpos[b].tolist(), self._p0_w)]
+        priv += d.xmat[b, :6].tolist()
+        priv += d.qvel[a:a + 6].tolist()
+        priv += self._gravity_w
+        priv += (self.obj_scale, float(m.body_mass[b]), float(m.geom_friction[sc.obj_geom, 0]))
+        priv += [x - y for x, y in zip(m.body_ipos[b].tolist(), self._ipos0)]
+        priv += self._force
+        out = np.array(priv, np.float32)
+        if not all(map(math.isfinite, priv)):  # only after an unstable step
             out = np.nan_to_num(out, posinf=1e3, neginf=-1e3)
         return {"policy": self.episode.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": out}
 

@@ -10,11 +10,12 @@
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from ..quality import grasp_quality_batch
+from ..smalldot import dot3
 from .settings import RewardWeights
 
 #: Bounds of the adaptive scale s_t (paper: clip(m* / (1e-6 + m_t), 0.1, 20)).
@@ -25,9 +26,9 @@ S_EPS = 1e-6
 def task_term(omega, n, alpha_par: float, alpha_perp: float) -> float:
     """alpha_par * max(0, omega . n)^2 - alpha_perp * |omega_perp|^2; omega (rad/s) and the unit signed task axis
     n in the same frame."""
-    w = np.asarray(omega, float)
-    on = float(w @ np.asarray(n, float))
-    perp2 = max(0.0, float(w @ w) - on * on)  # |w|^2 = (w . n)^2 + |w_perp|^2 for a unit n
+    w, n = [float(x) for x in omega], [float(x) for x in n]
+    on = dot3(w, n)  # the bits of numpy's w @ n, off its AVX-512 kernels (eval.smalldot)
+    perp2 = max(0.0, dot3(w, w) - on * on)  # |w|^2 = (w . n)^2 + |w_perp|^2 for a unit n
     return alpha_par * max(0.0, on) ** 2 - alpha_perp * perp2
 
 
@@ -73,9 +74,9 @@ def regularisers(v_obj, q, q_cache, tau, qdot, dt: float) -> dict:
             "work": float(np.sum(np.abs(t * np.asarray(qdot, float)))) * dt}
 
 
-@dataclass(frozen=True)
-class RewardTerms:
-    """One step's reward and its weighted terms (each already multiplied by its weight and sign)."""
+class RewardTerms(NamedTuple):
+    """One step's reward and its weighted terms (each already multiplied by its weight and sign); immutable (a
+    named tuple: one is made per environment step)."""
 
     task: float
     gq: float

@@ -70,6 +70,33 @@ def test_pad_frames_follow_the_grasp():
         assert pinv.shape == (4, 3)
 
 
+def test_act_keeps_the_bits_of_the_numpy_formula():
+    """act() runs in Python floats (eval.smalldot); numpy's q + pinv @ dp gives the same bits on the AVX-512
+    (SkylakeX) OpenBLAS kernels the published numbers came from, and agrees to rounding elsewhere."""
+    import math
+
+    from eval.smalldot import openblas_core
+
+    pol = builtin.load()
+    g = np.array(grasp_set("stock", PRESET_OBJECTS["cylinder"], (0.0, 45.0, 90.0, 180.0), n_candidates=6)
+                 .stable_grasps()[0].ctrl)
+    pol.reset(0, g)
+    frames, gait = pad_frames(np.clip(g, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1]), pol.task_axis_h), pol.gait
+    for step in range(30):
+        t = step / pol.control_hz
+        ramp = min(1.0, t / pol.ramp_s)
+        q = np.clip(g, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1]).copy()
+        for k, (n, tang, pinv) in enumerate(frames):
+            psi = 2.0 * math.pi * gait.frequency_hz * t + gait.phase[k]
+            dp = ramp * (gait.a_t[k] * math.sin(psi) * tang + gait.a_r[k] * math.cos(psi) * n) + gait.d_r[k] * n
+            q[4 * k:4 * k + 4] += pinv @ dp
+        ref, got = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1]), pol.act()
+        if openblas_core() == "SkylakeX":
+            assert got.tolist() == ref.tolist()
+        else:
+            np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
+
+
 def test_rotates_the_can_palm_up_and_the_reverse_gait_holds_it(cylinder):
     """Forward gait: turns the can with the pads. Reverse gait (shipped as tuned; docs/policy.md): it does not
     turn the can, but it holds it without drops and never turns it the forward way, with the pads."""

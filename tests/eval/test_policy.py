@@ -129,3 +129,23 @@ def test_mismatched_policies_are_refused(tmp_path):
 def test_registry_names():
     assert load_policy("hold").spec.obs_fields == ("grasp_q",)
     assert load_policy("zero").spec.action_mode == "default_plus_scaled"
+
+
+def test_observation_and_targets_keep_the_bits_of_the_numpy_formulas():
+    """The loop computes them element by element in Python floats (eval.smalldot); the bits are numpy's."""
+    rng = np.random.default_rng(3)
+    order = tuple(reversed(JOINT_NAMES))
+    s = PolicySpec("p", obs_fields=("joint_pos_normalised", "prev_targets_normalised", "joint_pos", "grasp_q",
+                                    "time", "step"), joint_order=order)
+    q, prev, grasp = (rng.uniform(LOW, HIGH) for _ in range(3))
+    o = ObsBuilder(s, LOW, HIGH, grasp)(q, prev, 0.35, 7)
+    norm = lambda v: 2.0 * (v - LOW) / (HIGH - LOW) - 1.0  # noqa: E731
+    perm = s.perm
+    ref = np.concatenate([norm(q)[perm], norm(prev)[perm], q[perm], grasp[perm], [0.35], [7.0]])
+    assert o.tolist() == ref.tolist()
+    a = rng.uniform(-1.0, 1.0, 16)
+    for mode, base in (("delta", prev), ("default_plus_scaled", grasp)):
+        sp = PolicySpec("p", action_mode=mode, action_scale=0.37, joint_order=order)
+        full = np.empty(16)
+        full[sp.perm] = a
+        assert action_to_targets(sp, a, prev, grasp, LOW, HIGH).tolist() == np.clip(base + 0.37 * full, LOW, HIGH).tolist()

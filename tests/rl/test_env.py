@@ -59,7 +59,7 @@ def test_the_episode_loop_without_recording_steps_the_same(grasps):
             ep = Episode(scene, pspec, grasps[0], 5, data=None, record=record)
             for a in acts:
                 ep.step(a)
-            finals.append((ep.data.qpos.copy(), ep.last_contacts[0].copy()))
+            finals.append((ep.data.qpos.copy(), [p is not None for p in ep.last_contacts[0]]))
     np.testing.assert_array_equal(finals[0][0], finals[1][0])
     np.testing.assert_array_equal(finals[0][1], finals[1][1])
 

@@ -1,0 +1,141 @@
+"""eval.smalldot: exact fused multiply-add, and numpy's (OpenBLAS's) bits for the episode loop's small products."""
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from eval.smalldot import FixedRight, FixedRows, dot16, dot3, fma, matmul_k3, matvec3, openblas_core
+
+
+def _exact_fma(a: float, b: float, c: float) -> float:
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def test_fma_rounds_once_like_exact_rationals():
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        a, b, c = (rng.normal(size=3) * 10.0 ** rng.integers(-12, 12, 3)).tolist()
+        assert fma(a, b, c) == _exact_fma(a, b, c)
+    # a case where one rounding and two differ: (1 + 2^-30)^2 - 1 keeps its 2^-60 term only when fused
+    x = 1.0 + 2.0 ** -30
+    assert fma(x, x, -1.0) == 2.0 ** -29 + 2.0 ** -60
+    assert x * x - 1.0 == 2.0 ** -29
+
+
+@pytest.mark.parametrize("a,b,c", [(1e-170, 1e-170, 1e-300), (1e-200, 1e-200, 0.0), (1e250, 1e50, -1e300),
+                                   (3e-310, 2.0, 1e-309), (1e300, 1e300, 1.0)])
+def test_fma_outside_the_fast_range(a, b, c):
+    try:
+        ref = _exact_fma(a, b, c)
+    except OverflowError:
+        ref = math.inf
+    assert fma(a, b, c) == ref
+
+
+def test_fma_special_values():
+    assert math.isnan(fma(math.inf, 0.0, 1.0))
+    assert fma(3.0, math.inf, 1.0) == math.inf
+    assert math.isnan(fma(math.nan, 1.0, 1.0))
+    assert fma(0.0, -1.0, -0.0) == 0.0 and math.copysign(1.0, fma(0.0, -1.0, -0.0)) == -1.0
+
+
+def _rounded(x: Fraction) -> Fraction:
+    return Fraction(float(x))
+
+
+def _ref_dot3(x, y) -> float:  # the documented order, each fused step rounded once, in exact rationals
+    x, y = [Fraction(v) for v in x], [Fraction(v) for v in y]
+    s = _rounded(x[0] * y[0])
+    s = _rounded(s + x[1] * y[1])
+    return float(s + x[2] * y[2])
+
+
+def _ref_row3(a, v) -> float:
+    a, v = [Fraction(x) for x in a], [Fraction(x) for x in v]
+    s = _rounded(a[1] * v[1])
+    s = _rounded(s + a[0] * v[0])
+    return float(s + a[2] * v[2])
+
+
+def _ref_dot16(x, y) -> float:
+    p = [float(Fraction(a) * Fraction(b)) for a, b in zip(x, y)]
+    s = [((p[k] + p[4 + k]) + p[8 + k]) + p[12 + k] for k in range(4)]
+    return (s[0] + s[2]) + (s[1] + s[3])
+
+
+def test_the_products_follow_the_documented_order_exactly():
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        x, y = rng.normal(size=3).tolist(), rng.normal(size=3).tolist()
+        assert dot3(x, y) == _ref_dot3(x, y)
+        a = rng.normal(size=(4, 3))
+        a[rng.random((4, 3)) < 0.2] = 0.0
+        rows = a.tolist()
+        assert matvec3(rows, y) == FixedRows(rows).times(y) == [_ref_row3(r, y) for r in rows]
+        m = a[:3].tolist()
+        ref = [[_ref_dot3(r, [m[k][j] for k in range(3)]) for j in range(3)] for r in rows]
+        assert matmul_k3(rows, m) == FixedRight(m).left_times(rows) == ref
+        u, w = rng.normal(size=16).tolist(), rng.normal(size=16).tolist()
+        assert dot16(u, w) == _ref_dot16(u, w)
+
+
+def test_the_products_match_numpy():
+    """Bit for bit on OpenBLAS's AVX-512 (SkylakeX) kernels, where tipcast's published numbers were computed; on
+    other kernels numpy's own order differs, and the two agree to rounding."""
+    rng = np.random.default_rng(2)
+    exact = openblas_core() == "SkylakeX"
+
+    def same(ours, theirs):
+        ours, theirs = np.asarray(ours, float), np.asarray(theirs, float)
+        if exact:
+            assert ours.tolist() == theirs.tolist()
+        else:
+            np.testing.assert_allclose(ours, theirs, rtol=1e-14, atol=1e-14)
+
+    for _ in range(500):
+        x, y = rng.normal(size=3), rng.normal(size=3)
+        same(dot3(x.tolist(), y.tolist()), x @ y)
+        a = rng.normal(size=(3, 3))
+        same(matvec3(a.tolist(), y.tolist()), a @ y)
+        p = rng.normal(size=(4, 3)) * 20.0
+        same(FixedRows(p.tolist()).times(y.tolist()), p @ y)
+        c = rng.normal(size=(int(rng.integers(1, 5)), 3))
+        a[rng.random((3, 3)) < 0.3] = 0.0  # FixedRight skips the zero entries
+        same(matmul_k3(c.tolist(), a.tolist()), c @ a)
+        same(FixedRight(a.tolist()).left_times(c.tolist()), c @ a)
+        u, w = rng.normal(size=16), rng.normal(size=16)
+        same(dot16(u.tolist(), w.tolist()), u @ w)
+
+
+def test_fixed_forms_fall_back_outside_the_fast_range():
+    rows = [[1e-300, 2.0, 3.0], [0.0, 1.0, -1.0]]
+    v = [1e-20, 4.0, 5.0]
+    assert FixedRows(rows).times(v) == matvec3(rows, v)
+    assert math.isnan(FixedRows([[1.0, 2.0, 3.0]]).times([math.nan, 1.0, 1.0])[0])  # NaN propagates
+    m = [[1.0, 0.0, 0.0], [0.0, 1e-300, 0.0], [0.0, 0.0, 1.0]]
+    assert FixedRight(m).left_times([[1.0, 2.0, 3.0]]) == matmul_k3([[1.0, 2.0, 3.0]], m)
+
+
+def test_results_carry_no_negative_zero():
+    assert math.copysign(1.0, dot3([-0.0, 0.0, 0.0], [1.0, 1.0, 1.0])) == 1.0
+    assert math.copysign(1.0, dot16([-0.0] * 16, [1.0] * 16)) == 1.0
+    assert math.copysign(1.0, matvec3([[-0.0, 0.0, -0.0]], [1.0, 1.0, 1.0])[0]) == 1.0
+
+
+def test_the_kernel_family_is_known_here():
+    core = openblas_core()
+    assert core is None or (isinstance(core, str) and core)
+
+
+def test_huge_and_non_finite_operands_give_the_hardware_results():
+    big = 1.7e308
+    assert fma(1e300, 1e8, big) == math.inf and fma(-1e300, 1e8, -big) == -math.inf
+    assert dot3([big, 1e300, 0.0], [1.0, 1e10, 0.0]) == math.inf
+    assert math.isnan(dot3([math.inf, 1.0, 1.0], [0.0, 1.0, 1.0]))
+    assert matvec3([[1.0, big, 1.0]], [1.0, 2.0, 1.0]) == [math.inf]
+    assert FixedRows([[1.0, 2.0, 3.0]]).times([1.0, math.inf, 1.0]) == [math.inf]
+    assert FixedRight([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]).left_times([[big, big, 1.0]]) == [
+        [big, big, 1.0]]
