@@ -28,7 +28,7 @@ from hand_models.kinematics import FINGERS, JOINT_NAMES, TIP_SITES, joint_ranges
 
 from ..errors import EvalError
 from ..episode import TASK_AXIS_H
-from ..smalldot import FixedRows
+from ..smalldot import matvec3
 
 FORMAT = "tipcast-pad-gait"
 FORMAT_VERSION = 1
@@ -156,7 +156,7 @@ class PadGaitPolicy:
             raise EvalError("pad gait: the grasp joint targets are not finite")
         self._g = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
         # (n, t, pinv) as Python floats: act() runs off numpy's AVX-512 kernels, with equal bits (eval.smalldot)
-        self._frames = [(n.tolist(), t.tolist(), FixedRows(pinv.tolist()))
+        self._frames = [(n.tolist(), t.tolist(), pinv.tolist())
                         for n, t, pinv in pad_frames(self._g, self.task_axis_h, self.direction)]
         self._g_list = self._g.tolist()
 
@@ -172,7 +172,7 @@ class PadGaitPolicy:
             st, cr, dr = g.a_t[k] * math.sin(psi), g.a_r[k] * math.cos(psi), g.d_r[k]
             # dp = ramp (a_t sin(psi) t + a_r cos(psi) n) + d_r n (m, F_h); q_finger += pinv @ dp
             dp = [ramp * (st * tj + cr * nj) + dr * nj for tj, nj in zip(tang, n)]
-            for i, dq in enumerate(pinv.times(dp)):
+            for i, dq in enumerate(matvec3(pinv, dp)):
                 q[4 * k + i] += dq
         return np.clip(np.array(q), JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
 

@@ -33,7 +33,7 @@ from ..policy import PolicySpec
 from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose, load_base
 from ..runner import Episode, muted_warnings
 from ..scene import PhysicsSpec, Scene
-from ..smalldot import FixedRight, dot3, dot16, matvec3, sum16
+from ..smalldot import dot3, dot16, matmul_k3, matvec3, sum16
 from .curriculum import rotated_gravity, sample_rotation
 from .reward import GqScale, step_reward
 from .settings import N_PRIVILEGED, EnvSettings
@@ -126,7 +126,7 @@ class RotationEnv(gymnasium.Env):
         self.gq_scale = GqScale(self.weights.gq_beta_ema, self.weights.gq_eps, self.weights.gq_m_star)
         self.axis_w = sc.R_wh @ self.episode_spec.axis_h  # the hand stays put: n_target is constant
         self._axis_w = self.axis_w.tolist()
-        self._R_wh = FixedRight(sc.R_wh.tolist())
+        self._R_wh = sc.R_wh.tolist()
         g = sc.obj_geom
         self._size0, self._rbound0, self._aabb0 = m.geom_size[g].copy(), float(m.geom_rbound[g]), m.geom_aabb[g].copy()
         self._scalable = sc.obj.shape in ("cylinder", "box", "sphere")
@@ -246,7 +246,7 @@ class RotationEnv(gymnasium.Env):
         if self.weights.gq:
             means, (cx, cy, cz) = ep.last_contacts
             r_w = [(p[0] - cx, p[1] - cy, p[2] - cz) for p in means if p is not None]
-            lam = grasp_lambda_fast(self._R_wh.left_times(r_w))  # (cp[mask] - com) @ R_wh
+            lam = grasp_lambda_fast(matmul_k3(r_w, self._R_wh))  # (cp[mask] - com) @ R_wh
         tau = d.actuator_force[sc.act_ids].tolist()
         dq = [x - y for x, y in zip(d.qpos[sc.qadr].tolist(), self._q_cache_list)]  # qpos - q_cache
         v = vel[:3]

@@ -7,7 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from eval.smalldot import FixedRight, FixedRows, dot16, dot3, fma, matmul_k3, matvec3, openblas_core
+from eval.smalldot import dot16, dot3, fma, matmul_k3, matvec3, openblas_core
 
 
 def _exact_fma(a: float, b: float, c: float) -> float:
@@ -74,10 +74,10 @@ def test_the_products_follow_the_documented_order_exactly():
         a = rng.normal(size=(4, 3))
         a[rng.random((4, 3)) < 0.2] = 0.0
         rows = a.tolist()
-        assert matvec3(rows, y) == FixedRows(rows).times(y) == [_ref_row3(r, y) for r in rows]
+        assert matvec3(rows, y) == [_ref_row3(r, y) for r in rows]
         m = a[:3].tolist()
         ref = [[_ref_dot3(r, [m[k][j] for k in range(3)]) for j in range(3)] for r in rows]
-        assert matmul_k3(rows, m) == FixedRight(m).left_times(rows) == ref
+        assert matmul_k3(rows, m) == ref
         u, w = rng.normal(size=16).tolist(), rng.normal(size=16).tolist()
         assert dot16(u, w) == _ref_dot16(u, w)
 
@@ -101,22 +101,24 @@ def test_the_products_match_numpy():
         a = rng.normal(size=(3, 3))
         same(matvec3(a.tolist(), y.tolist()), a @ y)
         p = rng.normal(size=(4, 3)) * 20.0
-        same(FixedRows(p.tolist()).times(y.tolist()), p @ y)
+        same(matvec3(p.tolist(), y.tolist()), p @ y)
         c = rng.normal(size=(int(rng.integers(1, 5)), 3))
-        a[rng.random((3, 3)) < 0.3] = 0.0  # FixedRight skips the zero entries
+        a[rng.random((3, 3)) < 0.3] = 0.0  # a zero factor's step is skipped
         same(matmul_k3(c.tolist(), a.tolist()), c @ a)
-        same(FixedRight(a.tolist()).left_times(c.tolist()), c @ a)
         u, w = rng.normal(size=16), rng.normal(size=16)
         same(dot16(u.tolist(), w.tolist()), u @ w)
 
 
-def test_fixed_forms_fall_back_outside_the_fast_range():
-    rows = [[1e-300, 2.0, 3.0], [0.0, 1.0, -1.0]]
+def test_operands_outside_the_fast_range_take_the_exact_path():
+    rows = [[1e-300, 2.0, 3.0], [0.0, 1.0, -1.0], [1e200, 1e-200, 7.0]]
     v = [1e-20, 4.0, 5.0]
-    assert FixedRows(rows).times(v) == matvec3(rows, v)
-    assert math.isnan(FixedRows([[1.0, 2.0, 3.0]]).times([math.nan, 1.0, 1.0])[0])  # NaN propagates
+    assert matvec3(rows, v) == [_ref_row3(r, v) for r in rows]
+    assert dot3(rows[0], v) == _ref_dot3(rows[0], v)
     m = [[1.0, 0.0, 0.0], [0.0, 1e-300, 0.0], [0.0, 0.0, 1.0]]
-    assert FixedRight(m).left_times([[1.0, 2.0, 3.0]]) == matmul_k3([[1.0, 2.0, 3.0]], m)
+    assert matmul_k3([[1.0, 2.0, 3.0]], m) == [[_ref_dot3([1.0, 2.0, 3.0], [m[k][j] for k in range(3)])
+                                                 for j in range(3)]]
+    assert math.isnan(matvec3([[1.0, 2.0, 3.0]], [math.nan, 1.0, 1.0])[0])  # NaN propagates
+    assert math.isnan(matvec3([[0.0, 2.0, 3.0]], [math.inf, 1.0, 1.0])[0])  # 0 * inf is NaN, not a skipped step
 
 
 def test_results_carry_no_negative_zero():
@@ -136,6 +138,5 @@ def test_huge_and_non_finite_operands_give_the_hardware_results():
     assert dot3([big, 1e300, 0.0], [1.0, 1e10, 0.0]) == math.inf
     assert math.isnan(dot3([math.inf, 1.0, 1.0], [0.0, 1.0, 1.0]))
     assert matvec3([[1.0, big, 1.0]], [1.0, 2.0, 1.0]) == [math.inf]
-    assert FixedRows([[1.0, 2.0, 3.0]]).times([1.0, math.inf, 1.0]) == [math.inf]
-    assert FixedRight([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]).left_times([[big, big, 1.0]]) == [
-        [big, big, 1.0]]
+    assert matvec3([[1.0, 2.0, 3.0]], [1.0, math.inf, 1.0]) == [math.inf]
+    assert matmul_k3([[big, big, 1.0]], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]) == [[big, big, 1.0]]
