@@ -1,4 +1,6 @@
 """The Gymnasium environment over the evaluation's episode loop: checker, spaces, determinism, vector forms."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -94,3 +96,38 @@ def test_worker_processes_step_like_the_in_process_batch(grasps):
     finally:
         local.close()
         procs.close()
+
+
+def test_reward_terms_keep_the_bits_of_the_numpy_formulas(small_settings, grasps):
+    """The env computes its reward in Python floats (eval.smalldot); the numpy expressions it replaced give the
+    same bits on OpenBLAS's AVX-512 (SkylakeX) kernels, and agree to rounding on others."""
+    from eval.rl.env import grasp_lambda_fast
+    from eval.smalldot import openblas_core
+
+    exact = openblas_core() == "SkylakeX"
+    env = RotationEnv(replace(small_settings, residual="builtin"), grasps)  # the gait keeps >= 3 tips on the can
+    env.reset(seed=4)
+    sc, d, w = env.scene, env.data, env.weights
+    lams = []
+    for a in np.random.default_rng(2).uniform(-0.1, 0.1, (15, 16)):
+        _, _, te, tr, info = env.step(a)
+        t = info["terms"]
+        if "vel" not in t:  # an unstable step: the drop penalty only
+            break
+        b, k = sc.obj_body, sc.obj_dofadr
+        vel = d.qvel[k:k + 6]
+        omega = d.xmat[b].reshape(3, 3) @ vel[3:]
+        on = float(omega @ env.axis_w)
+        task = w.alpha_par * max(0.0, on) ** 2 - w.alpha_perp * max(0.0, float(omega @ omega) - on * on)
+        mask, cp = sc.tip_contacts(d)
+        lam = grasp_lambda_fast(((cp[mask] - d.xipos[b]) @ sc.R_wh).tolist())
+        tau, dq = d.actuator_force[sc.act_ids], d.qpos[sc.qadr] - np.asarray(env._q_cache)
+        ref = {"task": task, "lambda": lam, "vel": -w.lambda_vel * float(vel[:3] @ vel[:3]),
+               "pose": -w.lambda_pose * float(dq @ dq), "tau": -w.lambda_tau * float(tau @ tau),
+               "work": -w.lambda_work * float(np.abs(tau) @ np.abs(d.qvel[sc.dofadr])) * env.episode.dt}
+        for key, value in ref.items():
+            assert t[key] == value if exact else t[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+        lams.append(lam)
+        if te or tr:
+            break
+    assert sum(lam > 0 for lam in lams) >= 5  # the grasp-quality path ran (three or more tips in contact)
