@@ -80,16 +80,18 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: s
             while not done:
                 ctrl, force = [], []
                 mujoco.mj_step = timed_step
-                t0 = time.perf_counter()
-                for _ in range(chunk):
-                    _, _, te, tr, _ = env.step(rng.uniform(-1.0, 1.0, 16) if random_actions else zero)
-                    ctrl.append(d.ctrl.copy())
-                    force.append(d.xfrc_applied[sc.obj_body].copy())
-                    if te or tr:
-                        done = True
-                        break
-                t_env += time.perf_counter() - t0
-                mujoco.mj_step = step
+                try:
+                    t0 = time.perf_counter()
+                    for _ in range(chunk):
+                        _, _, te, tr, _ = env.step(rng.uniform(-1.0, 1.0, 16) if random_actions else zero)
+                        ctrl.append(d.ctrl.copy())
+                        force.append(d.xfrc_applied[sc.obj_body].copy())
+                        if te or tr:
+                            done = True
+                            break
+                    t_env += time.perf_counter() - t0
+                finally:
+                    mujoco.mj_step = step
                 t0 = time.perf_counter()
                 for c, f in zip(ctrl, force):
                     d2.ctrl[:] = c

@@ -145,11 +145,9 @@ class ObsBuilder:
     q_grasp: np.ndarray  # episode's initial joint positions (rad), runner order
     _frames: list = field(default_factory=list)
 
-    def __post_init__(self) -> None:
-        self._span = self.q_high - self.q_low
-        self._perm = self.spec.perm
-        self._low, self._spans = self.q_low.tolist(), self._span.tolist()
-        self._perm_list, self._grasp = [int(i) for i in self._perm], np.asarray(self.q_grasp, float).tolist()
+    def __post_init__(self) -> None:  # Python-float copies for the per-step frame (see _norm)
+        self._low, self._spans = self.q_low.tolist(), (self.q_high - self.q_low).tolist()
+        self._perm_list, self._grasp = self.spec.perm.tolist(), np.asarray(self.q_grasp, float).tolist()
 
     def _norm(self, q: list) -> list:
         # 2 (q - low) / span - 1 element by element in Python floats: numpy's arithmetic (equal bits) would run its

@@ -108,8 +108,7 @@ class Episode:
         self.policy_seed = int(rng.integers(0, 2**31 - 1))
         self.policy_grasp = c0[pspec.perm]
         self._warn0 = scene.warnings(d)
-        self.p0 = d.xpos[scene.obj_body].copy()
-        self._p0 = self.p0.tolist()
+        self.p0 = d.xpos[scene.obj_body].tolist()  # [x, y, z] (m, world): Python floats, as the step's checks
         self._fall_z = self.p0[2] - spec.fall_depth
         self.n_steps = int(math.ceil(spec.cap_s / self.dt - 1e-9))
         self.k = 0  # control steps done (and recorded)
@@ -177,7 +176,7 @@ class Episode:
         self.k += 1
         self._record()
         pos_w = d.xpos[sc.obj_body].tolist()
-        dp = [a - b for a, b in zip(pos_w, self._p0)]
+        dp = [a - b for a, b in zip(pos_w, self.p0)]
         if pos_w[2] < self._fall_z:
             self.termination, self.done = "fell", True
         elif dot3(dp, dp) > spec.max_displacement ** 2:

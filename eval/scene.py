@@ -205,10 +205,10 @@ class Scene:
         self._bodies = np.array(self.tip_bodies)
         self._offsets = np.array([TIP_OFFSET[f] for f in FINGERS])
         # (geom, geom) -> fingertip index where the pair is fingertip-object (either order), else -1
-        self._tip_of_list = self.tip_of_geom.tolist()
         self._pair_tip = np.full((m.ngeom, m.ngeom), -1, dtype=np.int8)
         self._pair_tip[self.obj_geom, :] = self.tip_of_geom
         self._pair_tip[:, self.obj_geom] = self.tip_of_geom
+        self._pair_tip_rows = self._pair_tip.tolist()  # the same table, for one state's contacts in Python
         # the object's CoM may be moved per episode: it must not be compiled as a "simple" body
         m.body_simple[self.obj_body] = 0
         m.body_sameframe[self.obj_body] = 0
@@ -306,10 +306,10 @@ class Scene:
         if d.ncon == 0:
             return [None, None, None, None]
         con = d.contact
-        obj, tip_of = self.obj_geom, self._tip_of_list
+        pair_tip = self._pair_tip_rows
         cnt, sums = [0, 0, 0, 0], [[0.0, 0.0, 0.0] for _ in range(4)]
         for (g0, g1), (x, y, z) in zip(con.geom.tolist(), con.pos.tolist()):
-            t = tip_of[g1] if g0 == obj else tip_of[g0] if g1 == obj else -1  # a fingertip-object pair's tip
+            t = pair_tip[g0][g1]  # fingertip index of a fingertip-object pair, else -1
             if t >= 0:
                 s = sums[t]
                 cnt[t] += 1

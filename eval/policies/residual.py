@@ -37,7 +37,7 @@ def composite_spec(base_spec: PolicySpec, name: str = "residual") -> PolicySpec:
 
 def compose(base_targets, action, scale: float) -> np.ndarray:
     """Joint targets (rad, before the runner's clip to the joint ranges): base + scale * clip(action, -1, 1)."""
-    a = action if type(action) is list and len(action) == 16 else np.asarray(action, float).reshape(16).tolist()
+    a = np.asarray(action, float).reshape(16).tolist()
     base = np.asarray(base_targets, float).reshape(16).tolist()
     # Python floats, element by element (the bits of the numpy form; off its AVX-512 kernels, eval.smalldot);
     # max(x, -1.0) keeps a NaN x, as np.maximum does

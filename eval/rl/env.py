@@ -160,8 +160,7 @@ class RotationEnv(gymnasium.Env):
                                         self.episode_spec, self.data, record=False)
         if self.base is not None:
             self.base.reset(ep.policy_seed, ep.policy_grasp)
-        self._q_cache = np.asarray(self.grasps[gi].q, float)
-        self._q_cache_list = self._q_cache.tolist()
+        self._q_cache = np.asarray(self.grasps[gi].q, float).tolist()
         self._p0_w = self.data.xpos[sc.obj_body].tolist()
         self._prev_quat = self.data.xquat[sc.obj_body].tolist()
         self._force = [0.0, 0.0, 0.0]
@@ -176,9 +175,7 @@ class RotationEnv(gymnasium.Env):
         if ep is None or ep.done:
             raise EvalError("step() before reset() or after the episode ended; call reset()")
         sc, d = self.scene, self.data
-        # clip to [-1, 1] in Python floats (NaN stays: the Episode handles it); the step avoids numpy's AVX-512
-        # kernels, whose clock drop would slow the mj_step that follows (eval.smalldot)
-        a = [min(max(x, -1.0), 1.0) for x in np.asarray(action, float).reshape(16).tolist()]
+        a = np.asarray(action, float).reshape(16)
         self._push(ep.dt)
         d.xfrc_applied[sc.obj_body, :3] = self._force
         if self.mute:
@@ -208,11 +205,14 @@ class RotationEnv(gymnasium.Env):
         return self._obs(), float(reward), bool(terminated), bool(truncated), info
 
     # ---------------------------------------------------------------- internals
-    def _advance(self, ep: Episode, a: list) -> None:
+    def _advance(self, ep: Episode, a: np.ndarray) -> None:
+        """One control step with the action ``a`` clipped to [-1, 1] (by ``compose`` on a residual base). The
+        clip runs in Python floats (NaN stays: the Episode handles it): the step avoids numpy's AVX-512 kernels,
+        whose clock drop would slow the mj_step that follows (eval.smalldot)."""
         if self.base is not None:
             ep.step(compose(self.base.act(ep.obs[N_RESIDUAL_OBS:]), a, self.settings.residual_scale))
         else:
-            ep.step(np.array(a))
+            ep.step(np.array([min(max(x, -1.0), 1.0) for x in a.tolist()]))
 
     def _apply_scale(self, k: float) -> None:
         """Object size = nominal * k (primitive shapes; bounding sphere and box follow)."""
@@ -248,7 +248,7 @@ class RotationEnv(gymnasium.Env):
             r_w = [(p[0] - cx, p[1] - cy, p[2] - cz) for p in means if p is not None]
             lam = grasp_lambda_fast(matmul_k3(r_w, self._R_wh))  # (cp[mask] - com) @ R_wh
         tau = d.actuator_force[sc.act_ids].tolist()
-        dq = [x - y for x, y in zip(d.qpos[sc.qadr].tolist(), self._q_cache_list)]  # qpos - q_cache
+        dq = [x - y for x, y in zip(d.qpos[sc.qadr].tolist(), self._q_cache)]  # qpos - q_cache
         v = vel[:3]
         reg = {"vel": dot3(v, v), "pose": dot16(dq, dq), "tau": dot16(tau, tau),  # |tau| @ |qdot| below
                "work": sum16([abs(x * y) for x, y in zip(tau, d.qvel[sc.dofadr].tolist())]) * ep.dt}
