@@ -2,7 +2,8 @@
 
 1. Environment steps/s vs the bare physics-plus-PD loop on the same scene (goal >= 0.85x): one episode of
    the environment (residual on the built-in gait, zero residual, pushes and randomisation on; line 1c: the
-   plain environment, no residual, uniform random actions in [-1, 1]) is recorded;
+   plain environment, no residual, uniform random actions in [-1, 1], drawn before the episode; line 1d: the
+   plain environment holding still, zero actions: the cheapest physics, so the hardest case) is recorded;
    the bare loop replays its joint targets and push forces from the same initial state with
    ``mj_step(m, d, 25)`` per control step, so both do the same physics; the environment's time includes the
    action mapping, the base gait, the episode loop's checks and recording, the reward and the observations.
@@ -57,7 +58,6 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: s
     sc, m = env.scene, env.scene.model
     nsub = sc.physics.substeps
     pairs = []
-    zero = np.zeros(16)
     rng = np.random.default_rng(0)
     step = mujoco.mj_step
     phys = [0.0]
@@ -68,6 +68,9 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: s
         phys[0] += time.perf_counter() - t
 
     for r in range(repeats):
+        # the episode's actions drawn up front: the random draw is the bench's work, not the environment's (and
+        # numpy's vectorised arithmetic in it would slow the next mj_step, see the AVX-512 note in docs/rl.md)
+        actions = rng.uniform(-1.0, 1.0, (steps + 1, 16)) if random_actions else np.zeros((steps + 1, 16))
         env.reset(seed=r)
         d = env.data
         d2 = mujoco.MjData(m)
@@ -83,7 +86,7 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: s
                 try:
                     t0 = time.perf_counter()
                     for _ in range(chunk):
-                        _, _, te, tr, _ = env.step(rng.uniform(-1.0, 1.0, 16) if random_actions else zero)
+                        _, _, te, tr, _ = env.step(actions[n + len(ctrl)])
                         ctrl.append(d.ctrl.copy())
                         force.append(d.xfrc_applied[sc.obj_body].copy())
                         if te or tr:
@@ -228,6 +231,8 @@ def main(argv=None) -> None:
               f"{line}", flush=True)
     print(f"1c. plain environment (no residual), uniform random actions: "
           f"{env_line(env_vs_bare(args.repeats, residual=None, random_actions=True))}", flush=True)
+    print(f"1d. plain environment (no residual) holding still, zero actions: "
+          f"{env_line(env_vs_bare(args.repeats, residual=None))}", flush=True)
     one, two = workers_scaling(args.seconds, args.envs_per_worker)
     ceiling = bare_ceiling(args.seconds)
     print(f"2. {args.envs_per_worker} envs/worker: 1 worker {one:.0f} steps/s, 2 workers {two:.0f}: "

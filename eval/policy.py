@@ -16,6 +16,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .errors import EvalError
+from .smalldot import clip
 
 from hand_models.kinematics import JOINT_NAMES
 
@@ -148,33 +149,37 @@ class ObsBuilder:
     def __post_init__(self) -> None:  # Python-float copies for the per-step frame (see _norm)
         self._low, self._spans = self.q_low.tolist(), (self.q_high - self.q_low).tolist()
         self._perm_list, self._grasp = self.spec.perm.tolist(), np.asarray(self.q_grasp, float).tolist()
+        self._same_order = self._perm_list == list(range(16))  # policy order = runner order: no reordering
 
     def _norm(self, q: list) -> list:
         # 2 (q - low) / span - 1 element by element in Python floats: numpy's arithmetic (equal bits) would run its
         # AVX-512 kernels on the episode loop's path (eval.smalldot)
         return [2.0 * (x - lo) / sp - 1.0 for x, lo, sp in zip(q, self._low, self._spans)]
 
-    def frame(self, q: np.ndarray, prev_targets: np.ndarray, t: float, step: int) -> np.ndarray:
-        perm = self._perm_list
-        q, prev = q.tolist(), prev_targets.tolist()
+    def frame(self, q, prev_targets, t: float, step: int) -> np.ndarray:
+        """One frame from runner-order joint positions and previous targets (rad; arrays or lists)."""
+        perm = None if self._same_order else self._perm_list
+        q = q if type(q) is list else q.tolist()
+        prev = prev_targets if type(prev_targets) is list else prev_targets.tolist()
         out: list = []
         for f in self.spec.obs_fields:
             if f == "joint_pos":
-                out += [q[i] for i in perm]
+                v = q
             elif f == "joint_pos_normalised":
                 v = self._norm(q)
-                out += [v[i] for i in perm]
             elif f == "prev_targets":
-                out += [prev[i] for i in perm]
+                v = prev
             elif f == "prev_targets_normalised":
                 v = self._norm(prev)
-                out += [v[i] for i in perm]
             elif f == "grasp_q":
-                out += [self._grasp[i] for i in perm]
+                v = self._grasp
             elif f == "time":
                 out.append(float(t))
-            elif f == "step":
+                continue
+            else:  # "step"
                 out.append(float(step))
+                continue
+            out += v if perm is None else [v[i] for i in perm]
         return np.array(out, float)
 
     def __call__(self, q, prev_targets, t, step) -> np.ndarray:
@@ -188,17 +193,39 @@ class ObsBuilder:
         return np.concatenate(self._frames)
 
 
+class TargetMap:
+    """:func:`action_to_targets` for one policy spec, grasp and joint range, on Python lists: the episode loop's
+    form (the same bits, element by element in Python floats, off numpy's SIMD kernels; see ObsBuilder._norm).
+    ``map(action, prev_targets)``: policy-order action (16 floats) and runner-order previous targets (rad) ->
+    runner-order targets (rad), clipped to the joint ranges as ``np.clip`` clips (a NaN stays; at a tie the
+    bound)."""
+
+    def __init__(self, spec: PolicySpec, q_grasp, q_low, q_high):
+        self.mode, self.k = spec.action_mode, float(spec.action_scale)
+        perm = spec.perm.tolist()
+        inv = [0] * 16
+        for i, j in enumerate(perm):
+            inv[j] = i
+        self._inv = None if inv == list(range(16)) else inv  # runner joint j takes policy entry inv[j]
+        self._grasp = np.asarray(q_grasp, float).reshape(16).tolist()
+        self._low, self._high = np.asarray(q_low, float).tolist(), np.asarray(q_high, float).tolist()
+
+    def __call__(self, action: list, prev_targets: list) -> list:
+        a = action if self._inv is None else [action[i] for i in self._inv]
+        if self.mode == "absolute":
+            tgt = a
+        else:
+            base, k = prev_targets if self.mode == "delta" else self._grasp, self.k
+            tgt = [b + k * x for b, x in zip(base, a)]
+        return clip(tgt, self._low, self._high)
+
+
 def action_to_targets(spec: PolicySpec, action: np.ndarray, prev_targets: np.ndarray, q_grasp: np.ndarray,
                       q_low: np.ndarray, q_high: np.ndarray) -> np.ndarray:
-    """Runner-order joint targets (rad, clipped to the joint ranges) from a policy-order action."""
-    a = np.empty(16)
-    a[spec.perm] = np.asarray(action, float).reshape(16)
-    if spec.action_mode == "absolute":
-        tgt = a
-    else:  # base + scale * a element by element in Python floats (equal bits; see ObsBuilder._norm)
-        base, k = (prev_targets if spec.action_mode == "delta" else q_grasp).tolist(), spec.action_scale
-        tgt = np.array([b + k * x for b, x in zip(base, a.tolist())])
-    return np.clip(tgt, q_low, q_high)
+    """Runner-order joint targets (rad, clipped to the joint ranges) from a policy-order action (:class:`TargetMap`
+    on arrays)."""
+    fn = TargetMap(spec, q_grasp, q_low, q_high)
+    return np.array(fn(np.asarray(action, float).reshape(16).tolist(), np.asarray(prev_targets, float).tolist()))
 
 
 def check_policy(policy) -> PolicySpec:

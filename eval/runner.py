@@ -25,9 +25,9 @@ from .episode import MAX_STEP_ROTATION, EpisodeSpec, GraspState, Randomization
 from .frames import mat_to_quat, quat_mul_batch
 from .landing import landing_summary
 from .metrics import TURN, axis_drift, contact_migration, is_success, rotation_increments, time_to_first_turn
-from .policy import ObsBuilder, PolicySpec, action_to_targets, check_policy
+from .policy import ObsBuilder, PolicySpec, TargetMap, check_policy
 from .quality import grasp_quality_batch
-from .scene import Scene, per_sample_contacts
+from .scene import Scene, per_sample_contacts, pick
 from .smalldot import dot3
 
 
@@ -69,10 +69,11 @@ class Episode:
     the grasp (plus seeded joint noise), holds it for ``spec.settle_s`` and records the first sample. Then
     call :meth:`step` with the policy's action (policy joint order) until :attr:`done`; :attr:`obs` is the
     observation for the next action, :attr:`policy_seed` and :attr:`policy_grasp` are what the policy's
-    ``reset`` gets. :meth:`result` post-processes the recording (``record=False`` keeps none: the RL
-    environment, which needs only the step loop, its checks and :attr:`last_contacts`). MuJoCo's warning printer should be muted
-    around the loop (:func:`muted_warnings`; :func:`run_episode` does it): warnings end the episode as
-    "unstable"."""
+    ``reset`` gets; :attr:`qpos`, :attr:`qvel`, :attr:`obj_pos`, :attr:`obj_quat` and :attr:`contact` are the
+    current state as read once per step (Python lists; see ``_read``). :meth:`result` post-processes the
+    recording (``record=False`` keeps none: the RL environment, which needs only the step loop, its checks and
+    :attr:`last_contacts`). MuJoCo's warning printer should be muted around the loop (:func:`muted_warnings`;
+    :func:`run_episode` does it): warnings end the episode as "unstable"."""
 
     def __init__(self, scene: Scene, pspec: PolicySpec, grasp: GraspState, seed: int,
                  spec: EpisodeSpec = EpisodeSpec(), data: mujoco.MjData | None = None, record: bool = True):
@@ -103,7 +104,8 @@ class Episode:
             mujoco.mj_step(m, d, max(1, int(round(spec.settle_s / m.opt.timestep))))
         self.q_start = scene.joint_pos(d)
         self.grasp_targets = c0
-        self.targets = c0.copy()
+        self._targets = c0.tolist()  # runner order (rad): a list, as the step's arithmetic runs in Python floats
+        self._map = TargetMap(pspec, c0, scene.q_low, scene.q_high)
         self._builder = ObsBuilder(pspec, scene.q_low, scene.q_high, c0)
         self.policy_seed = int(rng.integers(0, 2**31 - 1))
         self.policy_grasp = c0[pspec.perm]
@@ -117,9 +119,24 @@ class Episode:
         self.bad_actions = 0
         self._rec = {"xpos": [], "xquat": [], "com": [], "tp": [], "tr": []}
         self._contacts: list = []  # raw contacts per recorded sample: (sample, geom pairs, points, normals)
-        self._prev_quat = d.xquat[scene.obj_body].tolist()  # w x y z, world
+        self._read()
+        self._prev_quat = self.obj_quat
         self._record()
-        self.obs = self._builder(d.qpos[scene.qadr], self.targets, 0.0, 0)
+        self.obs = self._builder(pick(self.qpos, scene.q_pick), self._targets, 0.0, 0)
+
+    @property
+    def targets(self) -> np.ndarray:
+        """The current joint targets (16, rad, runner order)."""
+        return np.array(self._targets)
+
+    def _read(self) -> None:
+        """Read the current state once, as Python lists, for the step's checks and for its callers (the RL
+        environment): :attr:`qpos`, :attr:`qvel` (the whole model's), :attr:`obj_pos` (m, world), :attr:`obj_quat`
+        (w x y z, world), :attr:`contact` (``d.contact``, None without contacts)."""
+        d, b = self.data, self.scene.obj_body
+        self.qpos, self.qvel = d.qpos.tolist(), d.qvel.tolist()
+        self.obj_pos, self.obj_quat = d.xpos[b].tolist(), d.xquat[b].tolist()
+        self.contact = d.contact if d.ncon else None
 
     def _record(self) -> None:
         """Keep the object pose, the tip frames and the raw contacts of the current state (processed in
@@ -145,7 +162,7 @@ class Episode:
         m, world) or None where it has none (:meth:`eval.scene.Scene.tip_contact_means`), and the object CoM
         ([x, y, z], m, world), computed from the current state, which is the latest sample (the RL environment's
         grasp-quality reward; Python floats, as its step arithmetic is)."""
-        return self.scene.tip_contact_means(self.data), self.data.xipos[self.scene.obj_body].tolist()
+        return self.scene.tip_contact_means(self.data, self.contact), self.data.xipos[self.scene.obj_body].tolist()
 
     def step(self, action) -> bool:
         """Apply ``action`` (policy order; see :func:`eval.policy.action_to_targets`), advance one control step,
@@ -153,29 +170,36 @@ class Episode:
         if self.done:
             raise EvalError("step() called on a finished episode")
         sc, m, d, spec = self.scene, self.model, self.data, self.spec
-        a = np.asarray(action, float).reshape(-1)
-        if a.size != 16:
-            raise EvalError(f"policy {self.pspec.name!r} returned an action of size {a.size}; expected 16")
-        if not all(map(math.isfinite, a.tolist())):  # the loop avoids numpy's SIMD kernels (eval.smalldot)
+        if type(action) is list and len(action) == 16 and set(map(type, action)) == {float}:
+            a = action  # the loop runs in Python floats, off numpy's SIMD kernels (eval.smalldot)
+        else:
+            a = np.asarray(action, float).reshape(-1)
+            if a.size != 16:
+                raise EvalError(f"policy {self.pspec.name!r} returned an action of size {a.size}; expected 16")
+            a = a.tolist()
+        if not all(map(math.isfinite, a)):
             self.bad_actions += 1
-            a = np.where(np.isfinite(a), a, 0.0) if self.pspec.action_mode != "absolute" else self.targets[self.pspec.perm]
-        self.targets = action_to_targets(self.pspec, a, self.targets, self.grasp_targets, sc.q_low, sc.q_high)
-        d.ctrl[sc.act_ids] = self.targets
+            a = ([x if math.isfinite(x) else 0.0 for x in a] if self.pspec.action_mode != "absolute"
+                 else [self._targets[i] for i in self.pspec.perm.tolist()])
+        self._targets = self._map(a, self._targets)
+        d.ctrl[sc.act_pick] = self._targets
         mujoco.mj_step(m, d, self.nsub)
-        vx, vy, vz, wx, wy, wz = d.qvel[sc.obj_dofadr:sc.obj_dofadr + 6].tolist()  # small: Python floats
-        quat = d.xquat[sc.obj_body].tolist()
+        self._read()
+        o = sc.obj_dofadr
+        vx, vy, vz, wx, wy, wz = self.qvel[o:o + 6]
+        quat = self.obj_quat
         aw, ax, ay, az = self._prev_quat
         turned = 2.0 * math.acos(min(1.0, abs(quat[0] * aw + quat[1] * ax + quat[2] * ay + quat[3] * az)))
         lin, ang = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz  # NaN or inf: not finite below
         if (sc.warnings(d) != self._warn0 or not math.isfinite(lin + ang) or lin > spec.max_speed ** 2
                 or ang > spec.max_ang_speed ** 2 or turned > MAX_STEP_ROTATION
-                or sc.penetration(d) > spec.max_penetration):
+                or sc.penetration(d, self.contact) > spec.max_penetration):
             self.termination, self.done = "unstable", True
             return True
         self._prev_quat = quat
         self.k += 1
         self._record()
-        pos_w = d.xpos[sc.obj_body].tolist()
+        pos_w = self.obj_pos
         dp = [a - b for a, b in zip(pos_w, self.p0)]
         if pos_w[2] < self._fall_z:
             self.termination, self.done = "fell", True
@@ -184,7 +208,7 @@ class Episode:
         elif self.k >= self.n_steps:
             self.done = True
         if not self.done:
-            self.obs = self._builder(d.qpos[sc.qadr], self.targets, self.k * self.dt, self.k)
+            self.obs = self._builder(pick(self.qpos, sc.q_pick), self._targets, self.k * self.dt, self.k)
         return self.done
 
     def result(self, frames: list | None = None) -> EpisodeResult:

@@ -174,6 +174,8 @@ class Scene:
         self.dofadr = m.jnt_dofadr[jids].copy()
         self.q_low = m.jnt_range[jids, 0].copy()
         self.q_high = m.jnt_range[jids, 1].copy()
+        #: the same indices for the per-step Python-list reads (:func:`picker`): a slice where they are contiguous
+        self.q_pick, self.dof_pick, self.act_pick = picker(self.qadr), picker(self.dofadr), picker(self.act_ids)
         self.obj_body = m.body("object").id
         self.obj_geom = m.geom("object_geom").id
         fj = m.joint("object_free").id
@@ -299,13 +301,15 @@ class Scene:
         rot = d.xmat[self._bodies].reshape(4, 3, 3)  # Menagerie-style tip bodies with the distal frame
         return d.xpos[self._bodies] + rot[:, :, 2] * self._offsets[:, None], rot
 
-    def tip_contact_means(self, d) -> list:
+    def tip_contact_means(self, d, con=None) -> list:
         """Per fingertip (4): the mean point of its contacts with the object ([x, y, z], m, world) or None where
         it has none. Summed in Python floats in the contacts' order: the arithmetic of the evaluation's recording
-        (:func:`per_sample_contacts`, whose np.bincount sums in that order too), so both give equal bits."""
+        (:func:`per_sample_contacts`, whose np.bincount sums in that order too), so both give equal bits.
+        ``con``: ``d.contact`` where the caller has it already (the view of this state's contacts)."""
         if d.ncon == 0:
             return [None, None, None, None]
-        con = d.contact
+        if con is None:
+            con = d.contact
         pair_tip = self._pair_tip_rows
         cnt, sums = [0, 0, 0, 0], [[0.0, 0.0, 0.0] for _ in range(4)]
         for (g0, g1), (x, y, z) in zip(con.geom.tolist(), con.pos.tolist()):
@@ -335,11 +339,12 @@ class Scene:
         normal = frame[keep, :3] * np.where(geom[keep, 0] == self.obj_geom, -1.0, 1.0)[:, None]
         return keep, tip[keep].astype(np.int64), normal
 
-    def penetration(self, d) -> float:
-        """Deepest contact penetration in the scene (m, >= 0)."""
+    def penetration(self, d, con=None) -> float:
+        """Deepest contact penetration in the scene (m, >= 0); ``con`` as in :meth:`tip_contact_means`."""
         if d.ncon == 0:
             return 0.0
-        return max(0.0, -min(d.contact.dist.tolist()))  # Python floats: off numpy's SIMD kernels (eval.smalldot)
+        # Python floats: off numpy's SIMD kernels (eval.smalldot)
+        return max(0.0, -min((con if con is not None else d.contact).dist.tolist()))
 
     def tip_palm_contact(self, d) -> bool:
         """True if any fingertip geom touches a palm geom."""
@@ -354,6 +359,20 @@ class Scene:
     def warnings(self, d) -> int:
         """Total count of MuJoCo warnings so far (bad qacc/qpos/qvel, contact/constraint buffer full, ...)."""
         return sum(d.warning.number.tolist())
+
+
+def picker(idx: np.ndarray):
+    """Model indices ``idx`` as what picks them from a Python list or an array (``values[sel]``, :func:`pick`):
+    the equal slice where they are contiguous and ascending, else the list of indices."""
+    idx = [int(i) for i in idx]
+    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return idx
+
+
+def pick(values: list, sel) -> list:
+    """``values`` at the indices of ``sel`` (a :func:`picker` result), as a list."""
+    return values[sel] if type(sel) is slice else [values[i] for i in sel]
 
 
 def per_sample_contacts(n: int, steps: np.ndarray, tips: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -87,6 +87,97 @@ def matmul_k3(rows, m) -> list[list[float]]:
              _chain(x * m02 + 0.0, ((y, m12), (z, m22))) + 0.0] for x, y, z in rows]
 
 
+def _split(a: float) -> tuple[float, float]:
+    """Veltkamp's split a = hi + lo, each half with at most 26 significant bits (|a| < 2**996)."""
+    t = _SPLIT * a
+    hi = t - (t - a)
+    return hi, a - hi
+
+
+def _in_range(a: float) -> bool:
+    return a == 0.0 or _LO < abs(a) < _HI  # False for NaN and inf
+
+
+def matmul_k3_by(m):
+    """The function ``rows -> matmul_k3(rows, m)`` for a fixed 3 x 3 ``m`` (nested lists), with m's Veltkamp
+    splits, its zero entries and its powers of two worked out once: the same bits, a fraction of the work where
+    ``m`` is constant (a frame rotation). Rows with an operand outside the fast range take :func:`matmul_k3`."""
+    m = [[float(v) for v in row] for row in m]
+    if not all(_in_range(v) for row in m for v in row):
+        return lambda rows: matmul_k3(rows, m)
+    # per output column j: m0j (the plain first product), then the fused terms (i, m_ij, hi, lo, exact) of the
+    # nonzero m_ij; exact: a power of two, whose product is exact, so the fma is one rounded addition
+    cols = [(m[0][j], tuple((i, m[i][j]) + _split(m[i][j]) + (abs(math.frexp(m[i][j])[0]) == 0.5,)
+                            for i in (1, 2) if m[i][j] != 0.0)) for j in range(3)]
+    need = [any(i == k and not exact for _, terms in cols for i, *_, exact in terms) for k in range(3)]
+    fsum = _fsum
+
+    def by_m(rows) -> list[list[float]]:
+        out = []
+        for row in rows:
+            x, y, z = row
+            if not (_in_range(x) and _in_range(y) and _in_range(z)):
+                out.append(matmul_k3([row], m)[0])
+                continue
+            splits = (None, _split(y) if need[1] else None, _split(z) if need[2] else None)
+            r = []
+            for m0, terms in cols:
+                acc = x * m0 + 0.0
+                for i, b, bh, bl, exact in terms:
+                    a = row[i]
+                    if a == 0.0:
+                        continue
+                    p = a * b
+                    if exact or acc == 0.0:  # fma(a, b, acc) = p + acc rounded once (from a zero acc: p)
+                        acc = p + acc
+                    else:  # a b = p + the exact error (Dekker), rounded once with acc
+                        ah, al = splits[i]
+                        acc = fsum((p, ((ah * bh - p) + ah * bl + al * bh) + al * bl, acc))
+                r.append(acc + 0.0)
+            out.append(r)
+        return out
+
+    return by_m
+
+
+def matvec3_by(rows):
+    """The function ``v -> matvec3(rows, v)`` for fixed ``rows`` (a 3-column matrix: a Jacobian's pseudo-inverse,
+    constant over an episode), with their Veltkamp splits worked out once: the same bits. A vector with an
+    operand outside the fast range takes :func:`matvec3`."""
+    rows = [[float(a) for a in row] for row in rows]
+    if not all(_in_range(a) for row in rows for a in row):
+        return lambda v: matvec3(rows, v)
+    pre = [(a1, a0, *_split(a0), a2, *_split(a2)) for a0, a1, a2 in rows]
+    fsum = _fsum
+
+    def by_rows(v) -> list[float]:
+        v0, v1, v2 = v
+        if not (_in_range(v0) and _in_range(v1) and _in_range(v2)):
+            return matvec3(rows, v)
+        v0h, v0l = _split(v0)
+        v2h, v2l = _split(v2)
+        out = []
+        for a1, a0, a0h, a0l, a2, a2h, a2l in pre:
+            acc = a1 * v1
+            if a0 != 0.0 and v0 != 0.0:  # fma(a0, v0, acc), as in _chain; from a zero acc the product itself
+                p = a0 * v0
+                acc = fsum((p, ((a0h * v0h - p) + a0h * v0l + a0l * v0h) + a0l * v0l, acc)) if acc != 0.0 else p
+            if a2 != 0.0 and v2 != 0.0:
+                p = a2 * v2
+                acc = fsum((p, ((a2h * v2h - p) + a2h * v2l + a2l * v2h) + a2l * v2l, acc)) if acc != 0.0 else p
+            out.append(acc + 0.0)
+        return out
+
+    return by_rows
+
+
+def clip(values, low, high) -> list[float]:
+    """``np.clip(values, low, high)`` element by element in Python floats (sequences of equal length): the upper
+    bound applied after the lower, a NaN kept, at a tie the bound (numpy's -0.0 / +0.0 choice)."""
+    return [x if x < h or x != x else h  # then min(x, high)
+            for v, lo, h in zip(values, low, high) for x in [v if v > lo or v != v else lo]]  # max(v, low) first
+
+
 def sum16(p) -> float:
     """The sum of 16 products as OpenBLAS ddot's 16-element block adds them: four 4-lane accumulators holding one
     product each, added accumulator by accumulator, then lanes (0 + 2) + (1 + 3)."""
@@ -124,4 +215,4 @@ def openblas_core() -> str | None:
     return None
 
 
-__all__ = ["dot16", "dot3", "fma", "matmul_k3", "matvec3", "openblas_core", "sum16"]
+__all__ = ["clip", "dot16", "dot3", "fma", "matmul_k3", "matmul_k3_by", "matvec3_by", "matvec3", "openblas_core", "sum16"]

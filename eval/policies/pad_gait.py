@@ -28,12 +28,13 @@ from hand_models.kinematics import FINGERS, JOINT_NAMES, TIP_SITES, joint_ranges
 
 from ..errors import EvalError
 from ..episode import TASK_AXIS_H
-from ..smalldot import matvec3
+from ..smalldot import clip, matvec3_by
 
 FORMAT = "tipcast-pad-gait"
 FORMAT_VERSION = 1
 PAD_TIP = np.array([0.012, 0.0, 0.0])  # m, tip frame
 JOINT_RANGES = joint_ranges()
+_LOW, _HIGH = JOINT_RANGES[:, 0].tolist(), JOINT_RANGES[:, 1].tolist()  # the same bounds as Python floats
 DAMPING = 1e-6  # m^2, of the pad Jacobians' pseudo-inverse
 
 
@@ -156,25 +157,29 @@ class PadGaitPolicy:
             raise EvalError("pad gait: the grasp joint targets are not finite")
         self._g = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
         # (n, t, pinv) as Python floats: act() runs off numpy's AVX-512 kernels, with equal bits (eval.smalldot)
-        self._frames = [(n.tolist(), t.tolist(), pinv.tolist())
+        self._frames = [(n.tolist(), t.tolist(), matvec3_by(pinv.tolist()))  # pinv as the product by it
                         for n, t, pinv in pad_frames(self._g, self.task_axis_h, self.direction)]
         self._g_list = self._g.tolist()
 
     def act(self, obs: Optional[np.ndarray] = None) -> np.ndarray:
         """Joint position targets (rad, THE joint order, within the joint ranges) for the next control step."""
+        return np.array(self.targets())
+
+    def targets(self) -> list[float]:
+        """:meth:`act` as a list of Python floats (the episode loop's form)."""
         g = self.gait
         t = self._step / self.control_hz
         self._step += 1
         ramp = min(1.0, t / self.ramp_s) if self.ramp_s > 0 else 1.0
         q = list(self._g_list)
-        for k, (n, tang, pinv) in enumerate(self._frames):
+        for k, (n, tang, by_pinv) in enumerate(self._frames):
             psi = 2.0 * math.pi * g.frequency_hz * t + g.phase[k]
             st, cr, dr = g.a_t[k] * math.sin(psi), g.a_r[k] * math.cos(psi), g.d_r[k]
             # dp = ramp (a_t sin(psi) t + a_r cos(psi) n) + d_r n (m, F_h); q_finger += pinv @ dp
             dp = [ramp * (st * tj + cr * nj) + dr * nj for tj, nj in zip(tang, n)]
-            for i, dq in enumerate(matvec3(pinv, dp)):
+            for i, dq in enumerate(by_pinv(dp)):
                 q[4 * k + i] += dq
-        return np.clip(np.array(q), JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
+        return clip(q, _LOW, _HIGH)
 
 
 def policy_dict(gaits: Mapping[int, PadGait], provenance: dict, task_axis_h=TASK_AXIS_H,

@@ -37,11 +37,15 @@ def composite_spec(base_spec: PolicySpec, name: str = "residual") -> PolicySpec:
 
 def compose(base_targets, action, scale: float) -> np.ndarray:
     """Joint targets (rad, before the runner's clip to the joint ranges): base + scale * clip(action, -1, 1)."""
-    a = np.asarray(action, float).reshape(16).tolist()
-    base = np.asarray(base_targets, float).reshape(16).tolist()
-    # Python floats, element by element (the bits of the numpy form; off its AVX-512 kernels, eval.smalldot);
-    # max(x, -1.0) keeps a NaN x, as np.maximum does
-    return np.array([b + scale * min(max(x, -1.0), 1.0) for b, x in zip(base, a)])
+    return np.array(compose_list(np.asarray(base_targets, float).reshape(16).tolist(),
+                                 np.asarray(action, float).reshape(16).tolist(), scale))
+
+
+def compose_list(base: list, action: list, scale: float) -> list:
+    """:func:`compose` on lists of 16 Python floats (the episode loop's form)."""
+    # element by element (the bits of the numpy form; off its AVX-512 kernels, eval.smalldot); a NaN x stays, as
+    # through np.maximum and np.minimum
+    return [b + scale * (-1.0 if x < -1.0 else 1.0 if x > 1.0 else x) for b, x in zip(base, action)]
 
 
 def load_base(ref: str, direction: int = 1) -> tuple:
@@ -109,5 +113,5 @@ def residual_from_arrays(arrays: dict, where: str) -> ResidualPolicy:
     return ResidualPolicy(base, mlp, scale, base_name, text, direction, name=f"{mlp.spec.name}")
 
 
-__all__ = ["N_RESIDUAL_OBS", "RESIDUAL_OBS", "ResidualPolicy", "composite_spec", "compose", "load_base",
-           "residual_from_arrays"]
+__all__ = ["N_RESIDUAL_OBS", "RESIDUAL_OBS", "ResidualPolicy", "composite_spec", "compose", "compose_list",
+           "load_base", "residual_from_arrays"]

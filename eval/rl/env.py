@@ -30,10 +30,10 @@ from ..errors import EvalError
 from ..episode import EpisodeSpec, GraspState, Randomization
 from ..objects import parse_object
 from ..policy import PolicySpec
-from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose, load_base
+from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose_list, load_base
 from ..runner import Episode, muted_warnings
-from ..scene import PhysicsSpec, Scene
-from ..smalldot import dot3, dot16, matmul_k3, matvec3, sum16
+from ..scene import PhysicsSpec, Scene, pick
+from ..smalldot import dot3, dot16, matmul_k3_by, matvec3, sum16
 from .curriculum import rotated_gravity, sample_rotation
 from .reward import GqScale, step_reward
 from .settings import N_PRIVILEGED, EnvSettings
@@ -126,7 +126,7 @@ class RotationEnv(gymnasium.Env):
         self.gq_scale = GqScale(self.weights.gq_beta_ema, self.weights.gq_eps, self.weights.gq_m_star)
         self.axis_w = sc.R_wh @ self.episode_spec.axis_h  # the hand stays put: n_target is constant
         self._axis_w = self.axis_w.tolist()
-        self._R_wh = sc.R_wh.tolist()
+        self._to_hand = matmul_k3_by(sc.R_wh.tolist())  # rows (world) -> rows @ R_wh (hand frame), numpy's bits
         g = sc.obj_geom
         self._size0, self._rbound0, self._aabb0 = m.geom_size[g].copy(), float(m.geom_rbound[g]), m.geom_aabb[g].copy()
         self._scalable = sc.obj.shape in ("cylinder", "box", "sphere")
@@ -134,6 +134,7 @@ class RotationEnv(gymnasium.Env):
         self._gravity_w = [0.0, 0.0, -1.0]
         self._ipos0 = sc.nominal["ipos"].tolist()
         self._force = [0.0, 0.0, 0.0]  # push force on the object (N, world)
+        self._xmat = None  # the object's rotation matrix read by this step's reward, for its observation
         #: mute MuJoCo's warning printer around each step (the Episode reads the warning counters); a caller that
         #: mutes it around many steps (:class:`eval.rl.vec.BatchEnv`) sets this False
         self.mute = True
@@ -161,8 +162,12 @@ class RotationEnv(gymnasium.Env):
         if self.base is not None:
             self.base.reset(ep.policy_seed, ep.policy_grasp)
         self._q_cache = np.asarray(self.grasps[gi].q, float).tolist()
-        self._p0_w = self.data.xpos[sc.obj_body].tolist()
-        self._prev_quat = self.data.xquat[sc.obj_body].tolist()
+        self._p0_w = ep.obj_pos
+        self._prev_quat = ep.obj_quat
+        b = sc.obj_body  # the episode's constants of the privileged observation (set by the Episode's reset)
+        self._priv_const = [self.obj_scale, float(m.body_mass[b]), float(m.geom_friction[sc.obj_geom, 0])]
+        self._priv_const += [x - y for x, y in zip(m.body_ipos[b].tolist(), self._ipos0)]
+        self._push_k = s.push.scale * float(m.body_mass[b])  # N per unit draw
         self._force = [0.0, 0.0, 0.0]
         self._push_clock = 0.0
         self.turns = 0.0
@@ -192,7 +197,7 @@ class RotationEnv(gymnasium.Env):
             terms = self._reward(dropped)
             reward = terms.total
             info = {"terms": terms.to_dict()}
-            quat = d.xquat[sc.obj_body].tolist()
+            quat = ep.obj_quat
             self.turns += _quat_turn(quat, self._prev_quat, self._axis_w) / TURN
             self._prev_quat = quat
         self.ep_return += reward
@@ -206,13 +211,13 @@ class RotationEnv(gymnasium.Env):
 
     # ---------------------------------------------------------------- internals
     def _advance(self, ep: Episode, a: np.ndarray) -> None:
-        """One control step with the action ``a`` clipped to [-1, 1] (by ``compose`` on a residual base). The
+        """One control step with the action ``a`` clipped to [-1, 1] (by ``compose_list`` on a residual base). The
         clip runs in Python floats (NaN stays: the Episode handles it): the step avoids numpy's AVX-512 kernels,
         whose clock drop would slow the mj_step that follows (eval.smalldot)."""
         if self.base is not None:
-            ep.step(compose(self.base.act(ep.obs[N_RESIDUAL_OBS:]), a, self.settings.residual_scale))
+            ep.step(compose_list(self.base.targets(), a.tolist(), self.settings.residual_scale))
         else:
-            ep.step(np.array([min(max(x, -1.0), 1.0) for x in a.tolist()]))
+            ep.step([-1.0 if x < -1.0 else 1.0 if x > 1.0 else x for x in a.tolist()])  # a NaN stays
 
     def _apply_scale(self, k: float) -> None:
         """Object size = nominal * k (primitive shapes; bounding sphere and box follow)."""
@@ -231,46 +236,47 @@ class RotationEnv(gymnasium.Env):
             self._push_clock -= p.interval_s
             self._force = [f * p.decay for f in self._force]  # Python floats: numpy's bits, off its SIMD kernels
             if self.np_random.random() < p.probability:
-                k = p.scale * float(self.scene.model.body_mass[self.scene.obj_body])
+                k = self._push_k
                 self._force = [k * f for f in self.np_random.normal(size=3).tolist()]
 
     def _reward(self, dropped: bool):
         """This step's :class:`eval.rl.reward.RewardTerms`."""
         sc, d, ep = self.scene, self.data, self.episode
-        b, a = sc.obj_body, sc.obj_dofadr
+        a, qvel = sc.obj_dofadr, ep.qvel
         # Python floats with the bits of the numpy expressions in the comments (eval.smalldot: off the AVX-512 kernels)
-        vel = d.qvel[a:a + 6].tolist()
-        xm = d.xmat[b].tolist()
+        vel = qvel[a:a + 6]
+        xm = self._xmat = d.xmat[sc.obj_body].tolist()  # kept for the observation
         omega_w = matvec3((xm[0:3], xm[3:6], xm[6:9]), vel[3:])  # xmat @ w: free joint's w is in the body frame
         lam = 0.0
         if self.weights.gq:
             means, (cx, cy, cz) = ep.last_contacts
             r_w = [(p[0] - cx, p[1] - cy, p[2] - cz) for p in means if p is not None]
-            lam = grasp_lambda_fast(matmul_k3(r_w, self._R_wh))  # (cp[mask] - com) @ R_wh
-        tau = d.actuator_force[sc.act_ids].tolist()
-        dq = [x - y for x, y in zip(d.qpos[sc.qadr].tolist(), self._q_cache)]  # qpos - q_cache
+            if len(r_w) > 2:  # fewer: lambda_min = 0 exactly (grasp_lambda_fast)
+                lam = grasp_lambda_fast(self._to_hand(r_w))  # (cp[mask] - com) @ R_wh
+        tau = pick(d.actuator_force.tolist(), sc.act_pick)
+        dq = [x - y for x, y in zip(pick(ep.qpos, sc.q_pick), self._q_cache)]  # qpos - q_cache
         v = vel[:3]
         reg = {"vel": dot3(v, v), "pose": dot16(dq, dq), "tau": dot16(tau, tau),  # |tau| @ |qdot| below
-               "work": sum16([abs(x * y) for x, y in zip(tau, d.qvel[sc.dofadr].tolist())]) * ep.dt}
+               "work": sum16([abs(x * y) for x, y in zip(tau, pick(qvel, sc.dof_pick))]) * ep.dt}
         return step_reward(self.weights, omega_w, self._axis_w, lam, self.gq_scale, reg, dropped)
 
     def _obs(self) -> dict:
         """Observations; the privileged part in the training scene's world frame, in which the hand is fixed
         (F_h up to the constant rotation R_wh; see PRIVILEGED_FIELDS)."""
-        sc, d, m = self.scene, self.data, self.scene.model
-        b, a = sc.obj_body, sc.obj_dofadr
+        ep, a = self.episode, self.scene.obj_dofadr
+        xm = self._xmat if self._xmat is not None else self.data.xmat[self.scene.obj_body].tolist()
+        self._xmat = None
         # the fields in float64 Python floats (the differences element by element: numpy's bits), then one cast
-        priv = [x - y for x, y in zip(d.xpos[b].tolist(), self._p0_w)]
-        priv += d.xmat[b, :6].tolist()
-        priv += d.qvel[a:a + 6].tolist()
+        priv = [x - y for x, y in zip(ep.obj_pos, self._p0_w)]
+        priv += xm[:6]
+        priv += ep.qvel[a:a + 6]
         priv += self._gravity_w
-        priv += (self.obj_scale, float(m.body_mass[b]), float(m.geom_friction[sc.obj_geom, 0]))
-        priv += [x - y for x, y in zip(m.body_ipos[b].tolist(), self._ipos0)]
+        priv += self._priv_const
         priv += self._force
         out = np.array(priv, np.float32)
-        if not all(map(math.isfinite, priv)):  # only after an unstable step
+        if not math.isfinite(sum(priv)):  # only after an unstable step (a NaN or inf entry makes the sum one)
             out = np.nan_to_num(out, posinf=1e3, neginf=-1e3)
-        return {"policy": self.episode.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": out}
+        return {"policy": ep.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": out}
 
 
 def grasp_lambda_fast(r) -> float:

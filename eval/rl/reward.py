@@ -26,7 +26,8 @@ S_EPS = 1e-6
 def task_term(omega, n, alpha_par: float, alpha_perp: float) -> float:
     """alpha_par * max(0, omega . n)^2 - alpha_perp * |omega_perp|^2; omega (rad/s) and the unit signed task axis
     n in the same frame."""
-    w, n = [float(x) for x in omega], [float(x) for x in n]
+    w = omega if type(omega) is list else [float(x) for x in omega]
+    n = n if type(n) is list else [float(x) for x in n]
     on = dot3(w, n)  # the bits of numpy's w @ n, off its AVX-512 kernels (eval.smalldot)
     perp2 = max(0.0, dot3(w, w) - on * on)  # |w|^2 = (w . n)^2 + |w_perp|^2 for a unit n
     return alpha_par * max(0.0, on) ** 2 - alpha_perp * perp2

@@ -123,3 +123,14 @@ def test_contact_lands_on_a_cast_tips_designed_patch():
     pol = load_policy("builtin")
     runs = [run_episode(sc, pol, g, 20 + i, EpisodeSpec(cap_s=CAP_S)).summary for i, g in enumerate(grasps[:3])]
     assert np.mean([r["landing"]["patch_fraction"] for r in runs]) >= 0.7, [r["landing"] for r in runs]
+
+
+def test_the_gaits_list_targets_are_its_actions():
+    """PadGaitPolicy.targets() (the loop's list form) advances the gait exactly as act() does."""
+    a, b = builtin.load(), builtin.load()
+    g = np.clip(np.linspace(-0.2, 1.2, 16), JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
+    a.reset(0, g)
+    b.reset(0, g)
+    for _ in range(25):
+        got = b.targets()
+        assert type(got) is list and got == a.act().tolist()

@@ -9,7 +9,8 @@ from onnx import TensorProto, helper, numpy_helper
 from eval import EvalError
 from eval.policies import load_policy
 from eval.policies.mlp import MlpPolicy, save_mlp
-from eval.policy import (JOINT_NAMES, HoldPolicy, ObsBuilder, PolicySpec, action_to_targets, check_policy)
+from eval.policy import (JOINT_NAMES, HoldPolicy, ObsBuilder, PolicySpec, TargetMap, action_to_targets,
+                         check_policy)
 
 LOW, HIGH = -np.ones(16), 2 * np.ones(16)
 
@@ -149,3 +150,38 @@ def test_observation_and_targets_keep_the_bits_of_the_numpy_formulas():
         full = np.empty(16)
         full[sp.perm] = a
         assert action_to_targets(sp, a, prev, grasp, LOW, HIGH).tolist() == np.clip(base + 0.37 * full, LOW, HIGH).tolist()
+
+
+def test_the_list_forms_the_loop_uses_give_the_array_forms_bits():
+    """The episode loop hands ObsBuilder lists and maps actions with TargetMap on lists; both orders (the policy's
+    own and THE order, which skips the reordering) and all three action modes give the numpy formulas' bits."""
+    rng = np.random.default_rng(4)
+    q, prev, grasp = (rng.uniform(LOW, HIGH) for _ in range(3))
+    a = rng.uniform(-3.0, 3.0, 16)  # some targets beyond the joint ranges: the clip matters
+    for order in (JOINT_NAMES, tuple(reversed(JOINT_NAMES))):
+        s = PolicySpec("p", obs_fields=("joint_pos", "prev_targets_normalised", "step"), joint_order=order)
+        b = ObsBuilder(s, LOW, HIGH, grasp)
+        ref = np.concatenate([q[s.perm], (2.0 * (prev - LOW) / (HIGH - LOW) - 1.0)[s.perm], [3.0]])
+        assert b(q.tolist(), prev.tolist(), 0.15, 3).tolist() == b(q, prev, 0.15, 3).tolist() == ref.tolist()
+        for mode in ("absolute", "delta", "default_plus_scaled"):
+            sp = PolicySpec("p", action_mode=mode, action_scale=0.29, joint_order=order)
+            full = np.empty(16)
+            full[sp.perm] = a
+            base = {"absolute": 0.0 * prev, "delta": prev, "default_plus_scaled": grasp}[mode]
+            ref = np.clip(full if mode == "absolute" else base + 0.29 * full, LOW, HIGH)
+            got = TargetMap(sp, grasp, LOW, HIGH)(a.tolist(), prev.tolist())
+            assert type(got) is list and got == ref.tolist()
+            assert action_to_targets(sp, a, prev, grasp, LOW, HIGH).tolist() == ref.tolist()
+
+
+def test_residual_composition_keeps_the_numpy_formulas_bits():
+    from eval.policies.residual import compose, compose_list
+
+    rng = np.random.default_rng(8)
+    base, a = rng.normal(size=16), rng.uniform(-3.0, 3.0, 16)
+    a[3], a[5], a[7] = np.nan, -1.0, 1.0
+    ref = base + 0.3 * np.minimum(np.maximum(a, -1.0), 1.0)
+    got = compose(base, a, 0.3)
+    assert np.isnan(got[3]) and np.isnan(ref[3])
+    assert np.delete(got, 3).tolist() == np.delete(ref, 3).tolist()
+    assert np.asarray(compose_list(base.tolist(), a.tolist(), 0.3)).tobytes() == got.tobytes()

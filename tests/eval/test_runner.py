@@ -149,3 +149,43 @@ def test_per_sample_contacts_means_by_hand():
     np.testing.assert_array_equal(pts[0, 1], [1, 2, 3])
     np.testing.assert_array_equal(pts[2, 3], [0.5, 0.5, 0])
     assert np.isnan(pts[1]).all() and np.isnan(pts[0, 0]).all()
+
+
+class _ListSine(SinePolicy):
+    """SinePolicy returning Python lists (the loop's fast path) or lists of ints (the array path)."""
+
+    def __init__(self, as_ints: bool = False):
+        super().__init__()
+        self.as_ints = as_ints
+
+    def act(self, obs):
+        a = super().act(obs)
+        return [int(round(x)) for x in a] if self.as_ints else a.tolist()
+
+
+def test_list_actions_run_the_same_episode_as_arrays(cyl_scene, cyl_grasp):
+    """An action given as a list of floats skips the array conversion; ints and arrays take it. Same numbers."""
+    spec = EpisodeSpec(cap_s=1.0)
+    a = run_episode(cyl_scene, SinePolicy(), cyl_grasp, seed=3, spec=spec)
+    b = run_episode(cyl_scene, _ListSine(), cyl_grasp, seed=3, spec=spec)
+    assert a.summary == b.summary
+    np.testing.assert_array_equal(a.obj_pos_h, b.obj_pos_h)
+
+    class _IntArray(SinePolicy):
+        def act(self, obs):
+            return np.round(super().act(obs)).astype(int)
+
+    c = run_episode(cyl_scene, _ListSine(as_ints=True), cyl_grasp, seed=3, spec=spec)
+    d = run_episode(cyl_scene, _IntArray(), cyl_grasp, seed=3, spec=spec)
+    assert c.summary == d.summary and c.summary != a.summary
+
+
+def test_index_pickers_are_slices_only_where_contiguous():
+    from eval.scene import pick, picker
+
+    assert picker(np.arange(3, 7)) == slice(3, 7)
+    assert picker(np.array([0, 1, 3])) == [0, 1, 3]
+    assert picker(np.array([2, 1, 0])) == [2, 1, 0]
+    v = [10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 16.0]
+    assert pick(v, picker(np.arange(3, 7))) == [13.0, 14.0, 15.0, 16.0]
+    assert pick(v, picker(np.array([2, 1, 5]))) == [12.0, 11.0, 15.0]

@@ -7,7 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from eval.smalldot import dot16, dot3, fma, matmul_k3, matvec3, openblas_core
+from eval.smalldot import clip, dot16, dot3, fma, matmul_k3, matmul_k3_by, matvec3, matvec3_by, openblas_core
 
 
 def _exact_fma(a: float, b: float, c: float) -> float:
@@ -140,3 +140,58 @@ def test_huge_and_non_finite_operands_give_the_hardware_results():
     assert matvec3([[1.0, big, 1.0]], [1.0, 2.0, 1.0]) == [math.inf]
     assert matvec3([[1.0, 2.0, 3.0]], [1.0, math.inf, 1.0]) == [math.inf]
     assert matmul_k3([[big, big, 1.0]], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]) == [[big, big, 1.0]]
+
+
+def _bits(x) -> bytes:
+    return np.asarray(x, float).tobytes()
+
+
+_ODD = [0.0, -0.0, math.inf, -math.inf, math.nan, 1e-320, 1e-300, 1e305]  # zeros, non-finite, outside the fast range
+
+
+def test_products_by_a_fixed_matrix_keep_the_bits_of_the_general_ones():
+    """matmul_k3_by / matvec3_by precompute the constant side (splits, zeros, powers of two): same bits as
+    matmul_k3 / matvec3 on ordinary, zero, odd and out-of-range operands, the constant side's included."""
+    rng = np.random.default_rng(5)
+    r_wh = [[2.0 ** -52, 0.0, 1.0 - 2.0 ** -52], [0.0, -(1.0 - 2.0 ** -51), 0.0], [1.0 - 2.0 ** -52, 0.0, 2.0 ** -52]]
+    mats = [r_wh, [[0.5, 0.0, 2.0], [0.0, -1.0, 0.25], [3.0, 1e-300, 0.0]], [[0.0] * 3] * 3]
+    for _ in range(40):
+        m = rng.normal(size=(3, 3)) * 10.0 ** rng.integers(-6, 6, (3, 3))
+        m[rng.random((3, 3)) < 0.2] = 0.0
+        if rng.random() < 0.2:
+            m[rng.integers(3), rng.integers(3)] = _ODD[rng.integers(len(_ODD))]
+        mats.append(m.tolist())
+    for m in mats:
+        by_m, by_rows = matmul_k3_by(m), matvec3_by(m)
+        for _ in range(60):
+            rows = (rng.normal(size=(int(rng.integers(1, 5)), 3)) * 10.0 ** rng.integers(-6, 6, 3)).tolist()
+            if rng.random() < 0.3:
+                rows[0][rng.integers(3)] = _ODD[rng.integers(len(_ODD))]
+            assert _bits(by_m(rows)) == _bits(matmul_k3(rows, m))
+            assert _bits(by_rows(rows[0])) == _bits(matvec3(m, rows[0]))
+
+
+def test_products_by_a_fixed_matrix_match_numpy():
+    rng = np.random.default_rng(6)
+    exact = openblas_core() == "SkylakeX"
+    for _ in range(200):
+        m, c, v = rng.normal(size=(3, 3)), rng.normal(size=(int(rng.integers(1, 5)), 3)), rng.normal(size=3)
+        m[rng.random((3, 3)) < 0.3] = 0.0
+        ours, theirs = (matmul_k3_by(m.tolist())(c.tolist()), matvec3_by(m.tolist())(v.tolist())), (c @ m, m @ v)
+        for o, t in zip(ours, theirs):
+            if exact:
+                assert _bits(o) == _bits(t)
+            else:
+                np.testing.assert_allclose(o, t, rtol=1e-14, atol=1e-14)
+
+
+def test_clip_is_numpys_clip_element_by_element():
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=2000)
+    x[::7], x[::11], x[::13], x[::17] = 0.0, -0.0, math.nan, math.inf
+    low = np.where(rng.random(2000) < 0.3, 0.0, -0.5)
+    low[::5] = -0.0
+    high = np.where(rng.random(2000) < 0.3, -0.0, 0.5)
+    high[::19] = 0.0
+    assert _bits(clip(x.tolist(), low.tolist(), high.tolist())) == _bits(np.clip(x, low, high))
+    assert clip([2.0, -2.0, 0.1], [-1.0] * 3, [1.0] * 3) == [1.0, -1.0, 0.1]
