@@ -8,6 +8,9 @@ numpy expression gave (OpenBLAS 0.3 on an AVX-512 x86-64 core, the kernels tipca
 from), each function reproduces that kernel's order of operations and its fused multiply-adds, and the fused
 multiply-add itself is exact (:func:`fma`). The tests check the bits against numpy and against exact rationals.
 
+Where one side is constant (a frame rotation, a pseudo-inverse kept for an episode), :func:`matmul_k3_by` and
+:func:`matvec3_by` work out its share of the fused multiply-adds once. :func:`clip` is ``np.clip`` on lists.
+
 Vectors are sequences of floats (lists or tuples; ``ndarray.tolist()``); units are the caller's. The products carry
 no negative zero (the kernels' accumulators start at +0).
 """
@@ -215,4 +218,5 @@ def openblas_core() -> str | None:
     return None
 
 
-__all__ = ["clip", "dot16", "dot3", "fma", "matmul_k3", "matmul_k3_by", "matvec3_by", "matvec3", "openblas_core", "sum16"]
+__all__ = ["clip", "dot16", "dot3", "fma", "matmul_k3", "matmul_k3_by", "matvec3", "matvec3_by", "openblas_core",
+           "sum16"]
