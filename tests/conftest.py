@@ -1,8 +1,10 @@
-"""Shared test fixtures. ``../shared`` (beside the repository) holds the upstream Allegro models;
-tests that need it skip only when it is absent outside CI (on CI, CI=true, it must exist)."""
+"""Shared test fixtures. ``../shared`` (beside the repository) holds the upstream Allegro models; the tests that
+splice into them always run: where the folder is in none of the places :func:`_shared_root` looks, they fail and
+say how to point at it (``TIPCAST_SHARED``)."""
 from __future__ import annotations
 
 import os
+import subprocess
 import tempfile
 from pathlib import Path
 
@@ -13,17 +15,34 @@ import pytest
 os.environ.setdefault("TIPCAST_CACHE", tempfile.mkdtemp(prefix="tipcast-test-cache-"))
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("TIPCAST_SHARED", REPO.parent / "shared"))
+
+
+def _shared_root() -> Path:
+    """The shared-data folder: ``$TIPCAST_SHARED`` if set; else ``shared`` beside this repository, or beside the
+    local repository it was cloned from (a scratch clone made elsewhere, ``git clone . /tmp/x``)."""
+    if os.environ.get("TIPCAST_SHARED"):
+        return Path(os.environ["TIPCAST_SHARED"])
+    candidates = [REPO.parent / "shared"]
+    try:
+        origin = subprocess.run(["git", "-C", str(REPO), "config", "--get", "remote.origin.url"],
+                                capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        origin = ""
+    if origin and Path(origin).is_dir():
+        candidates.append(Path(origin).resolve().parent / "shared")
+    return next((c for c in candidates if (c / "allegro").is_dir()), candidates[0])
+
+
+SHARED = _shared_root()
 
 
 @pytest.fixture(scope="session")
 def shared_allegro() -> Path:
-    """Path to ``../shared/allegro`` (fails on CI if missing, skips elsewhere)."""
+    """Path to ``shared/allegro``; fails (never skips) where it is missing."""
     path = SHARED / "allegro"
     if not path.is_dir():
-        if os.environ.get("CI"):
-            pytest.fail(f"{path} is missing on CI")
-        pytest.skip(f"{path} not present")
+        pytest.fail(f"{path} is missing: the upstream Allegro models are needed; set TIPCAST_SHARED to the folder "
+                    "that holds allegro/")
     return path
 
 
