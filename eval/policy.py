@@ -148,8 +148,8 @@ class ObsBuilder:
 
     def __post_init__(self) -> None:  # Python-float copies for the per-step frame (see _norm)
         self._low, self._spans = self.q_low.tolist(), (self.q_high - self.q_low).tolist()
-        self._perm_list, self._grasp = self.spec.perm.tolist(), np.asarray(self.q_grasp, float).tolist()
-        self._same_order = self._perm_list == list(range(16))  # policy order = runner order: no reordering
+        perm, self._grasp = self.spec.perm.tolist(), np.asarray(self.q_grasp, float).tolist()
+        self._perm = None if perm == list(range(16)) else perm  # None: policy order = runner order, no reordering
 
     def _norm(self, q: list) -> list:
         # 2 (q - low) / span - 1 element by element in Python floats: numpy's arithmetic (equal bits) would run its
@@ -158,7 +158,7 @@ class ObsBuilder:
 
     def frame(self, q, prev_targets, t: float, step: int) -> np.ndarray:
         """One frame from runner-order joint positions and previous targets (rad; arrays or lists)."""
-        perm = None if self._same_order else self._perm_list
+        perm = self._perm
         q = q if type(q) is list else q.tolist()
         prev = prev_targets if type(prev_targets) is list else prev_targets.tolist()
         out: list = []

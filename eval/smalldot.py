@@ -9,7 +9,7 @@ from), each function reproduces that kernel's order of operations and its fused 
 multiply-add itself is exact (:func:`fma`). The tests check the bits against numpy and against exact rationals.
 
 Where one side is constant (a frame rotation, a pseudo-inverse kept for an episode), :func:`matmul_k3_by` and
-:func:`matvec3_by` work out its share of the fused multiply-adds once. :func:`clip` is ``np.clip`` on lists.
+:func:`matvec3_by` work out its share of the fused multiply-adds once. :func:`clip` and :func:`clip_unit` are ``np.clip`` on lists.
 
 Vectors are sequences of floats (lists or tuples; ``ndarray.tolist()``); units are the caller's. The products carry
 no negative zero (the kernels' accumulators start at +0).
@@ -181,6 +181,11 @@ def clip(values, low, high) -> list[float]:
             for v, lo, h in zip(values, low, high) for x in [v if v > lo or v != v else lo]]  # max(v, low) first
 
 
+def clip_unit(values) -> list[float]:
+    """``np.clip(values, -1.0, 1.0)`` element by element in Python floats (a NaN kept): an action's clip."""
+    return [-1.0 if x < -1.0 else 1.0 if x > 1.0 else x for x in values]
+
+
 def sum16(p) -> float:
     """The sum of 16 products as OpenBLAS ddot's 16-element block adds them: four 4-lane accumulators holding one
     product each, added accumulator by accumulator, then lanes (0 + 2) + (1 + 3)."""
@@ -218,5 +223,5 @@ def openblas_core() -> str | None:
     return None
 
 
-__all__ = ["clip", "dot16", "dot3", "fma", "matmul_k3", "matmul_k3_by", "matvec3", "matvec3_by", "openblas_core",
+__all__ = ["clip", "clip_unit", "dot16", "dot3", "fma", "matmul_k3", "matmul_k3_by", "matvec3", "matvec3_by", "openblas_core",
            "sum16"]

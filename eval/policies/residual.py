@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import EvalError
 from ..policy import JOINT_NAMES, PolicySpec
+from ..smalldot import clip_unit
 
 #: Observation fields of the residual network (a single frame, THE joint order).
 RESIDUAL_OBS = ("joint_pos_normalised", "prev_targets_normalised")
@@ -43,9 +44,8 @@ def compose(base_targets, action, scale: float) -> np.ndarray:
 
 def compose_list(base: list, action: list, scale: float) -> list:
     """:func:`compose` on lists of 16 Python floats (the episode loop's form)."""
-    # element by element (the bits of the numpy form; off its AVX-512 kernels, eval.smalldot); a NaN x stays, as
-    # through np.maximum and np.minimum
-    return [b + scale * (-1.0 if x < -1.0 else 1.0 if x > 1.0 else x) for b, x in zip(base, action)]
+    # element by element (the bits of the numpy form; off its AVX-512 kernels, eval.smalldot); a NaN stays
+    return [b + scale * x for b, x in zip(base, clip_unit(action))]
 
 
 def load_base(ref: str, direction: int = 1) -> tuple:

@@ -33,7 +33,7 @@ from ..policy import PolicySpec
 from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose_list, load_base
 from ..runner import Episode, muted_warnings
 from ..scene import PhysicsSpec, Scene, pick
-from ..smalldot import dot3, dot16, matmul_k3_by, matvec3, sum16
+from ..smalldot import clip_unit, dot3, dot16, matmul_k3_by, matvec3, sum16
 from .curriculum import rotated_gravity, sample_rotation
 from .reward import GqScale, step_reward
 from .settings import N_PRIVILEGED, EnvSettings
@@ -134,7 +134,6 @@ class RotationEnv(gymnasium.Env):
         self._gravity_w = [0.0, 0.0, -1.0]
         self._ipos0 = sc.nominal["ipos"].tolist()
         self._force = [0.0, 0.0, 0.0]  # push force on the object (N, world)
-        self._xmat = None  # the object's rotation matrix read by this step's reward, for its observation
         #: mute MuJoCo's warning printer around each step (the Episode reads the warning counters); a caller that
         #: mutes it around many steps (:class:`eval.rl.vec.BatchEnv`) sets this False
         self.mute = True
@@ -190,11 +189,12 @@ class RotationEnv(gymnasium.Env):
             self._advance(ep, a)
         done, why = ep.done, ep.termination
         dropped = done and why in DROPS
+        xm = d.xmat[sc.obj_body].tolist()  # the object's rotation (world), for the reward and the observation
         if why == "unstable":  # the state is not trustworthy: no term but the drop penalty
             reward = -self.weights.drop_penalty
             info = {"terms": {"drop": reward, "total": reward}}
         else:
-            terms = self._reward(dropped)
+            terms = self._reward(dropped, xm)
             reward = terms.total
             info = {"terms": terms.to_dict()}
             quat = ep.obj_quat
@@ -207,7 +207,7 @@ class RotationEnv(gymnasium.Env):
             info["episode"] = {"return": self.ep_return, "length": self.ep_length, "turns": self.turns,
                                "success": bool(self.turns >= 1.0), "termination": why,
                                "max_angle_deg": self.max_angle_deg}
-        return self._obs(), float(reward), bool(terminated), bool(truncated), info
+        return self._obs(xm), float(reward), bool(terminated), bool(truncated), info
 
     # ---------------------------------------------------------------- internals
     def _advance(self, ep: Episode, a: np.ndarray) -> None:
@@ -217,7 +217,7 @@ class RotationEnv(gymnasium.Env):
         if self.base is not None:
             ep.step(compose_list(self.base.targets(), a.tolist(), self.settings.residual_scale))
         else:
-            ep.step([-1.0 if x < -1.0 else 1.0 if x > 1.0 else x for x in a.tolist()])  # a NaN stays
+            ep.step(clip_unit(a.tolist()))  # a NaN stays: the Episode handles it
 
     def _apply_scale(self, k: float) -> None:
         """Object size = nominal * k (primitive shapes; bounding sphere and box follow)."""
@@ -239,13 +239,12 @@ class RotationEnv(gymnasium.Env):
                 k = self._push_k
                 self._force = [k * f for f in self.np_random.normal(size=3).tolist()]
 
-    def _reward(self, dropped: bool):
-        """This step's :class:`eval.rl.reward.RewardTerms`."""
+    def _reward(self, dropped: bool, xm: list):
+        """This step's :class:`eval.rl.reward.RewardTerms`; ``xm``: the object's rotation matrix (9, row-major)."""
         sc, d, ep = self.scene, self.data, self.episode
         a, qvel = sc.obj_dofadr, ep.qvel
         # Python floats with the bits of the numpy expressions in the comments (eval.smalldot: off the AVX-512 kernels)
         vel = qvel[a:a + 6]
-        xm = self._xmat = d.xmat[sc.obj_body].tolist()  # kept for the observation
         omega_w = matvec3((xm[0:3], xm[3:6], xm[6:9]), vel[3:])  # xmat @ w: free joint's w is in the body frame
         lam = 0.0
         if self.weights.gq:
@@ -260,12 +259,13 @@ class RotationEnv(gymnasium.Env):
                "work": sum16([abs(x * y) for x, y in zip(tau, pick(qvel, sc.dof_pick))]) * ep.dt}
         return step_reward(self.weights, omega_w, self._axis_w, lam, self.gq_scale, reg, dropped)
 
-    def _obs(self) -> dict:
+    def _obs(self, xm: list | None = None) -> dict:
         """Observations; the privileged part in the training scene's world frame, in which the hand is fixed
-        (F_h up to the constant rotation R_wh; see PRIVILEGED_FIELDS)."""
+        (F_h up to the constant rotation R_wh; see PRIVILEGED_FIELDS). ``xm``: the object's rotation matrix where
+        the caller has read it (else read here)."""
         ep, a = self.episode, self.scene.obj_dofadr
-        xm = self._xmat if self._xmat is not None else self.data.xmat[self.scene.obj_body].tolist()
-        self._xmat = None
+        if xm is None:
+            xm = self.data.xmat[self.scene.obj_body].tolist()
         # the fields in float64 Python floats (the differences element by element: numpy's bits), then one cast
         priv = [x - y for x, y in zip(ep.obj_pos, self._p0_w)]
         priv += xm[:6]

@@ -7,7 +7,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from eval.smalldot import clip, dot16, dot3, fma, matmul_k3, matmul_k3_by, matvec3, matvec3_by, openblas_core
+from eval.smalldot import clip, clip_unit, dot16, dot3, fma, matmul_k3, matmul_k3_by, matvec3, matvec3_by, openblas_core
 
 
 def _exact_fma(a: float, b: float, c: float) -> float:
@@ -195,3 +195,8 @@ def test_clip_is_numpys_clip_element_by_element():
     assert clip([2.0, -2.0, 0.1], [-1.0] * 3, [1.0] * 3) == [1.0, -1.0, 0.1]
     # a tie takes the bound, numpy's choice for the sign of zero (numpy 2.4 here)
     assert [math.copysign(1.0, v) for v in clip([0.0, -0.0, 1.0], [-0.0, 0.0, -1.0], [1.0, 1.0, -0.0])] == [-1, 1, -1]
+
+
+def test_clip_unit_is_numpys_clip_to_plus_minus_one():
+    x = np.array([-3.0, -1.0, -0.5, -0.0, 0.0, 0.7, 1.0, 2.0, math.inf, -math.inf, math.nan])
+    assert _bits(clip_unit(x.tolist())) == _bits(np.clip(x, -1.0, 1.0))
