@@ -25,6 +25,10 @@ from molds import MoldError
 USER_ERRORS = (FingertipError, MoldError, HandModelError, EvalError, PathError)
 
 
+class EnvironmentProblem(Exception):
+    """An installed dependency outside the range tipcast supports (one line, exit 2)."""
+
+
 class Interrupted(BaseException):
     """Raised by the SIGINT handler (typer turns a KeyboardInterrupt into a silent exit code)."""
 
@@ -43,6 +47,21 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 out_console = Console(width=120) if not sys.stdout.isatty() else Console()
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from fingertips.common.versions import version_report
+
+        for line in version_report():
+            out_console.print(line, highlight=False)
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
+                                       help="Print tipcast's version and its scientific dependencies' and exit.")) -> None:
+    """Fingertip co-design and fabrication for the Allegro Hand V4."""
 
 
 def progress() -> Progress:
@@ -570,9 +589,14 @@ def main(argv: Optional[List[str]] = None) -> None:
     own = previous is signal.default_int_handler and threading.current_thread() is threading.main_thread()
     if own:  # not when SIGINT is ignored (background jobs) or off the main thread
         signal.signal(signal.SIGINT, _interrupt)
+    from fingertips.common.versions import unsupported
+
     try:
+        problem = unsupported()  # a dependency outside the tested range: one line, before any command runs
+        if problem:
+            raise EnvironmentProblem(problem)
         rv = command.main(args=argv, prog_name="tipcast", standalone_mode=False)
-    except USER_ERRORS as exc:
+    except (EnvironmentProblem, *USER_ERRORS) as exc:
         print(f"tipcast: error: {_one_line(exc)}", file=sys.stderr)
         sys.exit(2)
     except _clickx.NoArgsIsHelpError as exc:

@@ -16,7 +16,6 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .errors import EvalError
-from .smalldot import clip
 
 from hand_models.kinematics import JOINT_NAMES
 
@@ -146,41 +145,19 @@ class ObsBuilder:
     q_grasp: np.ndarray  # episode's initial joint positions (rad), runner order
     _frames: list = field(default_factory=list)
 
-    def __post_init__(self) -> None:  # Python-float copies for the per-step frame (see _norm)
-        self._low, self._spans = self.q_low.tolist(), (self.q_high - self.q_low).tolist()
-        perm, self._grasp = self.spec.perm.tolist(), np.asarray(self.q_grasp, float).tolist()
-        self._perm = None if perm == list(range(16)) else perm  # None: policy order = runner order, no reordering
-
-    def _norm(self, q: list) -> list:
-        # 2 (q - low) / span - 1 element by element in Python floats: numpy's arithmetic (equal bits) would run its
-        # AVX-512 kernels on the episode loop's path (eval.smalldot)
-        return [2.0 * (x - lo) / sp - 1.0 for x, lo, sp in zip(q, self._low, self._spans)]
+    def _norm(self, q: np.ndarray) -> np.ndarray:
+        """Joint values mapped to [-1, 1] over each joint's range."""
+        return 2.0 * (q - self.q_low) / (self.q_high - self.q_low) - 1.0
 
     def frame(self, q, prev_targets, t: float, step: int) -> np.ndarray:
-        """One frame from runner-order joint positions and previous targets (rad; arrays or lists)."""
-        perm = self._perm
-        q = q if type(q) is list else q.tolist()
-        prev = prev_targets if type(prev_targets) is list else prev_targets.tolist()
-        out: list = []
-        for f in self.spec.obs_fields:
-            if f == "joint_pos":
-                v = q
-            elif f == "joint_pos_normalised":
-                v = self._norm(q)
-            elif f == "prev_targets":
-                v = prev
-            elif f == "prev_targets_normalised":
-                v = self._norm(prev)
-            elif f == "grasp_q":
-                v = self._grasp
-            elif f == "time":
-                out.append(float(t))
-                continue
-            else:  # "step"
-                out.append(float(step))
-                continue
-            out += v if perm is None else [v[i] for i in perm]
-        return np.array(out, float)
+        """One frame from runner-order joint positions and previous targets (rad)."""
+        perm = self.spec.perm
+        q, prev = np.asarray(q, float), np.asarray(prev_targets, float)
+        blocks = {"joint_pos": lambda: q[perm], "joint_pos_normalised": lambda: self._norm(q)[perm],
+                  "prev_targets": lambda: prev[perm], "prev_targets_normalised": lambda: self._norm(prev)[perm],
+                  "grasp_q": lambda: np.asarray(self.q_grasp, float)[perm],
+                  "time": lambda: np.array([float(t)]), "step": lambda: np.array([float(step)])}
+        return np.concatenate([blocks[f]() for f in self.spec.obs_fields])
 
     def __call__(self, q, prev_targets, t, step) -> np.ndarray:
         fr = self.frame(q, prev_targets, t, step)
@@ -194,38 +171,30 @@ class ObsBuilder:
 
 
 class TargetMap:
-    """:func:`action_to_targets` for one policy spec, grasp and joint range, on Python lists: the episode loop's
-    form (the same bits, element by element in Python floats, off numpy's SIMD kernels; see ObsBuilder._norm).
-    ``map(action, prev_targets)``: policy-order action (16 floats) and runner-order previous targets (rad) ->
-    runner-order targets (rad), clipped to the joint ranges as ``np.clip`` clips (a NaN stays; at a tie the
-    bound)."""
+    """:func:`action_to_targets` for one policy spec, grasp and joint range: ``map(action, prev_targets)`` takes a
+    policy-order action (16) and the runner-order previous targets (rad) and gives the runner-order targets (rad),
+    clipped to the joint ranges (``np.clip``: a NaN stays)."""
 
     def __init__(self, spec: PolicySpec, q_grasp, q_low, q_high):
         self.mode, self.k = spec.action_mode, float(spec.action_scale)
-        perm = spec.perm.tolist()
-        inv = [0] * 16
-        for i, j in enumerate(perm):
-            inv[j] = i
-        self._inv = None if inv == list(range(16)) else inv  # runner joint j takes policy entry inv[j]
-        self._grasp = np.asarray(q_grasp, float).reshape(16).tolist()
-        self._low, self._high = np.asarray(q_low, float).tolist(), np.asarray(q_high, float).tolist()
+        self._inv = np.argsort(spec.perm)  # runner joint j takes policy entry inv[j]
+        self._grasp = np.asarray(q_grasp, float).reshape(16)
+        self._low, self._high = np.asarray(q_low, float), np.asarray(q_high, float)
 
-    def __call__(self, action: list, prev_targets: list) -> list:
-        a = action if self._inv is None else [action[i] for i in self._inv]
+    def __call__(self, action, prev_targets) -> np.ndarray:
+        a = np.asarray(action, float).reshape(16)[self._inv]
         if self.mode == "absolute":
             tgt = a
         else:
-            base, k = prev_targets if self.mode == "delta" else self._grasp, self.k
-            tgt = [b + k * x for b, x in zip(base, a)]
-        return clip(tgt, self._low, self._high)
+            base = np.asarray(prev_targets, float) if self.mode == "delta" else self._grasp
+            tgt = base + self.k * a
+        return np.clip(tgt, self._low, self._high)
 
 
 def action_to_targets(spec: PolicySpec, action: np.ndarray, prev_targets: np.ndarray, q_grasp: np.ndarray,
                       q_low: np.ndarray, q_high: np.ndarray) -> np.ndarray:
-    """Runner-order joint targets (rad, clipped to the joint ranges) from a policy-order action (:class:`TargetMap`
-    on arrays)."""
-    fn = TargetMap(spec, q_grasp, q_low, q_high)
-    return np.array(fn(np.asarray(action, float).reshape(16).tolist(), np.asarray(prev_targets, float).tolist()))
+    """Runner-order joint targets (rad, clipped to the joint ranges) from a policy-order action (:class:`TargetMap`)."""
+    return TargetMap(spec, q_grasp, q_low, q_high)(action, prev_targets)
 
 
 def check_policy(policy) -> PolicySpec:

@@ -27,8 +27,7 @@ from .landing import landing_summary
 from .metrics import TURN, axis_drift, contact_migration, is_success, rotation_increments, time_to_first_turn
 from .policy import ObsBuilder, PolicySpec, TargetMap, check_policy
 from .quality import grasp_quality_batch
-from .scene import Scene, per_sample_contacts, pick
-from .smalldot import dot3
+from .scene import Scene, per_sample_contacts
 
 
 @dataclass
@@ -104,14 +103,14 @@ class Episode:
             mujoco.mj_step(m, d, max(1, int(round(spec.settle_s / m.opt.timestep))))
         self.q_start = scene.joint_pos(d)
         self.grasp_targets = c0
-        self._targets = c0.tolist()  # runner order (rad): a list, as the step's arithmetic runs in Python floats
+        self._targets = c0.copy()  # runner order (rad)
         self._map = TargetMap(pspec, c0, scene.q_low, scene.q_high)
         self._builder = ObsBuilder(pspec, scene.q_low, scene.q_high, c0)
         self.policy_seed = int(rng.integers(0, 2**31 - 1))
         self.policy_grasp = c0[pspec.perm]
         self._warn0 = scene.warnings(d)
-        self.p0 = d.xpos[scene.obj_body].tolist()  # [x, y, z] (m, world): Python floats, as the step's checks
-        self._fall_z = self.p0[2] - spec.fall_depth
+        self.p0 = d.xpos[scene.obj_body].copy()  # reset position (m, world)
+        self._fall_z = float(self.p0[2]) - spec.fall_depth
         self.n_steps = int(math.ceil(spec.cap_s / self.dt - 1e-9))
         self.k = 0  # control steps done (and recorded)
         self.termination = "timeout"
@@ -122,12 +121,12 @@ class Episode:
         self._read()
         self._prev_quat = self.obj_quat
         self._record()
-        self.obs = self._builder(pick(self.qpos, scene.q_pick), self._targets, 0.0, 0)
+        self.obs = self._builder(self.data.qpos[scene.qadr], self._targets, 0.0, 0)
 
     @property
     def targets(self) -> np.ndarray:
         """The current joint targets (16, rad, runner order)."""
-        return np.array(self._targets)
+        return self._targets.copy()
 
     def _read(self) -> None:
         """Read the current state once, as Python lists, for the step's checks and for its callers (the RL
@@ -170,19 +169,15 @@ class Episode:
         if self.done:
             raise EvalError("step() called on a finished episode")
         sc, m, d, spec = self.scene, self.model, self.data, self.spec
-        if type(action) is list and len(action) == 16 and set(map(type, action)) == {float}:
-            a = action  # the loop runs in Python floats, off numpy's SIMD kernels (eval.smalldot)
-        else:
-            a = np.asarray(action, float).reshape(-1)
-            if a.size != 16:
-                raise EvalError(f"policy {self.pspec.name!r} returned an action of size {a.size}; expected 16")
-            a = a.tolist()
-        if not all(map(math.isfinite, a)):
+        a = np.asarray(action, float).reshape(-1)
+        if a.size != 16:
+            raise EvalError(f"policy {self.pspec.name!r} returned an action of size {a.size}; expected 16")
+        if not np.isfinite(a).all():  # counted; a delta becomes 0, an absolute target the current one
             self.bad_actions += 1
-            a = ([x if math.isfinite(x) else 0.0 for x in a] if self.pspec.action_mode != "absolute"
-                 else [self._targets[i] for i in self.pspec.perm.tolist()])
+            a = (np.where(np.isfinite(a), a, 0.0) if self.pspec.action_mode != "absolute"
+                 else self._targets[self.pspec.perm])
         self._targets = self._map(a, self._targets)
-        d.ctrl[sc.act_pick] = self._targets
+        d.ctrl[sc.act_ids] = self._targets
         mujoco.mj_step(m, d, self.nsub)
         self._read()
         o = sc.obj_dofadr
@@ -199,16 +194,16 @@ class Episode:
         self._prev_quat = quat
         self.k += 1
         self._record()
-        pos_w = self.obj_pos
-        dp = [a - b for a, b in zip(pos_w, self.p0)]
-        if pos_w[2] < self._fall_z:
+        x, y, z = self.obj_pos
+        x0, y0, z0 = self.p0
+        if z < self._fall_z:
             self.termination, self.done = "fell", True
-        elif dot3(dp, dp) > spec.max_displacement ** 2:
+        elif (x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2 > spec.max_displacement ** 2:
             self.termination, self.done = "displaced", True
         elif self.k >= self.n_steps:
             self.done = True
         if not self.done:
-            self.obs = self._builder(pick(self.qpos, sc.q_pick), self._targets, self.k * self.dt, self.k)
+            self.obs = self._builder(d.qpos[sc.qadr], self._targets, self.k * self.dt, self.k)
         return self.done
 
     def result(self, frames: list | None = None) -> EpisodeResult:

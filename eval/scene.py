@@ -95,9 +95,9 @@ class PhysicsSpec:
 
     def to_dict(self) -> dict:
         """Every field, plus the MuJoCo version (part of the grid's config hash: --resume never mixes builds)."""
-        import mujoco as _mj
+        from fingertips.common import version_of
 
-        return {**{k: getattr(self, k) for k in self.__dataclass_fields__}, "mujoco": _mj.__version__}
+        return {**{k: getattr(self, k) for k in self.__dataclass_fields__}, "mujoco": version_of("mujoco")}
 
 
 #: The hand axis (F_h) the palm tilt turns about: z, along the middle finger (the forearm).
@@ -174,8 +174,6 @@ class Scene:
         self.dofadr = m.jnt_dofadr[jids].copy()
         self.q_low = m.jnt_range[jids, 0].copy()
         self.q_high = m.jnt_range[jids, 1].copy()
-        #: the same indices for the per-step Python-list reads (:func:`picker`): a slice where they are contiguous
-        self.q_pick, self.dof_pick, self.act_pick = picker(self.qadr), picker(self.dofadr), picker(self.act_ids)
         self.obj_body = m.body("object").id
         self.obj_geom = m.geom("object_geom").id
         fj = m.joint("object_free").id
@@ -343,8 +341,7 @@ class Scene:
         """Deepest contact penetration in the scene (m, >= 0); ``con`` as in :meth:`tip_contact_means`."""
         if d.ncon == 0:
             return 0.0
-        # Python floats: off numpy's SIMD kernels (eval.smalldot)
-        return max(0.0, -min((con if con is not None else d.contact).dist.tolist()))
+        return max(0.0, -float((con if con is not None else d.contact).dist.min()))
 
     def tip_palm_contact(self, d) -> bool:
         """True if any fingertip geom touches a palm geom."""
@@ -358,21 +355,7 @@ class Scene:
 
     def warnings(self, d) -> int:
         """Total count of MuJoCo warnings so far (bad qacc/qpos/qvel, contact/constraint buffer full, ...)."""
-        return sum(d.warning.number.tolist())
-
-
-def picker(idx: np.ndarray):
-    """Model indices ``idx`` as what picks them from a Python list or an array (``values[sel]``, :func:`pick`):
-    the equal slice where they are contiguous and ascending, else the list of indices."""
-    idx = [int(i) for i in idx]
-    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
-        return slice(idx[0], idx[0] + len(idx))
-    return idx
-
-
-def pick(values: list, sel) -> list:
-    """``values`` at the indices of ``sel`` (a :func:`picker` result), as a list."""
-    return values[sel] if type(sel) is slice else [values[i] for i in sel]
+        return int(d.warning.number.sum())
 
 
 def per_sample_contacts(n: int, steps: np.ndarray, tips: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

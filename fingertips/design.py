@@ -4,14 +4,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Iterable
 
-import manifold3d
-import numpy as np
-import trimesh
 
 from . import analysis
 from .measure import fit_curvature
 from .patch import designed_patch
-from .common import FILE_SCALE_MM, atomic_dir, write_json, write_mesh
+from .common import FILE_SCALE_MM, atomic_dir, tool_versions, write_json, write_mesh
 from .common import check_name, check_out_dir, check_replaceable
 from .solid import FingertipSolid, build, insert_positions
 from .spec import FingertipSpec
@@ -54,8 +51,7 @@ def design_record(solid: FingertipSolid) -> dict:
         "watertight": {name: bool(m.is_watertight and m.is_winding_consistent) for name, m in meshes.items()},
         "inserts": insert_positions(spec) if spec.kind == "cast" else [],
         "analysis": {o.name: analysis.analyze(spec, o).to_dict() for o in objects},
-        "tools": {"manifold3d": getattr(manifold3d, "__version__", "unknown"), "trimesh": trimesh.__version__,
-                  "numpy": np.__version__},
+        "tools": tool_versions("tipcast", "manifold3d", "trimesh", "numpy"),
     }
     return rec
 

@@ -57,7 +57,8 @@ def _rounded_rect(u0: float, u1: float, v0: float, v1: float, r: float, res: flo
     if r <= 0.0:
         return m3d.CrossSection.square([u1 - u0, v1 - v0]).translate([u0, v0])
     inner = m3d.CrossSection.square([u1 - u0 - 2 * r, v1 - v0 - 2 * r]).translate([u0 + r, v0 + r])
-    return inner.offset(r, m3d.JoinType.Round, circular_segments=_segments(r, res))
+    # miter limit and segment count positional: manifold3d 3.x names the count circular_segments, 4.x quality
+    return inner.offset(r, m3d.JoinType.Round, 2.0, _segments(r, res))
 
 
 def _distal_rounded(u0: float, u1: float, v0: float, v1: float, r: float, res: float) -> m3d.CrossSection:

@@ -227,12 +227,9 @@ def _coacd(mesh: trimesh.Trimesh, p: CoacdParams) -> list[trimesh.Trimesh]:
 
 
 def _coacd_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    from fingertips.common import version_of
 
-    try:
-        return version("coacd")
-    except PackageNotFoundError:
-        return "unknown"
+    return version_of("coacd") or "not installed"
 
 
 def save_npz(path: Path, arrays: dict, hulls) -> None:

@@ -10,6 +10,8 @@ from dataclasses import asdict, dataclass
 
 import mujoco
 
+from fingertips.common import version_of
+
 from .errors import HandModelError
 
 INTEGRATORS = ("implicitfast", "implicit", "euler", "rk4")
@@ -49,7 +51,7 @@ class SimOptions:
 
     def to_dict(self) -> dict:
         """JSON-ready options plus the MuJoCo version they were applied with."""
-        return {**asdict(self), "mujoco": mujoco.__version__}
+        return {**asdict(self), "mujoco": version_of("mujoco")}
 
     def apply(self, spec: mujoco.MjSpec) -> mujoco.MjSpec:
         """Write every option into ``spec`` (in place; returned). Flags not named here are left as MuJoCo's
@@ -72,7 +74,7 @@ class SimOptions:
 def _disable(name: str) -> int:
     bit = getattr(mujoco.mjtDisableBit, f"mjDSBL_{name}", None)
     if bit is None:  # pragma: no cover - guarded by the mujoco version pin in pyproject.toml
-        raise HandModelError(f"MuJoCo {mujoco.__version__} has no disable flag {name}; valid: mujoco >= 3.8")
+        raise HandModelError(f"MuJoCo {version_of('mujoco')} has no disable flag {name}; valid: mujoco >= 3.8")
     return int(bit)
 
 

@@ -76,16 +76,13 @@ def _tip_geometry(spec: ft.FingertipSpec, coacd: CoacdParams, cache: str | None,
 @functools.lru_cache(maxsize=1)
 def _sources_hash() -> str:
     """sha256 of the fingertips package sources and the geometry tools' versions."""
-    from importlib.metadata import PackageNotFoundError, version
+    from fingertips.common import tool_versions
 
     h = hashlib.sha256()
     for p in sorted(Path(ft.__file__).parent.glob("*.py")):
         h.update(p.name.encode() + b"\0" + p.read_bytes())
-    for pkg in ("manifold3d", "trimesh", "coacd", "numpy"):
-        try:
-            h.update(f"{pkg}={version(pkg)}".encode())
-        except PackageNotFoundError:
-            h.update(pkg.encode())
+    for pkg, v in tool_versions("manifold3d", "trimesh", "coacd", "numpy").items():
+        h.update(f"{pkg}={v}".encode())
     return h.hexdigest()
 
 

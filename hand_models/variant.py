@@ -184,15 +184,9 @@ def _check_written(folder: Path) -> None:
 
 def tool_versions() -> dict[str, str]:
     """Versions of the tools that shape a variant's content."""
-    from importlib.metadata import PackageNotFoundError, version
+    from fingertips.common import tool_versions as versions
 
-    out = {}
-    for pkg in ("tipcast", "mujoco", "coacd", "manifold3d", "trimesh", "numpy", "xacro", "lxml"):
-        try:
-            out[pkg] = version(pkg)
-        except PackageNotFoundError:
-            out[pkg] = "unknown"
-    return out
+    return versions("tipcast", "mujoco", "coacd", "manifold3d", "trimesh", "numpy", "xacro", "yourdfpy", "lxml")
 
 
 def _manifest(folder: Path, fspec: ft.FingertipSpec, info: BaseInfo, tip: TipGeometry, coacd: CoacdParams,

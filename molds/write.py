@@ -9,12 +9,10 @@ import platform
 from pathlib import Path
 from typing import Callable, Iterable
 
-import manifold3d
-import trimesh
 
 import fingertips as ft
 from fingertips.design import check_targets
-from fingertips.common import atomic_dir, json_bytes, sha256_file, write_mesh
+from fingertips.common import atomic_dir, json_bytes, sha256_file, tool_versions, write_mesh
 from fingertips.solid import to_trimesh
 
 from .errors import MoldError
@@ -50,8 +48,7 @@ def mold_record(ms: MoldSet, bom: dict, files: dict[str, str]) -> dict:
         "checks": ms.checks,
         "bill_of_materials": bom,
         "files": files,
-        "tools": {"manifold3d": getattr(manifold3d, "__version__", "unknown"), "trimesh": trimesh.__version__,
-                  "python": platform.python_version()},
+        "tools": {**tool_versions("tipcast", "manifold3d", "trimesh", "numpy"), "python": platform.python_version()},
     }
 
 

@@ -366,6 +366,7 @@ def _cli(*args, **kw):
                           text=True, timeout=120, **kw)
 
 
+@pytest.mark.slow
 def test_as_a_user_would_in_subprocesses(box, inputs, small_run, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(small_run, run, symlinks=True)
@@ -386,6 +387,7 @@ def test_as_a_user_would_in_subprocesses(box, inputs, small_run, tmp_path):
         _check_refused(p.returncode, p.stderr, needle, before, snapshot(root))
 
 
+@pytest.mark.slow
 def test_ctrl_c_prints_aborted_and_resume_loses_nothing(tmp_path):
     """SIGINT to the whole process group (as Ctrl-C does) mid-grid: one line, exit 130, no worker tracebacks;
     --resume then finishes the grid with every episode exactly once."""

@@ -28,13 +28,11 @@ from hand_models.kinematics import FINGERS, JOINT_NAMES, TIP_SITES, joint_ranges
 
 from ..errors import EvalError
 from ..episode import TASK_AXIS_H
-from ..smalldot import clip, matvec3_by
 
 FORMAT = "tipcast-pad-gait"
 FORMAT_VERSION = 1
 PAD_TIP = np.array([0.012, 0.0, 0.0])  # m, tip frame
 JOINT_RANGES = joint_ranges()
-_LOW, _HIGH = JOINT_RANGES[:, 0].tolist(), JOINT_RANGES[:, 1].tolist()  # the same bounds as Python floats
 DAMPING = 1e-6  # m^2, of the pad Jacobians' pseudo-inverse
 
 
@@ -137,8 +135,8 @@ class PadGaitPolicy:
                                obs_fields=("joint_pos", "step"), action_mode="absolute", joint_order=JOINT_NAMES)
         self._step = 0
         self._g = np.zeros(16)
-        self._frames: list = []
-        self._g_list: list = []
+        self._n = self._t = np.zeros((4, 3))
+        self._pinv = np.zeros((4, 4, 3))
 
     @property
     def gait(self) -> PadGait:
@@ -156,30 +154,22 @@ class PadGaitPolicy:
         if not np.all(np.isfinite(q)):
             raise EvalError("pad gait: the grasp joint targets are not finite")
         self._g = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
-        # (n, t, pinv) as Python floats: act() runs off numpy's AVX-512 kernels, with equal bits (eval.smalldot)
-        self._frames = [(n.tolist(), t.tolist(), matvec3_by(pinv.tolist()))  # pinv as the product by it
-                        for n, t, pinv in pad_frames(self._g, self.task_axis_h, self.direction)]
-        self._g_list = self._g.tolist()
+        frames = pad_frames(self._g, self.task_axis_h, self.direction)
+        self._n = np.array([n for n, _, _ in frames])  # (4, 3) pad normals, F_h
+        self._t = np.array([t for _, t, _ in frames])  # (4, 3) sweep directions, F_h
+        self._pinv = np.array([p for _, _, p in frames])  # (4, 4, 3) rad/m
 
     def act(self, obs: Optional[np.ndarray] = None) -> np.ndarray:
         """Joint position targets (rad, THE joint order, within the joint ranges) for the next control step."""
-        return np.array(self.targets())
-
-    def targets(self) -> list[float]:
-        """:meth:`act` as a list of Python floats (the episode loop's form)."""
         g = self.gait
         t = self._step / self.control_hz
         self._step += 1
         ramp = min(1.0, t / self.ramp_s) if self.ramp_s > 0 else 1.0
-        q = list(self._g_list)
-        for k, (n, tang, by_pinv) in enumerate(self._frames):
-            psi = 2.0 * math.pi * g.frequency_hz * t + g.phase[k]
-            st, cr, dr = g.a_t[k] * math.sin(psi), g.a_r[k] * math.cos(psi), g.d_r[k]
-            # dp = ramp (a_t sin(psi) t + a_r cos(psi) n) + d_r n (m, F_h); q_finger += pinv @ dp
-            dp = [ramp * (st * tj + cr * nj) + dr * nj for tj, nj in zip(tang, n)]
-            for i, dq in enumerate(by_pinv(dp)):
-                q[4 * k + i] += dq
-        return clip(q, _LOW, _HIGH)
+        psi = 2.0 * math.pi * g.frequency_hz * t + np.asarray(g.phase)
+        sweep = (np.asarray(g.a_t) * np.sin(psi))[:, None] * self._t + (np.asarray(g.a_r) * np.cos(psi))[:, None] * self._n
+        dp = ramp * sweep + np.asarray(g.d_r)[:, None] * self._n  # (4, 3) pad displacements (m, F_h)
+        dq = np.einsum("kij,kj->ki", self._pinv, dp).reshape(16)  # through each finger's damped pseudo-inverse
+        return np.clip(self._g + dq, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
 
 
 def policy_dict(gaits: Mapping[int, PadGait], provenance: dict, task_axis_h=TASK_AXIS_H,

@@ -19,7 +19,6 @@ import numpy as np
 
 from ..errors import EvalError
 from ..policy import JOINT_NAMES, PolicySpec
-from ..smalldot import clip_unit
 
 #: Observation fields of the residual network (a single frame, THE joint order).
 RESIDUAL_OBS = ("joint_pos_normalised", "prev_targets_normalised")
@@ -38,14 +37,7 @@ def composite_spec(base_spec: PolicySpec, name: str = "residual") -> PolicySpec:
 
 def compose(base_targets, action, scale: float) -> np.ndarray:
     """Joint targets (rad, before the runner's clip to the joint ranges): base + scale * clip(action, -1, 1)."""
-    return np.array(compose_list(np.asarray(base_targets, float).reshape(16).tolist(),
-                                 np.asarray(action, float).reshape(16).tolist(), scale))
-
-
-def compose_list(base: list, action: list, scale: float) -> list:
-    """:func:`compose` on lists of 16 Python floats (the episode loop's form)."""
-    # element by element (the bits of the numpy form; off its AVX-512 kernels, eval.smalldot); a NaN stays
-    return [b + scale * x for b, x in zip(base, clip_unit(action))]
+    return np.asarray(base_targets, float).reshape(16) + scale * np.clip(np.asarray(action, float).reshape(16), -1, 1)
 
 
 def load_base(ref: str, direction: int = 1) -> tuple:
@@ -113,5 +105,5 @@ def residual_from_arrays(arrays: dict, where: str) -> ResidualPolicy:
     return ResidualPolicy(base, mlp, scale, base_name, text, direction, name=f"{mlp.spec.name}")
 
 
-__all__ = ["N_RESIDUAL_OBS", "RESIDUAL_OBS", "ResidualPolicy", "composite_spec", "compose", "compose_list",
+__all__ = ["N_RESIDUAL_OBS", "RESIDUAL_OBS", "ResidualPolicy", "composite_spec", "compose",
            "load_base", "residual_from_arrays"]

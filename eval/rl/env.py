@@ -30,28 +30,16 @@ from ..errors import EvalError
 from ..episode import EpisodeSpec, GraspState, Randomization
 from ..objects import parse_object
 from ..policy import PolicySpec
-from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose_list, load_base
+from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose, load_base
+from ..quality import grasp_quality
 from ..runner import Episode, muted_warnings
-from ..scene import PhysicsSpec, Scene, pick
-from ..smalldot import clip_unit, dot3, dot16, matmul_k3_by, matvec3, sum16
+from ..scene import PhysicsSpec, Scene
 from .curriculum import rotated_gravity, sample_rotation
-from .reward import GqScale, step_reward
+from .reward import GqScale, regularisers, step_reward
 from .settings import N_PRIVILEGED, EnvSettings
 
 DROPS = ("fell", "displaced", "unstable")
 TURN = 2.0 * math.pi
-
-try:  # the LAPACK gufunc behind np.linalg.eigvalsh, called without its argument checks (same values, a third
-    from numpy.linalg import _umath_linalg  # of the cost on a 6 x 6)
-    _EIGVALSH_LO = _umath_linalg.eigvalsh_lo
-except (ImportError, AttributeError):  # pragma: no cover - other numpy layouts
-    _EIGVALSH_LO = None
-
-
-def _eigvalsh(a: np.ndarray) -> np.ndarray:
-    """Eigenvalues (ascending) of the symmetric float64 matrix ``a`` (its lower triangle)."""
-    return _EIGVALSH_LO(a, signature="d->d") if _EIGVALSH_LO is not None else np.linalg.eigvalsh(a)
-
 
 def training_grasps(settings: EnvSettings, physics: PhysicsSpec = PhysicsSpec()) -> list[GraspState]:
     """The training start states: the grasp cache of (fingertip, object) built with ``settings.cache_seed`` (1 by
@@ -126,7 +114,6 @@ class RotationEnv(gymnasium.Env):
         self.gq_scale = GqScale(self.weights.gq_beta_ema, self.weights.gq_eps, self.weights.gq_m_star)
         self.axis_w = sc.R_wh @ self.episode_spec.axis_h  # the hand stays put: n_target is constant
         self._axis_w = self.axis_w.tolist()
-        self._to_hand = matmul_k3_by(sc.R_wh.tolist())  # rows (world) -> rows @ R_wh (hand frame), numpy's bits
         g = sc.obj_geom
         self._size0, self._rbound0, self._aabb0 = m.geom_size[g].copy(), float(m.geom_rbound[g]), m.geom_aabb[g].copy()
         self._scalable = sc.obj.shape in ("cylinder", "box", "sphere")
@@ -160,7 +147,7 @@ class RotationEnv(gymnasium.Env):
                                         self.episode_spec, self.data, record=False)
         if self.base is not None:
             self.base.reset(ep.policy_seed, ep.policy_grasp)
-        self._q_cache = np.asarray(self.grasps[gi].q, float).tolist()
+        self._q_cache = np.asarray(self.grasps[gi].q, float)
         self._p0_w = ep.obj_pos
         self._prev_quat = ep.obj_quat
         b = sc.obj_body  # the episode's constants of the privileged observation (set by the Episode's reset)
@@ -189,7 +176,7 @@ class RotationEnv(gymnasium.Env):
             self._advance(ep, a)
         done, why = ep.done, ep.termination
         dropped = done and why in DROPS
-        xm = d.xmat[sc.obj_body].tolist()  # the object's rotation (world), for the reward and the observation
+        xm = d.xmat[sc.obj_body].copy()  # the object's rotation (world, row-major), for the reward and the observation
         if why == "unstable":  # the state is not trustworthy: no term but the drop penalty
             reward = -self.weights.drop_penalty
             info = {"terms": {"drop": reward, "total": reward}}
@@ -211,13 +198,12 @@ class RotationEnv(gymnasium.Env):
 
     # ---------------------------------------------------------------- internals
     def _advance(self, ep: Episode, a: np.ndarray) -> None:
-        """One control step with the action ``a`` clipped to [-1, 1] (by ``compose_list`` on a residual base). The
-        clip runs in Python floats (NaN stays: the Episode handles it): the step avoids numpy's AVX-512 kernels,
-        whose clock drop would slow the mj_step that follows (eval.smalldot)."""
+        """One control step with the action ``a`` clipped to [-1, 1] (a NaN stays: the Episode handles it), on
+        the residual base's targets where there is one."""
         if self.base is not None:
-            ep.step(compose_list(self.base.targets(), a.tolist(), self.settings.residual_scale))
+            ep.step(compose(self.base.act(None), a, self.settings.residual_scale))
         else:
-            ep.step(clip_unit(a.tolist()))  # a NaN stays: the Episode handles it
+            ep.step(np.clip(a, -1.0, 1.0))
 
     def _apply_scale(self, k: float) -> None:
         """Object size = nominal * k (primitive shapes; bounding sphere and box follow)."""
@@ -239,75 +225,34 @@ class RotationEnv(gymnasium.Env):
                 k = self._push_k
                 self._force = [k * f for f in self.np_random.normal(size=3).tolist()]
 
-    def _reward(self, dropped: bool, xm: list):
+    def _reward(self, dropped: bool, xm: np.ndarray):
         """This step's :class:`eval.rl.reward.RewardTerms`; ``xm``: the object's rotation matrix (9, row-major)."""
         sc, d, ep = self.scene, self.data, self.episode
-        a, qvel = sc.obj_dofadr, ep.qvel
-        # Python floats with the bits of the numpy expressions in the comments (eval.smalldot: off the AVX-512 kernels)
-        vel = qvel[a:a + 6]
-        omega_w = matvec3((xm[0:3], xm[3:6], xm[6:9]), vel[3:])  # xmat @ w: free joint's w is in the body frame
+        vel = d.qvel[sc.obj_dofadr:sc.obj_dofadr + 6]
+        omega_w = np.reshape(xm, (3, 3)) @ vel[3:]  # the free joint's angular velocity is in the body frame
         lam = 0.0
         if self.weights.gq:
-            means, (cx, cy, cz) = ep.last_contacts
-            r_w = [(p[0] - cx, p[1] - cy, p[2] - cz) for p in means if p is not None]
-            if len(r_w) > 2:  # fewer: lambda_min = 0 exactly (grasp_lambda_fast)
-                lam = grasp_lambda_fast(self._to_hand(r_w))  # (cp[mask] - com) @ R_wh
-        tau = pick(d.actuator_force.tolist(), sc.act_pick)
-        dq = [x - y for x, y in zip(pick(ep.qpos, sc.q_pick), self._q_cache)]  # qpos - q_cache
-        v = vel[:3]
-        reg = {"vel": dot3(v, v), "pose": dot16(dq, dq), "tau": dot16(tau, tau),  # |tau| @ |qdot| below
-               "work": sum16([abs(x * y) for x, y in zip(tau, pick(qvel, sc.dof_pick))]) * ep.dt}
-        return step_reward(self.weights, omega_w, self._axis_w, lam, self.gq_scale, reg, dropped)
+            means, com = ep.last_contacts
+            r = [np.subtract(p, com) for p in means if p is not None]
+            # lambda_min(G G^T) does not depend on the frame the offsets are in (a rotation of all of them is a
+            # similarity transform of G G^T), so the world-frame offsets give the hand frame's value
+            lam = grasp_quality(np.array(r)) if len(r) > 2 else 0.0  # fewer than 3 contacts: 0 exactly
+        reg = regularisers(vel[:3], d.qpos[sc.qadr], self._q_cache, d.actuator_force[sc.act_ids],
+                           d.qvel[sc.dofadr], ep.dt)
+        return step_reward(self.weights, omega_w, self.axis_w, lam, self.gq_scale, reg, dropped)
 
-    def _obs(self, xm: list | None = None) -> dict:
+    def _obs(self, xm: np.ndarray | None = None) -> dict:
         """Observations; the privileged part in the training scene's world frame, in which the hand is fixed
         (F_h up to the constant rotation R_wh; see PRIVILEGED_FIELDS). ``xm``: the object's rotation matrix where
         the caller has read it (else read here)."""
-        ep, a = self.episode, self.scene.obj_dofadr
+        ep, d, a = self.episode, self.data, self.scene.obj_dofadr
         if xm is None:
-            xm = self.data.xmat[self.scene.obj_body].tolist()
-        # the fields in float64 Python floats (the differences element by element: numpy's bits), then one cast
-        priv = [x - y for x, y in zip(ep.obj_pos, self._p0_w)]
-        priv += xm[:6]
-        priv += ep.qvel[a:a + 6]
-        priv += self._gravity_w
-        priv += self._priv_const
-        priv += self._force
-        out = np.array(priv, np.float32)
-        if not math.isfinite(sum(priv)):  # only after an unstable step (a NaN or inf entry makes the sum one)
-            out = np.nan_to_num(out, posinf=1e3, neginf=-1e3)
-        return {"policy": ep.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": out}
-
-
-def grasp_lambda_fast(r) -> float:
-    """lambda_min(G G^T) (m^2) of contacts ``r`` (K x 3 nested list or array; relative to the object CoM, one
-    frame): the closed form of :func:`eval.quality.grasp_gramian` assembled in Python (K <= 4 here); 0 for fewer
-    than three contacts, where lambda_min(M) is 0 exactly (:func:`eval.quality.grasp_quality` returns it up to
-    round-off)."""
-    k = len(r)
-    if k <= 2:  # one or two contacts cannot resist a torque about the line through them: lambda_min = 0 exactly
-        return 0.0
-    sx = sy = sz = 0.0
-    xx = yy = zz = xy = xz = yz = 0.0
-    for x, y, z in r:
-        sx += x
-        sy += y
-        sz += z
-        xx += x * x
-        yy += y * y
-        zz += z * z
-        xy += x * y
-        xz += x * z
-        yz += y * z
-    t = xx + yy + zz
-    fk = float(k)
-    m = [[fk, 0.0, 0.0, 0.0, sz, -sy],
-         [0.0, fk, 0.0, -sz, 0.0, sx],
-         [0.0, 0.0, fk, sy, -sx, 0.0],
-         [0.0, -sz, sy, t - xx, -xy, -xz],
-         [sz, 0.0, -sx, -xy, t - yy, -yz],
-         [-sy, sx, 0.0, -xz, -yz, t - zz]]
-    return max(float(_eigvalsh(np.array(m))[0]), 0.0)
+            xm = d.xmat[self.scene.obj_body]
+        priv = np.concatenate([np.subtract(ep.obj_pos, self._p0_w), xm[:6], d.qvel[a:a + 6], self._gravity_w,
+                               self._priv_const, self._force]).astype(np.float32)
+        if not np.isfinite(priv).all():  # only after an unstable step
+            priv = np.nan_to_num(priv, posinf=1e3, neginf=-1e3)
+        return {"policy": ep.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": priv}
 
 
 __all__ = ["RotationEnv", "policy_spec", "spaces", "training_grasps"]

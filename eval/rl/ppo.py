@@ -72,15 +72,9 @@ class PPOSettings:
 
 def library_versions() -> dict:
     """Versions of the libraries a trained policy depends on (its provenance)."""
-    import importlib.metadata as md
+    from fingertips.common import tool_versions
 
-    out = {}
-    for name in ("tipcast", "numpy", "mujoco", "gymnasium", "skrl", "jax", "jaxlib", "flax", "optax"):
-        try:
-            out[name] = md.version(name)
-        except md.PackageNotFoundError:
-            out[name] = None
-    return out
+    return tool_versions("tipcast", "numpy", "mujoco", "gymnasium", "skrl", "jax", "jaxlib", "flax", "optax")
 
 
 def _compilation_cache() -> None:

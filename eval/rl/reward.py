@@ -15,7 +15,6 @@ from typing import NamedTuple
 import numpy as np
 
 from ..quality import grasp_quality_batch
-from ..smalldot import dot3
 from .settings import RewardWeights
 
 #: Bounds of the adaptive scale s_t (paper: clip(m* / (1e-6 + m_t), 0.1, 20)).
@@ -26,10 +25,9 @@ S_EPS = 1e-6
 def task_term(omega, n, alpha_par: float, alpha_perp: float) -> float:
     """alpha_par * max(0, omega . n)^2 - alpha_perp * |omega_perp|^2; omega (rad/s) and the unit signed task axis
     n in the same frame."""
-    w = omega if type(omega) is list else [float(x) for x in omega]
-    n = n if type(n) is list else [float(x) for x in n]
-    on = dot3(w, n)  # the bits of numpy's w @ n, off its AVX-512 kernels (eval.smalldot)
-    perp2 = max(0.0, dot3(w, w) - on * on)  # |w|^2 = (w . n)^2 + |w_perp|^2 for a unit n
+    w, n = np.asarray(omega, float), np.asarray(n, float)
+    on = float(w @ n)
+    perp2 = float(np.sum((w - on * n) ** 2))
     return alpha_par * max(0.0, on) ** 2 - alpha_perp * perp2
 
 

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import fingertips as ft
-from fingertips.common import atomic_write_bytes, cache_root, json_bytes
+from fingertips.common import atomic_write_bytes, cache_root, json_bytes, tool_versions
 
 from ..errors import EvalError
 
@@ -35,8 +35,6 @@ def cache_folder() -> Path:
 @functools.lru_cache(maxsize=1)
 def _sources_hash() -> str:
     """sha256 of the stage packages' sources (fingertips, molds, hand_models) and the geometry tools' versions."""
-    from importlib.metadata import PackageNotFoundError, version
-
     import hand_models
     import molds
 
@@ -45,11 +43,8 @@ def _sources_hash() -> str:
         root = Path(pkg.__file__).parent
         for p in sorted(root.rglob("*.py")):
             h.update(p.relative_to(root).as_posix().encode() + b"\0" + p.read_bytes())
-    for name in ("manifold3d", "trimesh", "coacd", "mujoco", "numpy"):
-        try:
-            h.update(f"{name}={version(name)}".encode())
-        except PackageNotFoundError:
-            h.update(name.encode())
+    for name, v in tool_versions("manifold3d", "trimesh", "coacd", "mujoco", "numpy").items():
+        h.update(f"{name}={v}".encode())
     return h.hexdigest()
 
 

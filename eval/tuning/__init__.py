@@ -43,9 +43,7 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
     """Tune the built-in policy on the stock fingertip and write the policy JSON to ``out`` (default: the shipped
     ``eval/policies/builtin_gait.json``). One gait per direction (``evals`` candidate evaluations each); ``base``
     holds the rest of the protocol (the shipped one by default). Returns the written dict."""
-    import mujoco
-
-    from fingertips.common import atomic_write_bytes, json_bytes
+    from fingertips.common import atomic_write_bytes, json_bytes, version_of
 
     from ..policies import builtin
     from ..policies.pad_gait import policy_dict
@@ -59,7 +57,7 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
     provenance = {
         "tool": "tipcast policy tune", "seed": seed, "fingertip": "stock",
         "hand": "eval.hands.hand_spec(stock) = hand_models.variant_spec(stock, base=builtin)",
-        "mujoco": mujoco.__version__, "optimizer": "CMA-ES (cma)",
+        "mujoco": version_of("mujoco"), "optimizer": "CMA-ES (cma)",
         "search_space": "pad ellipses (sweep along n x a, press along n) mapped through the pad Jacobians at the "
                         "episode's grasp (eval/policies/pad_gait.py, eval/tuning/coding.py)",
         "config": cfg.to_dict(), "evals_per_direction": cfg.evals,

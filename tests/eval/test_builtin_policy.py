@@ -70,12 +70,9 @@ def test_pad_frames_follow_the_grasp():
         assert pinv.shape == (4, 3)
 
 
-def test_act_keeps_the_bits_of_the_numpy_formula():
-    """act() runs in Python floats (eval.smalldot); numpy's q + pinv @ dp gives the same bits on the AVX-512
-    (SkylakeX) OpenBLAS kernels the published numbers came from, and agrees to rounding elsewhere."""
+def test_act_is_the_documented_pad_gait():
+    """act() = clip(g + pinv_k dp_k(t)) per finger, dp_k = r(t) (a_t sin psi t_k + a_r cos psi n_k) + d_r n_k."""
     import math
-
-    from eval.smalldot import openblas_core
 
     pol = builtin.load()
     g = np.array(grasp_set("stock", PRESET_OBJECTS["cylinder"], (0.0, 45.0, 90.0, 180.0), n_candidates=6)
@@ -91,10 +88,7 @@ def test_act_keeps_the_bits_of_the_numpy_formula():
             dp = ramp * (gait.a_t[k] * math.sin(psi) * tang + gait.a_r[k] * math.cos(psi) * n) + gait.d_r[k] * n
             q[4 * k:4 * k + 4] += pinv @ dp
         ref, got = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1]), pol.act()
-        if openblas_core() == "SkylakeX":
-            assert got.tolist() == ref.tolist()
-        else:
-            np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
 
 
 def test_rotates_the_can_palm_up_and_the_reverse_gait_holds_it(cylinder):
@@ -123,14 +117,3 @@ def test_contact_lands_on_a_cast_tips_designed_patch():
     pol = load_policy("builtin")
     runs = [run_episode(sc, pol, g, 20 + i, EpisodeSpec(cap_s=CAP_S)).summary for i, g in enumerate(grasps[:3])]
     assert np.mean([r["landing"]["patch_fraction"] for r in runs]) >= 0.7, [r["landing"] for r in runs]
-
-
-def test_the_gaits_list_targets_are_its_actions():
-    """PadGaitPolicy.targets() (the loop's list form) advances the gait exactly as act() does."""
-    a, b = builtin.load(), builtin.load()
-    g = np.clip(np.linspace(-0.2, 1.2, 16), JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
-    a.reset(0, g)
-    b.reset(0, g)
-    for _ in range(25):
-        got = b.targets()
-        assert type(got) is list and got == a.act().tolist()

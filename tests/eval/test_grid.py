@@ -61,6 +61,7 @@ def test_one_and_two_processes_give_identical_episodes(tmp_path):
         run_grid(small(tmp_path / "cache", episodes=3), tmp_path / "a", resume=True)
 
 
+@pytest.mark.slow
 def test_resume_after_kill_gives_the_same_table(tmp_path):
     cache = tmp_path / "cache"
     args = ["--fingertips", "stock", "--objects", "cylinder", "--tilts", "0,90", "--episodes", "6",

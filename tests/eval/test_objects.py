@@ -42,6 +42,7 @@ def test_scene_uses_object_mass_friction_and_contacts():
     np.testing.assert_allclose(m.dof_damping[scene.dofadr], 0.1)
 
 
+@pytest.mark.slow
 def test_mesh_object(tmp_path):
     path = tmp_path / "hex.stl"
     trimesh.creation.cylinder(radius=0.028, height=0.13, sections=6).export(path)

@@ -178,14 +178,3 @@ def test_list_actions_run_the_same_episode_as_arrays(cyl_scene, cyl_grasp):
     c = run_episode(cyl_scene, _ListSine(as_ints=True), cyl_grasp, seed=3, spec=spec)
     d = run_episode(cyl_scene, _IntArray(), cyl_grasp, seed=3, spec=spec)
     assert c.summary == d.summary and c.summary != a.summary
-
-
-def test_index_pickers_are_slices_only_where_contiguous():
-    from eval.scene import pick, picker
-
-    assert picker(np.arange(3, 7)) == slice(3, 7)
-    assert picker(np.array([0, 1, 3])) == [0, 1, 3]
-    assert picker(np.array([2, 1, 0])) == [2, 1, 0]
-    v = [10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 16.0]
-    assert pick(v, picker(np.arange(3, 7))) == [13.0, 14.0, 15.0, 16.0]
-    assert pick(v, picker(np.array([2, 1, 5]))) == [12.0, 11.0, 15.0]

@@ -160,6 +160,7 @@ def grid_sweep(tmp_path_factory):
     return root, args
 
 
+@pytest.mark.slow
 def test_grid_sweep_writes_report_best_and_keeps_the_infeasible_point(grid_sweep):
     root, _args = grid_sweep
     out = root / "out"
@@ -215,6 +216,7 @@ def test_grid_sweep_resume_runs_nothing_and_refuses_another_sweep(grid_sweep, ca
     assert code == 2 and "already holds a sweep; pass --resume" in err
 
 
+@pytest.mark.slow
 def test_ray_sweep_gives_the_process_sweeps_episodes(grid_sweep, tmp_path):
     root, args = grid_sweep
     out = tmp_path / "ray"
@@ -226,6 +228,7 @@ def test_ray_sweep_gives_the_process_sweeps_episodes(grid_sweep, tmp_path):
 
 
 # ---------------------------------------------------------------- search
+@pytest.mark.slow
 def test_search_with_successive_halving_and_resume(tmp_path, capsys):
     from optuna.trial import TrialState
 

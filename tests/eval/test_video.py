@@ -34,6 +34,7 @@ def probe():
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_rendering_does_not_change_the_episode(probe):
     for name in ("builtin", "hold"):
         assert probe[name]["same_summary"], name  # run_episode with and without the renderer: equal summaries
@@ -93,6 +94,7 @@ def test_cli_video_flags_are_one_line_exit_2(tmp_path, capsys, argv, msg):
     assert not (out / "journal.jsonl").exists()
 
 
+@pytest.mark.slow
 def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     import imageio.v2 as imageio
 

@@ -31,6 +31,7 @@ def test_custom_pair_and_all_presets(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "all").iterdir()) == sorted(["stock", "flat", "sphere", "aligned", "orth"])
 
 
+@pytest.mark.slow
 def test_two_runs_in_separate_processes_are_byte_identical(tmp_path):
     outs = []
     for i in range(2):

@@ -28,6 +28,7 @@ def concave():
     return outer_mesh(ft.custom(-20.0, 0.0, name="concave"))
 
 
+@pytest.mark.slow
 def test_concave_tip_is_decomposed_with_fidelity(concave, quick, tmp_path):
     assert concave.convex_hull.volume > 1.01 * concave.volume  # really concave
     d = decompose(concave, quick, cache=tmp_path)

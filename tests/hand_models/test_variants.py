@@ -6,10 +6,13 @@ import subprocess
 import sys
 
 import mujoco
+from importlib import metadata
+
 import numpy as np
 import pytest
 
 import fingertips as ft
+from fingertips.common import sha256_file
 import hand_models as hm
 from hand_models import kinematics as kin
 from hand_models.bases import base_spec, resolve_base
@@ -70,8 +73,9 @@ def test_every_variant_folder_compiles_steps_and_loads_as_urdf(builtin_variants,
         umodel = mujoco.MjModel.from_xml_path(str(folder / hm.URDF_NAME))
         assert umodel.njnt == 16 and np.isfinite(_step(umodel, 200).qpos).all()
         for rel, digest in manifest["files"].items():
-            assert (folder / rel).is_file(), rel
+            assert sha256_file(folder / rel) == digest, rel
         assert manifest["tools"]["mujoco"] == mujoco.__version__
+        assert manifest["tools"] == {k: metadata.version(k) for k in manifest["tools"]}
 
 
 def test_outputs_are_byte_identical(builtin_variants, quick, tmp_path):
@@ -158,6 +162,7 @@ def _cli(*args, cwd):
     return subprocess.run([*REPO_CLI, *args], cwd=cwd, env=env, capture_output=True, text=True)
 
 
+@pytest.mark.slow
 def test_cli_bad_inputs_exit_2_without_output(tmp_path):
     no_tips = tmp_path / "no_tips.xml"
     no_tips.write_text('<mujoco><worldbody><body name="palm"><geom size="0.01"/></body></worldbody></mujoco>')
@@ -178,6 +183,7 @@ def test_cli_bad_inputs_exit_2_without_output(tmp_path):
         assert r.returncode == 2 and needle in r.stderr and not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_cli_hand_with_render(tmp_path):
     r = _cli("hand", "--preset", "sphere", "--out", str(tmp_path / "hands"), "--render", "--coacd-threshold", "0.05",
              cwd=tmp_path)

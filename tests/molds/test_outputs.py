@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import platform
+from importlib import metadata
 
 import pytest
 
@@ -23,6 +25,9 @@ def test_files_and_record(written):
         assert sha256_file(folder / name) == sha
     assert on_disk["schema"] == "tipcast.mold/1" and on_disk["spec"]["name"] == "aligned"
     assert set(on_disk["volumes"]) == {"base", "core", "cavity_a", "cavity_b"}
+    tools = dict(on_disk["tools"])
+    assert tools.pop("python") == platform.python_version()
+    assert tools == {k: metadata.version(k) for k in ("tipcast", "manifold3d", "trimesh", "numpy")}
 
 
 def test_stl_in_mm_in_assembly_position(written, mold_sets):
@@ -106,6 +111,7 @@ def test_refused_design_writes_nothing(tmp_path):
     assert not (tmp_path / "bed").exists()
 
 
+@pytest.mark.slow
 def test_cli_all_presets_skips_stock(tmp_path, capsys, mold_sets):
     code, out, err = run_cli(["mold", "--all-presets", "--out", tmp_path], capsys)
     assert code == 0, err
@@ -113,6 +119,7 @@ def test_cli_all_presets_skips_stock(tmp_path, capsys, mold_sets):
     assert "stock" in out and "no mold" in out
 
 
+@pytest.mark.slow
 def test_demo_stage(tmp_path, mold_sets):
     from eval.demo import STAGES, _molds
     assert _molds in STAGES

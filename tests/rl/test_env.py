@@ -98,13 +98,11 @@ def test_worker_processes_step_like_the_in_process_batch(grasps):
         procs.close()
 
 
-def test_reward_terms_keep_the_bits_of_the_numpy_formulas(small_settings, grasps):
-    """The env computes its reward in Python floats (eval.smalldot); the numpy expressions it replaced give the
-    same bits on OpenBLAS's AVX-512 (SkylakeX) kernels, and agree to rounding on others."""
-    from eval.rl.env import grasp_lambda_fast
-    from eval.smalldot import openblas_core
+def test_reward_terms_are_the_papers_formulas_on_the_simulated_state(small_settings, grasps):
+    """Each reward term recomputed from the simulator state with the appendix's formulas (the grasp quality in the
+    hand frame, as the paper states it: the env's world-frame value must equal it, lambda_min is frame-invariant)."""
+    from eval.quality import grasp_quality
 
-    exact = openblas_core() == "SkylakeX"
     env = RotationEnv(replace(small_settings, residual="builtin"), grasps)  # the gait keeps >= 3 tips on the can
     env.reset(seed=4)
     sc, d, w = env.scene, env.data, env.weights
@@ -120,13 +118,13 @@ def test_reward_terms_keep_the_bits_of_the_numpy_formulas(small_settings, grasps
         on = float(omega @ env.axis_w)
         task = w.alpha_par * max(0.0, on) ** 2 - w.alpha_perp * max(0.0, float(omega @ omega) - on * on)
         mask, cp = sc.tip_contacts(d)
-        lam = grasp_lambda_fast(((cp[mask] - d.xipos[b]) @ sc.R_wh).tolist())
+        lam = grasp_quality((cp[mask] - d.xipos[b]) @ sc.R_wh) if mask.sum() > 2 else 0.0
         tau, dq = d.actuator_force[sc.act_ids], d.qpos[sc.qadr] - np.asarray(env._q_cache)
         ref = {"task": task, "lambda": lam, "vel": -w.lambda_vel * float(vel[:3] @ vel[:3]),
                "pose": -w.lambda_pose * float(dq @ dq), "tau": -w.lambda_tau * float(tau @ tau),
                "work": -w.lambda_work * float(np.abs(tau) @ np.abs(d.qvel[sc.dofadr])) * env.episode.dt}
         for key, value in ref.items():
-            assert t[key] == value if exact else t[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+            assert t[key] == pytest.approx(value, rel=1e-9, abs=1e-15), key
         lams.append(lam)
         if te or tr:
             break

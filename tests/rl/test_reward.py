@@ -6,7 +6,6 @@ import pytest
 
 from eval import EvalError
 from eval.quality import grasp_quality
-from eval.rl.env import grasp_lambda_fast
 from eval.rl.reward import GqScale, ema_scale, psi, regularisers, step_reward, task_term
 from eval.rl.settings import RewardWeights
 
@@ -38,12 +37,16 @@ def test_task_term_signs():
     assert task_term([1.0, -2.0, 0.0], n, 1.0, 0.3) == pytest.approx(4.0 - 0.3)
 
 
-def test_lambda_matches_the_evaluation_metric_and_is_zero_below_three_contacts():
+def test_lambda_is_frame_invariant_and_zero_below_three_contacts():
+    """The env computes lambda_min from world-frame offsets: a rotation of every offset leaves it unchanged."""
+    from scipy.spatial.transform import Rotation
+
     rng = np.random.default_rng(0)
     for k in (3, 4):
         r = rng.uniform(-0.04, 0.04, (k, 3))
-        assert grasp_lambda_fast(r.tolist()) == pytest.approx(grasp_quality(r), rel=1e-9, abs=1e-15)
-    assert grasp_lambda_fast([]) == 0.0 and grasp_lambda_fast([[0.01, 0, 0], [0, 0.02, 0]]) == 0.0
+        R = Rotation.random(random_state=k).as_matrix()
+        assert grasp_quality(r @ R) == pytest.approx(grasp_quality(r), rel=1e-9, abs=1e-15)
+        assert grasp_quality(r) > 1e-6
     assert grasp_quality(np.array([[0.01, 0, 0], [0, 0.02, 0]])) < 1e-15
 
 

@@ -26,6 +26,7 @@ def tiny_run(tmp_path_factory, grasps):
     return out, res
 
 
+@pytest.mark.slow
 def test_tiny_training_writes_curves_checkpoint_and_a_policy_eval_loads(tiny_run, tmp_path, capsys):
     out, res = tiny_run
     assert res.steps == 8 and (out / "policy.npz").is_file() and (out / ".tipcast").is_file()
@@ -41,6 +42,7 @@ def test_tiny_training_writes_curves_checkpoint_and_a_policy_eval_loads(tiny_run
     assert "1 episodes run" in stdout and (tmp_path / "ev" / "journal.jsonl").is_file()
 
 
+@pytest.mark.slow
 def test_resume_continues_the_run(tiny_run):
     out, _ = tiny_run
     res = train(tiny(16), out, resume=True)
