@@ -4,15 +4,21 @@ say how to point at it (``TIPCAST_SHARED``)."""
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import tempfile
 from pathlib import Path
 
 import pytest
 
-# Tests never read or fill the user's caches (~/.cache/tipcast): one fresh cache root per run,
-# inherited by subprocesses and worker processes.
-os.environ.setdefault("TIPCAST_CACHE", tempfile.mkdtemp(prefix="tipcast-test-cache-"))
+# Tests never read or fill the user's caches (~/.cache/tipcast or a $TIPCAST_CACHE of their own): one fresh
+# cache root per test process, inherited by subprocesses and worker processes, removed when the session ends.
+_CACHE_ROOT = tempfile.mkdtemp(prefix="tipcast-test-cache-")
+os.environ["TIPCAST_CACHE"] = _CACHE_ROOT
+
+
+def pytest_sessionfinish(session, exitstatus):
+    shutil.rmtree(_CACHE_ROOT, ignore_errors=True)
 
 REPO = Path(__file__).resolve().parents[1]
 
