@@ -143,7 +143,7 @@ def analyze_cmd(
     if sim:
         import math
 
-        from eval import probe
+        from eval.sim import probe
 
         settings = probe.ProbeSettings(load=1.0 if load_n is None else load_n, theta=math.radians(theta_deg))
         objects = (("cylinder", radius_mm * 1e-3 if obj == "cylinder" else 0.028),
@@ -253,9 +253,9 @@ StripFramesOpt = typer.Option(6, "--strip-frames", help="Frames in each time-lap
 
 def video_settings(width_px: int, height_px: int, fps: float, views: str, strip_frames: int):
     """VideoSettings from the shared video options (raises EvalError naming the flag)."""
-    from eval.render_frames import FrameSettings
-    from eval.render_view import parse_views
-    from eval.video import VideoSettings
+    from eval.render.render_frames import FrameSettings
+    from eval.render.render_view import parse_views
+    from eval.render.video import VideoSettings
 
     if not (32 <= width_px <= 3840):
         raise EvalError(f"--width-px = {width_px}; valid: 32..3840 px")
@@ -441,7 +441,7 @@ def policy_tune_cmd(
 ) -> None:
     """Tune the built-in policy with CMA-ES on the stock fingertip (one gait per direction, scored through the
     evaluation's own episode loop on held-out grasp caches) and write the policy JSON."""
-    from eval import tuning
+    from eval.policies import tuning
 
     cfg = tuning.check_request(seed, evals, workers, out)
     with progress() as bar:
@@ -543,7 +543,7 @@ def policy_study_cmd(
 ) -> None:
     """The paper's vanilla-vs-GQ comparison at this machine's scale: train both rewards for every seed on the
     stock tip, swap-evaluate every policy zero-shot on the fingertips (cylinder), summarise with CIs."""
-    from eval.options import parse_list, parse_tilts
+    from eval.experiment.options import parse_list, parse_tilts
     from eval.rl.study import StudyConfig, run_study
 
     try:

@@ -28,9 +28,9 @@ import numpy as np  # noqa: E402
 
 
 def _scene_and_grasp(tip="stock", obj="cylinder", tilt=0.0):
-    from eval.grasp_cache import canonical_grasp
-    from eval.objects import PRESET_OBJECTS
-    from eval.scene import Scene
+    from eval.sim.grasp_cache import canonical_grasp
+    from eval.sim.objects import PRESET_OBJECTS
+    from eval.sim.scene import Scene
 
     scene = Scene.create(tip, PRESET_OBJECTS[obj], tilt)
     return scene, canonical_grasp(scene)
@@ -44,7 +44,7 @@ def throughput(policy_ref: str, cap_s: float = 35.0, repeats: int = 5, chunk: in
     both). The two alternate in slices of ``chunk`` control steps, so a shared machine's speed drift slows
     both alike."""
     from eval.policies import load_policy
-    from eval.runner import Episode, EpisodeSpec, muted_warnings
+    from eval.sim.runner import Episode, EpisodeSpec, muted_warnings
 
     scene, grasp = _scene_and_grasp()
     policy = load_policy(policy_ref)
@@ -90,9 +90,9 @@ def landing_cost(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tupl
     """(episode wall with contact landing, without it), best of ``repeats`` (s): the runner with its landing
     post-processing switched off for the second figure (the raw contacts are recorded either way: the
     in-contact masks, mean contact points and grasp quality are computed from them)."""
-    from eval import runner
+    from eval.sim import runner
     from eval.policies import load_policy
-    from eval.runner import EpisodeSpec, run_episode
+    from eval.sim.runner import EpisodeSpec, run_episode
 
     scene, grasp = _scene_and_grasp()
     policy = load_policy(policy_ref)
@@ -121,7 +121,7 @@ def landing_cost(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tupl
 def _worker(args):
     policy_ref, n_eps, cap_s, start_at = args
     from eval.policies import load_policy
-    from eval.runner import EpisodeSpec, run_episode
+    from eval.sim.runner import EpisodeSpec, run_episode
 
     scene, grasp = _scene_and_grasp()
     policy = load_policy(policy_ref)
@@ -180,7 +180,7 @@ def full_grid(policy_ref: str, episodes: int) -> tuple[float, float, int]:
     """(wall of the episodes, wall of the grasp-cache phase, episodes run). Grasp caches are built once per
     (fingertip, object) and then read from disk; the cache phase is reported separately."""
     from eval.api import make_grid
-    from eval.grid import run_grid
+    from eval.experiment.grid import run_grid
 
     with tempfile.TemporaryDirectory() as tmp:
         grid = make_grid(episodes=episodes, policy=policy_ref, cache_dir=str(Path(tmp) / "cache"))

@@ -51,7 +51,7 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: s
     follows it (the AVX-512 clock drop of docs/rl.md, "Speed"), not only adds its own time."""
     from eval.rl.env import RotationEnv
     from eval.rl.settings import EnvSettings
-    from eval.runner import muted_warnings
+    from eval.sim.runner import muted_warnings
 
     env = RotationEnv(EnvSettings(residual=residual, cap_s=steps / 20.0))
     env.mute = False  # muted around the whole loop, as eval.rl.vec.BatchEnv does

@@ -10,12 +10,12 @@ from pathlib import Path
 from typing import Callable
 
 from .errors import EvalError
-from .grid import SEED_MAX, GridSpec, check_run, run_grid
-from .options import parse_axis, parse_list, parse_tilts
-from .hands import fingertip_spec
-from .objects import parse_object
-from .runner import EpisodeSpec, Randomization
-from .scene import PhysicsSpec
+from .experiment.grid import SEED_MAX, GridSpec, check_run, run_grid
+from .experiment.options import parse_axis, parse_list, parse_tilts
+from .sim.hands import fingertip_spec
+from .sim.objects import parse_object
+from .sim.runner import EpisodeSpec, Randomization
+from .sim.scene import PhysicsSpec
 
 
 #: The fingertips ``tipcast eval`` evaluates when neither ``--fingertips`` nor ``--hand`` is given.
@@ -41,7 +41,7 @@ def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylin
     if cache_dir is not None:
         from fingertips.common import check_out_dir
         check_out_dir(cache_dir, "--cache-dir")
-    from .variants import hand_ref
+    from .sim.variants import hand_ref
 
     if fingertips is None and not hands:
         fingertips = DEFAULT_FINGERTIPS
@@ -77,7 +77,7 @@ def check_evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, 
         raise EvalError(f"--out: {videos} is not a folder; valid: a folder for the videos (move it away)")
     if video:
         from .policies import load_policy
-        from .video import VideoSettings
+        from .render.video import VideoSettings
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         settings.stride(load_policy(grid.policy, direction=grid.episode.direction).spec.control_hz)
     return out
@@ -102,12 +102,12 @@ def evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, execut
     lines.append(f"eval: {run.n_run} episodes run, {run.n_skipped} already in the journal -> {Path(out) / 'journal.jsonl'}")
     strip_frames = 6
     if video:
-        from .video import VideoSettings, render_videos
+        from .render.video import VideoSettings, render_videos
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         strip_frames = settings.strip_frames
         reqs = [{"tip": t.name, "obj": grid.objects[0].name, "tilt": float(grid.tilts[0]), "grasp": int(video_grasp)}
                 for t in grid.fingertips]
-        from .journal import read_journal
+        from .experiment.journal import read_journal
         journal = {e["key"]: e["summary"] for e in read_journal(out)[1]}
         for res in render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal):
             lines.append(res if isinstance(res, str) else res.line())
@@ -122,7 +122,7 @@ def report(out, plots: bool = True, strip_frames: int = 6) -> tuple[str, list[Pa
     may be (re)written, then write the report. Returns (the swap table as Markdown, report files)."""
     from fingertips.common import check_out_dir, check_replaceable
 
-    from .journal import read_journal
+    from .experiment.journal import read_journal
     from .report import REPORT_KIND, tables, write_report
 
     if not (1 <= strip_frames <= 24):
@@ -143,10 +143,10 @@ def render_run(out, settings=None, fingertips: str | None = None, obj: str | Non
     ``grasp``. Returns the output lines."""
     from fingertips.common import check_out_dir, check_replaceable
 
-    from .grid import grid_from_config
-    from .journal import read_journal
+    from .experiment.grid import grid_from_config
+    from .experiment.journal import read_journal
     from .report import REPORT_KIND
-    from .video import VideoSettings, render_videos
+    from .render.video import VideoSettings, render_videos
 
     settings = settings or VideoSettings()
     out = check_out_dir(out, "OUT")

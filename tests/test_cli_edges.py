@@ -49,7 +49,7 @@ def snapshot(root: Path) -> dict:
 
 
 def _mlp_arrays(**change):
-    from eval.policy import PolicySpec
+    from eval.sim.interface import PolicySpec
 
     spec = PolicySpec(name="t")
     arrays = {"spec": np.array(json.dumps(spec.to_dict())), "W0": np.zeros((spec.n_obs, 16)), "b0": np.zeros(16),
@@ -417,7 +417,7 @@ def test_ctrl_c_prints_aborted_and_resume_loses_nothing(tmp_path):
     res = _cli(*args, "--resume")
     assert res.returncode == 0, res.stderr
     assert f"{n - len(keys)} episodes run, {len(keys)} already in the journal" in res.stdout
-    from eval.journal import read_journal
+    from eval.experiment.journal import read_journal
     lines = journal.read_bytes().splitlines()
     assert len(lines) == n + 1 and len(read_journal(out)[1]) == n
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import EvalError
-from ..policy import HoldPolicy, ZeroPolicy, check_policy
+from ..sim.interface import HoldPolicy, ZeroPolicy, check_policy
 
 REGISTRY: dict[str, Callable[[], object]] = {
     "hold": HoldPolicy,

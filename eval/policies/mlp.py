@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import EvalError
-from ..policy import PolicySpec
+from ..sim.interface import PolicySpec
 
 _ACT = {
     "elu": lambda x: np.where(x > 0, x, np.expm1(np.minimum(x, 0))),

@@ -27,7 +27,7 @@ import numpy as np
 from hand_models.kinematics import FINGERS, JOINT_NAMES, TIP_SITES, joint_ranges
 
 from ..errors import EvalError
-from ..episode import TASK_AXIS_H
+from ..sim.episode import TASK_AXIS_H
 
 FORMAT = "tipcast-pad-gait"
 FORMAT_VERSION = 1
@@ -116,7 +116,7 @@ class PadGaitPolicy:
 
     def __init__(self, gaits: Mapping[int, PadGait], task_axis_h=TASK_AXIS_H, control_hz: float = 20.0,
                  ramp_s: float = 1.0, direction: int = 1, meta: Optional[dict] = None):
-        from ..policy import PolicySpec
+        from ..sim.interface import PolicySpec
 
         if direction not in (1, -1):
             raise EvalError(f"direction = {direction!r}; valid: +1 or -1")

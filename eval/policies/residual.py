@@ -18,7 +18,7 @@ import json
 import numpy as np
 
 from ..errors import EvalError
-from ..policy import JOINT_NAMES, PolicySpec
+from ..sim.interface import JOINT_NAMES, PolicySpec
 
 #: Observation fields of the residual network (a single frame, THE joint order).
 RESIDUAL_OBS = ("joint_pos_normalised", "prev_targets_normalised")

@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 from ..errors import EvalError
-from ..journal import read_journal
-from ..metrics import DURATION_CAP_S, group_metrics
+from ..experiment.journal import read_journal
+from ..sim.metrics import DURATION_CAP_S, group_metrics
 
 
 class Results:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..overlay import legend_note, split_views, stack, strip, title_row
+from ..render.overlay import legend_note, split_views, stack, strip, title_row
 
 VIDEO_DIR = "videos"
 
@@ -110,7 +110,7 @@ def _times(t_end: float, n: int) -> list[float]:
 def _tip_order(out_dir) -> dict[str, int]:
     """Fingertip name -> position in the run's grid ({} without a readable journal)."""
     from .. import EvalError
-    from ..journal import read_journal
+    from ..experiment.journal import read_journal
 
     try:
         header, _ = read_journal(out_dir)

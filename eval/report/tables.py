@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from ..stats import diff_ci, permutation_p
+from ..experiment.stats import diff_ci, permutation_p
 from .results import Results
 from .table import Table
 

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..frames import axis_angle
+from ..sim.frames import axis_angle
 from .settings import CurriculumSettings
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world

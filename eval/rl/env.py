@@ -27,13 +27,13 @@ import mujoco
 import numpy as np
 
 from ..errors import EvalError
-from ..episode import EpisodeSpec, GraspState, Randomization
-from ..objects import parse_object
-from ..policy import PolicySpec
+from ..sim.episode import EpisodeSpec, GraspState, Randomization
+from ..sim.objects import parse_object
+from ..sim.interface import PolicySpec
 from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose, load_base
-from ..quality import grasp_quality
-from ..runner import Episode, muted_warnings
-from ..scene import PhysicsSpec, Scene
+from ..sim.quality import grasp_quality
+from ..sim.runner import Episode, muted_warnings
+from ..sim.scene import PhysicsSpec, Scene
 from .curriculum import rotated_gravity, sample_rotation
 from .reward import GqScale, regularisers, step_reward
 from .settings import N_PRIVILEGED, EnvSettings
@@ -45,8 +45,8 @@ def training_grasps(settings: EnvSettings, physics: PhysicsSpec = PhysicsSpec())
     """The training start states: the grasp cache of (fingertip, object) built with ``settings.cache_seed`` (1 by
     default; the evaluation uses 0), grasps stable at every checked tilt. Built once and read from the disk
     cache afterwards (``$TIPCAST_CACHE/grasps``). EvalError when none is stable."""
-    from ..episode import TASK_AXIS_H
-    from ..grasp_cache import grasp_set
+    from ..sim.episode import TASK_AXIS_H
+    from ..sim.grasp_cache import grasp_set
 
     gs = grasp_set(settings.fingertip, parse_object(settings.object), settings.cache_tilts, physics, TASK_AXIS_H,
                    n_candidates=settings.cache_candidates, seed=settings.cache_seed)

@@ -20,7 +20,7 @@ from fingertips.common import atomic_write_bytes, json_bytes
 
 from ..policies.mlp import MlpPolicy
 from ..policies.residual import RESIDUAL_OBS
-from ..policy import PolicySpec
+from ..sim.interface import PolicySpec
 
 
 def policy_arrays(weights, biases, name: str, action_scale: float, residual: dict | None, provenance: dict) -> dict:

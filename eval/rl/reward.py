@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..quality import grasp_quality_batch
+from ..sim.quality import grasp_quality_batch
 from .settings import RewardWeights
 
 #: Bounds of the adaptive scale s_t (paper: clip(m* / (1e-6 + m_t), 0.1, 20)).

@@ -176,8 +176,8 @@ class EnvSettings:
     cache_tilts: tuple[float, ...] = (0.0, 45.0, 90.0, 180.0)
 
     def __post_init__(self):
-        from ..hands import fingertip_spec
-        from ..objects import parse_object
+        from ..sim.hands import fingertip_spec
+        from ..sim.objects import parse_object
 
         try:
             fingertip_spec(self.fingertip)

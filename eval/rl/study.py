@@ -23,7 +23,7 @@ import numpy as np
 from fingertips.common import atomic_write_bytes
 
 from ..errors import EvalError
-from ..stats import bootstrap_ci, diff_ci
+from ..experiment.stats import bootstrap_ci, diff_ci
 from .ppo import PPOSettings
 from .settings import EnvSettings, RewardWeights
 from .train import TrainConfig, read_curves, train
@@ -50,7 +50,7 @@ class StudyConfig:
     episodes: int = 10
 
     def __post_init__(self):
-        from ..hands import fingertip_spec
+        from ..sim.hands import fingertip_spec
 
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
             raise EvalError(f"--seeds = {self.seeds}; valid: one or more distinct seeds")
@@ -119,7 +119,7 @@ def _curve_grid(cfg: StudyConfig, out: Path, points: int = 40):
 
 def write_summary(cfg: StudyConfig, out) -> Path:
     """``summary/`` from whatever runs and grids exist under ``out`` (see the module doc)."""
-    from ..journal import read_journal
+    from ..experiment.journal import read_journal
 
     out = Path(out)
     summ = out / "summary"

@@ -23,7 +23,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from ..errors import EvalError
-from ..runner import muted_warnings
+from ..sim.runner import muted_warnings
 from .env import RotationEnv, spaces
 from .settings import EnvSettings
 

@@ -29,7 +29,7 @@ def write_best(spec: SweepSpec, out: Path, row: dict, verdict: dict) -> tuple[Pa
     from fingertips.common import check_replaceable
     from hand_models.variant import write_variant
 
-    from ..hands import pair_spec
+    from ..sim.hands import pair_spec
 
     target = Path(out) / BEST_DIR
     public = {k: v for k, v in row.items() if k != "objective_values"}

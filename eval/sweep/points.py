@@ -56,7 +56,7 @@ def record_key(spec: ft.FingertipSpec, params) -> str:
 def cached_record(kx: float, ky: float, params) -> dict | None:
     """The cached record of point (kx, ky), or None (also for a point whose spec is invalid: that is quick
     to find again)."""
-    from ..hands import pair_spec
+    from ..sim.hands import pair_spec
 
     try:
         spec = pair_spec(kx, ky)
@@ -78,7 +78,7 @@ def prepare(kx: float, ky: float, params) -> dict:
     import molds
     from hand_models import HandModelError
 
-    from ..hands import hand_spec, pair_name, pair_spec
+    from ..sim.hands import hand_spec, pair_name, pair_spec
 
     hit = cached_record(kx, ky, params)
     if hit is not None:

@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ..metrics import group_metrics
-from ..stats import bootstrap_ci, diff_ci, permutation_p
+from ..sim.metrics import group_metrics
+from ..experiment.stats import bootstrap_ci, diff_ci, permutation_p
 from .options import SweepSpec
 from .run import point_episodes
 

@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import EvalError
-from ..grid import Workers, check_run, run_grids
-from ..journal import read_journal
+from ..experiment.grid import Workers, check_run, run_grids
+from ..experiment.journal import read_journal
 from . import store
 from .options import SweepSpec
 from .points import cached_record
@@ -121,7 +121,7 @@ def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Workers, 
 def _evaluate(spec: SweepSpec, out: Path, recs: list[dict], pool: Workers, run: SweepRun, hooks: Hooks,
               workers: int, executor: str, upto: int | None = None) -> None:
     """Episodes of the feasible points among ``recs`` (each its own grid and journal), up to ``upto`` per cell."""
-    from ..hands import pair_spec
+    from ..sim.hands import pair_spec
 
     todo = [r for r in recs if r["feasible"]]
     if not todo:

@@ -1,9 +1,9 @@
 """Shared fixtures for the eval tests: real MuJoCo scenes from hand_models (embedded model)."""
 import pytest
 
-from eval.grasp_cache import canonical_grasp
-from eval.objects import PRESET_OBJECTS
-from eval.scene import Scene
+from eval.sim.grasp_cache import canonical_grasp
+from eval.sim.objects import PRESET_OBJECTS
+from eval.sim.scene import Scene
 
 
 @pytest.fixture(scope="session")

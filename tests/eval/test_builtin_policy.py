@@ -8,13 +8,13 @@ import json
 import numpy as np
 import pytest
 
-from eval.grasp_cache import grasp_set
-from eval.objects import PRESET_OBJECTS
+from eval.sim.grasp_cache import grasp_set
+from eval.sim.objects import PRESET_OBJECTS
 from eval.policies import builtin, load_policy
 from eval.policies.pad_gait import JOINT_RANGES, PadGaitPolicy, pad_frames
-from eval.policy import JOINT_NAMES, check_policy
-from eval.runner import EpisodeSpec, run_episode
-from eval.scene import Scene
+from eval.sim.interface import JOINT_NAMES, check_policy
+from eval.sim.runner import EpisodeSpec, run_episode
+from eval.sim.scene import Scene
 
 CAP_S = 10.0
 #: Turns in 10 s palm up on the stock tip that the shipped gait must exceed on average (the bar is >= 1 turn

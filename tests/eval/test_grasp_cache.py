@@ -3,11 +3,11 @@ import json
 
 import numpy as np
 
-from eval.grasp_cache import CacheSettings, grasp_set
-from eval.objects import PRESET_OBJECTS
-from eval.runner import EpisodeSpec, run_episode
-from eval.policy import HoldPolicy
-from eval.scene import Scene
+from eval.sim.grasp_cache import CacheSettings, grasp_set
+from eval.sim.objects import PRESET_OBJECTS
+from eval.sim.runner import EpisodeSpec, run_episode
+from eval.sim.interface import HoldPolicy
+from eval.sim.scene import Scene
 
 
 def test_cache_builds_filters_and_reloads(tmp_path):

@@ -11,8 +11,8 @@ import pytest
 
 from eval import EvalError
 from eval.api import make_grid
-from eval.grid import episode_seed, run_grid
-from eval.journal import read_journal
+from eval.experiment.grid import episode_seed, run_grid
+from eval.experiment.journal import read_journal
 from eval.report import tables
 
 ROOT = Path(__file__).resolve().parents[2]

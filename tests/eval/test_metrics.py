@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from eval.frames import axis_angle, mat_to_quat
-from eval.stats import bootstrap_ci, diff_ci, permutation_p
-from eval.metrics import (axis_drift, contact_migration, cumulative_rotation, group_metrics,
+from eval.sim.frames import axis_angle, mat_to_quat
+from eval.experiment.stats import bootstrap_ci, diff_ci, permutation_p
+from eval.sim.metrics import (axis_drift, contact_migration, cumulative_rotation, group_metrics,
                           is_success, time_to_first_turn)
 
 X = np.array([1.0, 0.0, 0.0])
@@ -90,7 +90,7 @@ def test_contact_migration_and_bootstrap():
 
 
 def test_ttft_counts_only_turns_in_the_task_direction():
-    from eval.metrics import time_to_first_turn
+    from eval.sim.metrics import time_to_first_turn
 
     t = np.linspace(0, 10, 201)
     assert time_to_first_turn(t, -0.2 * t) is None        # two turns the wrong way: no first turn

@@ -4,11 +4,11 @@ import pytest
 import trimesh
 
 from eval import EvalError
-from eval.grasp_cache import canonical_grasp
-from eval.objects import PRESET_OBJECTS, parse_object
-from eval.policy import HoldPolicy
-from eval.runner import EpisodeSpec, run_episode
-from eval.scene import Scene
+from eval.sim.grasp_cache import canonical_grasp
+from eval.sim.objects import PRESET_OBJECTS, parse_object
+from eval.sim.interface import HoldPolicy
+from eval.sim.runner import EpisodeSpec, run_episode
+from eval.sim.scene import Scene
 
 
 def test_presets_match_the_paper():

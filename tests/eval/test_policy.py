@@ -9,7 +9,7 @@ from onnx import TensorProto, helper, numpy_helper
 from eval import EvalError
 from eval.policies import load_policy
 from eval.policies.mlp import MlpPolicy, save_mlp
-from eval.policy import (JOINT_NAMES, HoldPolicy, ObsBuilder, PolicySpec, TargetMap, action_to_targets,
+from eval.sim.interface import (JOINT_NAMES, HoldPolicy, ObsBuilder, PolicySpec, TargetMap, action_to_targets,
                          check_policy)
 
 LOW, HIGH = -np.ones(16), 2 * np.ones(16)

@@ -5,7 +5,7 @@ import math
 import pytest
 
 import fingertips as ft
-from eval.probe import ProbeSettings, probe
+from eval.sim.probe import ProbeSettings, probe
 from tests.conftest import run_cli
 
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from eval.quality import grasp_gramian, grasp_map, grasp_quality, grasp_quality_batch
+from eval.sim.quality import grasp_gramian, grasp_map, grasp_quality, grasp_quality_batch
 
 R = 0.028
 

@@ -3,8 +3,8 @@ import pytest
 import ray  # noqa: F401  (the CI installs tipcast[ray]; this test is never skipped)
 
 from eval.api import make_grid
-from eval.grid import run_grid
-from eval.journal import read_journal
+from eval.experiment.grid import run_grid
+from eval.experiment.journal import read_journal
 
 
 @pytest.mark.slow

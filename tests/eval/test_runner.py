@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from eval.objects import PRESET_OBJECTS
-from eval.policy import HoldPolicy, PolicySpec
-from eval.runner import EpisodeSpec, GraspState, Randomization, run_episode
-from eval.scene import Scene, palm_rotation
+from eval.sim.objects import PRESET_OBJECTS
+from eval.sim.interface import HoldPolicy, PolicySpec
+from eval.sim.runner import EpisodeSpec, GraspState, Randomization, run_episode
+from eval.sim.scene import Scene, palm_rotation
 
 SHORT = EpisodeSpec(cap_s=2.0)
 
@@ -88,8 +88,8 @@ def test_blow_up_is_marked_unstable_not_raised(cyl_scene, cyl_grasp):
 def test_recorded_contacts_match_the_per_state_contacts(cyl_scene, cyl_grasp):
     """The runner keeps raw contacts and classifies them once at the end: every sample's in-contact mask and mean
     contact point equal what Scene.tip_contacts returns on that state, and normals point into the object."""
-    from eval.policy import check_policy
-    from eval.runner import Episode, muted_warnings
+    from eval.sim.interface import check_policy
+    from eval.sim.runner import Episode, muted_warnings
 
     pol = SinePolicy()
     with muted_warnings():
@@ -116,9 +116,9 @@ def test_recorded_contacts_match_the_per_state_contacts(cyl_scene, cyl_grasp):
 def test_one_state_and_a_recording_average_contacts_with_the_same_bits(cyl_scene, cyl_grasp):
     """Scene.tip_contacts (one state, Python floats) and per_sample_contacts (a recording, np.bincount) are one
     arithmetic: equal bits on every state of an episode, NaN where a fingertip has no contact."""
-    from eval.policy import check_policy
-    from eval.runner import Episode, muted_warnings
-    from eval.scene import per_sample_contacts
+    from eval.sim.interface import check_policy
+    from eval.sim.runner import Episode, muted_warnings
+    from eval.sim.scene import per_sample_contacts
 
     pol = SinePolicy()
     seen = 0
@@ -139,7 +139,7 @@ def test_one_state_and_a_recording_average_contacts_with_the_same_bits(cyl_scene
 
 
 def test_per_sample_contacts_means_by_hand():
-    from eval.runner import per_sample_contacts
+    from eval.sim.runner import per_sample_contacts
 
     steps = np.array([0, 0, 2, 2, 2])
     tips = np.array([1, 1, 0, 3, 3])

@@ -12,8 +12,8 @@ import pytest
 
 import fingertips as ft
 from eval import EvalError
-from eval.hands import fingertip_spec, pair_name
-from eval.journal import read_journal
+from eval.sim.hands import fingertip_spec, pair_name
+from eval.experiment.journal import read_journal
 from eval.sweep import make_sweep, parse_objective, parse_range
 from tests.conftest import run_cli
 
@@ -65,9 +65,9 @@ def test_fingertip_items(tmp_path):
 
 
 def test_preset_and_its_numeric_twin_share_the_grasp_cache(tmp_path):
-    from eval.grasp_cache import grasp_set
-    from eval.hands import hand_spec
-    from eval.objects import PRESET_OBJECTS
+    from eval.sim.grasp_cache import grasp_set
+    from eval.sim.hands import hand_spec
+    from eval.sim.objects import PRESET_OBJECTS
 
     assert hand_spec("aligned").to_xml() == hand_spec("25:0").to_xml()  # the name is not in the model
     cyl = PRESET_OBJECTS["cylinder"]
@@ -80,8 +80,8 @@ def test_preset_and_its_numeric_twin_share_the_grasp_cache(tmp_path):
 # ---------------------------------------------------------------- --hand
 def test_hand_folder_is_evaluated_as_written(tmp_path):
     from eval.api import make_grid
-    from eval.grid import grid_from_config, run_grid
-    from eval.variants import hand_ref
+    from eval.experiment.grid import grid_from_config, run_grid
+    from eval.sim.variants import hand_ref
     from hand_models.variant import write_variant
 
     folder = write_variant(ft.preset("aligned"), tmp_path / "hands" / "aligned")
@@ -98,7 +98,7 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
     eps = {e["tip"]: e["summary"] for e in read_journal(tmp_path / "run")[1]}
     assert set(eps) == {"aligned", "aligned-builtin"}
     # the folder's model is the embedded hand with the same tip (its own mesh names and files)
-    from eval.hands import hand_spec
+    from eval.sim.hands import hand_spec
     ref, _spec = hand_ref(folder)
     a, b = hand_spec("aligned").compile(), ref.mjspec().compile()
     assert (a.nq, a.ngeom, a.nmesh) == (b.nq, b.ngeom, b.nmesh)
@@ -107,7 +107,7 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
     (folder / "hand.xml").write_text((folder / "hand.xml").read_text().replace("tipcast_aligned", "tipcast_x", 1))
     with pytest.raises(EvalError, match="changed since tipcast wrote it"):
         hand_ref(folder)
-    from eval.variants import _load
+    from eval.sim.variants import _load
     with pytest.raises(EvalError, match="changed since the evaluation was configured"):
         _load.__wrapped__(str(folder), cfg["hands"][0]["digest"])
     for bad, needle in ((tmp_path / "nothing", "does not exist"), (tmp_path, "no .tipcast marker")):
@@ -123,10 +123,10 @@ def test_hand_folder_of_an_upstream_base_runs_under_the_evaluation_physics(tmp_p
     import mujoco
 
     from eval.api import make_grid
-    from eval.grid import run_grid
-    from eval.objects import PRESET_OBJECTS
-    from eval.scene import PhysicsSpec, Scene
-    from eval.variants import hand_ref
+    from eval.experiment.grid import run_grid
+    from eval.sim.objects import PRESET_OBJECTS
+    from eval.sim.scene import PhysicsSpec, Scene
+    from eval.sim.variants import hand_ref
     from hand_models.variant import write_variant
 
     folder = write_variant(ft.preset("aligned"), tmp_path / "hand", base=str(shared_allegro / base))
@@ -189,7 +189,7 @@ def test_grid_sweep_writes_report_best_and_keeps_the_infeasible_point(grid_sweep
     for f in ("fingertip/design.json", "fingertip/outer.stl", "molds/fabrication.md", "molds/cavity_a.stl",
               "molds/base.stl", "hand/hand.xml", "hand/hand.urdf", "hand/manifest.json"):
         assert (best / f).is_file(), f
-    from eval.variants import hand_ref
+    from eval.sim.variants import hand_ref
     ref, spec = hand_ref(best / "hand")  # the best hand is a tipcast variant folder tipcast eval --hand accepts
     assert spec.kx == 0.0 and spec.ky == 50.0 and ref.tip == "kx0_ky50-builtin"
 

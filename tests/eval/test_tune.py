@@ -9,10 +9,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from eval import EvalError, tuning
+from eval import EvalError
+from eval.policies import tuning
 from eval.policies import builtin
-from eval.tuning import search
-from eval.tuning.coding import N_CODE, decode
+from eval.policies.tuning import search
+from eval.policies.tuning.coding import N_CODE, decode
 from tests.conftest import run_cli
 
 TINY = replace(tuning.TuneConfig(), evals=4, popsize=4, horizon_s=0.6, select_horizon_s=0.6, snapshot_every=1,

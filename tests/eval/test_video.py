@@ -12,10 +12,10 @@ import pytest
 
 from eval import EvalError
 from eval.api import evaluate, make_grid, report
-from eval.overlay import Caption, FrameInfo, Overlay, evenly_spaced, split_views, strip
-from eval.render_view import parse_views
-from eval.video import VideoSettings
-from eval.render_frames import FrameSettings
+from eval.render.overlay import Caption, FrameInfo, Overlay, evenly_spaced, split_views, strip
+from eval.render.render_view import parse_views
+from eval.render.video import VideoSettings
+from eval.render.render_frames import FrameSettings
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -103,7 +103,7 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     settings = VideoSettings(FrameSettings(width_px=128, height_px=96, views=("palm", "end")), strip_frames=3,
                              hold_end_s=0.5)
     lines, files = evaluate(g, tmp_path / "run", workers=1, video=settings, plots=False)
-    from eval.journal import read_journal
+    from eval.experiment.journal import read_journal
 
     journal = {e["key"]: e for e in read_journal(tmp_path / "run")[1]}
     vids = tmp_path / "run" / "videos"

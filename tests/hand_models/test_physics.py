@@ -37,8 +37,8 @@ def test_options_record_the_mujoco_version_and_refuse_bad_values():
 
 def test_grid_config_hash_follows_physics_and_version():
     from eval.api import make_grid
-    from eval.grid import GridSpec
-    from eval.scene import PhysicsSpec
+    from eval.experiment.grid import GridSpec
+    from eval.sim.scene import PhysicsSpec
     from dataclasses import replace
 
     g = make_grid("stock", "cylinder", "0", 1, policy="hold")
@@ -52,7 +52,7 @@ def test_joint_dynamics_are_part_of_the_physics_and_checked():
 
     from eval import EvalError
     from eval.api import make_grid
-    from eval.scene import PhysicsSpec
+    from eval.sim.scene import PhysicsSpec
 
     g = make_grid("stock", "cylinder", "0", 1, policy="hold")
     assert g.config()["physics"]["frictionloss"] == 0.0 and g.config()["physics"]["armature"] == 0.0

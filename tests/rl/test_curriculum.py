@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from eval.frames import rotvec
-from eval.grasp_cache import _tilt_gravity
+from eval.sim.frames import rotvec
+from eval.sim.grasp_cache import _tilt_gravity
 from eval.rl.curriculum import Curriculum, rotated_gravity, sample_rotation
 from eval.rl.settings import CurriculumSettings
-from eval.scene import R_WH0, palm_rotation
+from eval.sim.scene import R_WH0, palm_rotation
 
 
 def test_advances_on_ema_after_min_steps_then_on_cap_and_stays_at_the_last_stage():

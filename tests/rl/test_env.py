@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from eval.objects import PRESET_OBJECTS
+from eval.sim.objects import PRESET_OBJECTS
 from eval.rl.env import RotationEnv
 from eval.rl.settings import N_PRIVILEGED, EnvSettings, PushSettings
 from eval.rl.vec import BatchEnv, ProcBatchEnv
-from eval.runner import Episode, muted_warnings
-from eval.scene import Scene
+from eval.sim.runner import Episode, muted_warnings
+from eval.sim.scene import Scene
 
 
 def test_gymnasium_env_checker_passes(small_settings, grasps):
@@ -101,7 +101,7 @@ def test_worker_processes_step_like_the_in_process_batch(grasps):
 def test_reward_terms_are_the_papers_formulas_on_the_simulated_state(small_settings, grasps):
     """Each reward term recomputed from the simulator state with the appendix's formulas (the grasp quality in the
     hand frame, as the paper states it: the env's world-frame value must equal it, lambda_min is frame-invariant)."""
-    from eval.quality import grasp_quality
+    from eval.sim.quality import grasp_quality
 
     env = RotationEnv(replace(small_settings, residual="builtin"), grasps)  # the gait keeps >= 3 tips on the can
     env.reset(seed=4)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from eval import EvalError
-from eval.quality import grasp_quality
+from eval.sim.quality import grasp_quality
 from eval.rl.reward import GqScale, ema_scale, psi, regularisers, step_reward, task_term
 from eval.rl.settings import RewardWeights
 

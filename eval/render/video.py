@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import EvalError
+from ..errors import EvalError
 from .render_frames import FrameSettings
 from .render_scene import SceneLook
 
@@ -100,7 +100,7 @@ class VideoResult:
 def episode_for_grasp(grid, tip: str, obj: str, tilt: float, grasp: int, n_grasps: int) -> int:
     """The smallest episode index of cell (tip, obj, tilt) that the grid starts from grasp index ``grasp``
     (its grasps are dealt by :func:`eval.grid.grasp_order`)."""
-    from .grid import grasp_order
+    from ..experiment.grid import grasp_order
 
     if not (0 <= grasp < n_grasps):
         raise EvalError(f"--video-grasp = {grasp}; valid: 0..{n_grasps - 1} ({tip}/{obj} has {n_grasps} stable "
@@ -111,7 +111,7 @@ def episode_for_grasp(grid, tip: str, obj: str, tilt: float, grasp: int, n_grasp
 
 def stem(tip: str, obj: str, tilt: float, index: int) -> str:
     """File stem of an episode's video files (its journal key with ``|`` -> ``__``)."""
-    from .grid import episode_key
+    from ..experiment.grid import episode_key
 
     return episode_key(tip, obj, tilt, index).replace("|", "__")
 
@@ -123,7 +123,7 @@ def render_videos(grid, requests: list[dict], out_dir, settings: VideoSettings =
     :class:`VideoResult`, or a one-line note (``video: ...``) when that episode cannot be rendered (e.g. its
     cell has no stable grasp). Raises EvalError when rendering itself fails. ``journal``: {episode key: summary}
     of the run; a rendered episode found there is compared with it (``matches_journal`` in the sidecar)."""
-    from .policies import load_policy
+    from ..policies import load_policy
 
     settings.stride(load_policy(grid.policy, direction=grid.episode.direction).spec.control_hz)
     out_dir = Path(out_dir)
@@ -136,9 +136,9 @@ def render_videos(grid, requests: list[dict], out_dir, settings: VideoSettings =
     env = {**os.environ, "MUJOCO_GL": backend}
     if backend == "egl":
         env.setdefault("PYOPENGL_PLATFORM", "egl")
-    root = str(Path(__file__).resolve().parents[1])
+    root = str(Path(__file__).resolve().parents[2])
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    proc = subprocess.run([sys.executable, "-m", "eval.video"], input=json.dumps(job), text=True, env=env,
+    proc = subprocess.run([sys.executable, "-m", "eval.render.video"], input=json.dumps(job), text=True, env=env,
                           capture_output=True)
     results = []
     for line in proc.stdout.splitlines():
@@ -179,7 +179,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
 
     import imageio.v2 as imageio
 
-    from .grid import EpisodeTask, _grasps, _scene, _worker_state, episode_seed, run_task
+    from ..experiment.grid import EpisodeTask, _grasps, _scene, _worker_state, episode_seed, run_task
     from .overlay import Caption, FrameInfo, Overlay, evenly_spaced, legend_note, strip
     from .render_frames import FrameRenderer
     from .render_scene import render_model
@@ -297,7 +297,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
 
 
 def _main(job: dict) -> None:
-    from .scene import PhysicsSpec  # noqa: F401  (imports mujoco with the GL backend of this process)
+    from ..sim.scene import PhysicsSpec  # noqa: F401  (imports mujoco with the GL backend of this process)
 
     cfg = {"config": job["config"], "hash": job["hash"], "cache_dir": job["cache_dir"]}
     settings = VideoSettings.from_dict(job["settings"])

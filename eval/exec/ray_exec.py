@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 
-from .errors import EvalError
+from ..errors import EvalError
 
 
 def require_ray():

@@ -22,8 +22,8 @@ import numpy as np
 import fingertips as ft
 from hand_models.render_look import HIDDEN_GROUP, RenderLook, decorate_hand, visual
 
-from .errors import EvalError
-from .objects import ObjectSpec
+from ..errors import EvalError
+from ..sim.objects import ObjectSpec
 from .palette import OBJECT_RGB
 
 #: Cameras fixed to the palm body (one per view), named ``tc_palm_cam<k>``.
@@ -62,8 +62,8 @@ def render_model(tip: "str | ft.FingertipSpec", obj: ObjectSpec, tilt_deg: float
                  look: SceneLook = SceneLook(), hand: mujoco.MjSpec | None = None) -> RenderScene:
     """The render copy of the scene :meth:`eval.scene.Scene.create` builds for (tip, obj, tilt, physics);
     ``hand``: the hand MjSpec to use instead of :func:`eval.hands.hand_spec` (a copy is taken)."""
-    from .hands import fingertip_spec, hand_spec
-    from .scene import PhysicsSpec, build_spec
+    from ..sim.hands import fingertip_spec, hand_spec
+    from ..sim.scene import PhysicsSpec, build_spec
 
     physics = physics or PhysicsSpec()
     tspec = fingertip_spec(tip)

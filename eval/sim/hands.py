@@ -25,7 +25,7 @@ import mujoco
 
 import fingertips as ft
 
-from .errors import EvalError
+from ..errors import EvalError
 
 #: Name every fingertip spec gets inside an evaluation hand model (see :func:`geometry_spec`).
 CANONICAL_NAME = "tip"

@@ -16,7 +16,7 @@ import os
 import stat
 from pathlib import Path
 
-from .errors import EvalError
+from ..errors import EvalError
 
 JOURNAL_NAME = "journal.jsonl"
 

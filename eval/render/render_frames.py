@@ -18,7 +18,7 @@ import numpy as np
 
 from hand_models.kinematics import FINGERS
 
-from .errors import EvalError
+from ..errors import EvalError
 from .palette import CONTACT_FORCE_RGBA, CONTACT_POINT_RGBA
 from .render_scene import RenderScene
 from .render_view import VIEWS, View, frame_camera, object_points_h, set_camera

@@ -21,7 +21,7 @@ import mujoco
 
 import fingertips as ft
 
-from .errors import EvalError
+from ..errors import EvalError
 
 #: Kind of folder (ownership marker) that ``tipcast hand`` writes (hand_models.variant.KIND).
 VARIANT_KIND = "hand variant"

@@ -22,11 +22,11 @@ import numpy as np
 import fingertips as ft
 from fingertips.common import sha256_json
 
-from .errors import EvalError
+from ..errors import EvalError
 from .journal import JOURNAL_NAME, Journal, check_journal_path
-from .objects import PRESET_OBJECTS, ObjectSpec
-from .episode import EpisodeSpec
-from .scene import PhysicsSpec
+from ..sim.objects import PRESET_OBJECTS, ObjectSpec
+from ..sim.episode import EpisodeSpec
+from ..sim.scene import PhysicsSpec
 
 
 #: Seeds are 32-bit: 0 .. SEED_MAX.
@@ -85,7 +85,7 @@ class GridSpec:
     def config(self) -> dict:
         """JSON-able description (the journal header; its hash guards --resume). ``policy_sha256``: the
         policy file's digest (a re-tuned builtin or another ONNX file is another run)."""
-        from .policies import policy_digest
+        from ..policies import policy_digest
 
         return {"fingertips": [s.to_dict() for s in self.fingertips], "objects": [o.to_dict() for o in self.objects],
                 "tilts": list(self.tilts), "episodes": self.episodes, "seed": self.seed, "policy": self.policy,
@@ -162,7 +162,7 @@ def _worker_state(cfg: dict) -> dict:
             return _WORKER
         _WORKER["hash"] = h
         _WORKER["grid"] = grid_from_config(cfg["config"], cfg.get("cache_dir"))
-        from .policies import load_policy
+        from ..policies import load_policy
         _WORKER["policy"] = load_policy(_WORKER["grid"].policy, direction=_WORKER["grid"].episode.direction)
         _WORKER["scenes"] = {}
         _WORKER["grasps"] = {}
@@ -171,7 +171,7 @@ def _worker_state(cfg: dict) -> dict:
 
 def grid_from_config(cfg: dict, cache_dir: str | None = None) -> GridSpec:
     """Inverse of :meth:`GridSpec.config`."""
-    from .variants import HandRef
+    from ..sim.variants import HandRef
 
     ep = EpisodeSpec.from_dict(cfg["episode"])
     ph = {k: (tuple(v) if isinstance(v, list) else v) for k, v in cfg["physics"].items() if k != "mujoco"}
@@ -187,7 +187,7 @@ def grid_from_config(cfg: dict, cache_dir: str | None = None) -> GridSpec:
 def _scene(state: dict, tip: str, obj: str, tilt: float):
     key = (tip, obj, tilt)
     if key not in state["scenes"]:
-        from .scene import Scene
+        from ..sim.scene import Scene
         grid: GridSpec = state["grid"]
         tspec = next(s for s in grid.fingertips if s.name == tip)
         ospec = next(o for o in grid.objects if o.name == obj)
@@ -198,8 +198,8 @@ def _scene(state: dict, tip: str, obj: str, tilt: float):
 def _grasps(state: dict, tip: str, obj: str, scene):
     """(grasps, source) for a cell: the cache's grasps stable at every checked tilt (possibly none), or the
     canonical grasp when the grid runs without a cache."""
-    from .canonical import canonical_grasp
-    from .grasp_cache import grasp_set
+    from ..sim.canonical import canonical_grasp
+    from ..sim.grasp_cache import grasp_set
     grid: GridSpec = state["grid"]
     if not grid.grasp_cache:
         return [canonical_grasp(scene, grid.episode.task_axis_h)], "canonical"
@@ -217,7 +217,7 @@ def run_task(cfg: dict, task: EpisodeTask, traj_dir: str | None = None, renderer
     """Run one episode in this process; returns its journal record (``renderer``: see run_episode). A cell
     whose grasp cache holds no grasp stable at every checked tilt gets a record with termination
     ``no_grasp`` (nothing simulated; it counts as a failed episode)."""
-    from .runner import run_episode
+    from ..sim.runner import run_episode
 
     state = _worker_state(cfg)
     grid: GridSpec = state["grid"]
@@ -330,7 +330,7 @@ def run_grids(runs, resume: bool = False, workers: int = 1, executor: str = "pro
         for s in g.fingertips:
             if owner.setdefault(s.name, k) != k:
                 raise EvalError(f"fingertip {s.name!r} is in two of the grids run together; valid: distinct names")
-    from .policies import load_policy
+    from ..policies import load_policy
     for g, _o in runs:
         load_policy(g.policy, direction=g.episode.direction)  # refuse a mismatched policy before any episode
     from .journal import resumable
@@ -394,7 +394,7 @@ def _twins_last(runs, jobs_warm: list) -> list[list]:
     loads the cache its first built instead of building it again in a parallel worker. Ordering only."""
     import json
 
-    from .hands import geometry_spec
+    from ..sim.hands import geometry_spec
 
     specs = {s.name: s for g, _o in runs for s in g.fingertips}
     hands = {h.tip: h.folder for g, _o in runs for h in g.hands}
@@ -427,11 +427,11 @@ def check_run(grid: GridSpec, out_dir, workers: int = 1, executor: str = "proces
     if save_trajectories and os.path.lexists(traj) and (os.path.islink(traj) or not os.path.isdir(traj)):
         raise EvalError(f"--out: {traj} is not a folder; valid: a folder for the trajectories (move it away)")
     if grid.grasp_cache:
-        from .grasp_cache import default_cache_dir
+        from ..sim.grasp_cache import default_cache_dir
         check_out_dir(grid.cache_dir if grid.cache_dir else default_cache_dir(),
                       "--cache-dir" if grid.cache_dir else "grasp cache folder ($TIPCAST_CACHE/grasps)")
     if executor == "ray":
-        from .ray_exec import require_ray
+        from ..exec.ray_exec import require_ray
         require_ray()
     return out_dir
 
@@ -452,7 +452,7 @@ class Workers:
 
     def run(self, jobs: list, handle) -> None:
         if self.executor == "ray":
-            from .ray_exec import RaySession
+            from ..exec.ray_exec import RaySession
             if self._ray is None:
                 self._ray = RaySession(self.workers, _pool_run, self.address).open()
             self._ray.run(jobs, handle)

@@ -15,7 +15,7 @@ import numpy as np
 
 from .frames import quat_to_mat_batch
 from .landing import pooled_landing
-from .stats import bootstrap_ci
+from ..experiment.stats import bootstrap_ci
 
 TURN = 2.0 * math.pi
 SUCCESS_HOLD_S = 10.0

@@ -12,7 +12,7 @@ import numpy as np
 
 from hand_models.camera import View, frame_camera, set_camera  # noqa: F401  (the framing math)
 
-from .errors import EvalError
+from ..errors import EvalError
 
 
 #: Named views (all from the palm side, x > 0, palm normal up in the image). ``palm``: three-quarter view from

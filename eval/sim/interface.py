@@ -15,7 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .errors import EvalError
+from ..errors import EvalError
 
 from hand_models.kinematics import JOINT_NAMES
 

@@ -24,7 +24,7 @@ import fingertips as ft
 from fingertips.frames import FINGER_TIP_OFFSET, THUMB_TIP_OFFSET
 from fingertips.patch import designed_patch
 
-from .errors import EvalError
+from ..errors import EvalError
 from .frames import axis_angle, mat_to_quat, quat_to_mat
 from .objects import ObjectSpec
 from hand_models.kinematics import ACTUATOR_NAMES, FINGERS, JOINT_NAMES

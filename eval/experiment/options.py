@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .errors import EvalError
+from ..errors import EvalError
 
 
 def parse_list(text: str, what: str) -> list[str]:

@@ -30,7 +30,7 @@ import numpy as np
 import fingertips as ft
 from fingertips.analysis import ObjectSurface, analyze
 
-from .errors import EvalError
+from ..errors import EvalError
 
 TOLERANCE = 0.15  # relative: the goal for the X_c travel
 

@@ -10,7 +10,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..policies.pad_gait import PadGait
+from ..pad_gait import PadGait
 
 #: Length of the CMA-ES search vector.
 N_CODE = 17

@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from .errors import EvalError
+from ..errors import EvalError
 
 SHAPES = ("cylinder", "box", "sphere", "mesh")
 #: Mesh files MuJoCo reads (binary STL, OBJ).

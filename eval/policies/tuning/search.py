@@ -26,8 +26,8 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ..episode import EpisodeSpec, Randomization
-from ..policies.pad_gait import PadGait, PadGaitPolicy
+from ...sim.episode import EpisodeSpec, Randomization
+from ..pad_gait import PadGait, PadGaitPolicy
 from .coding import N_CODE, decode
 
 CONTROL_HZ = 20.0
@@ -108,9 +108,9 @@ def _worker_init(task_axis_h: tuple, cache_dir: Optional[str], cache_candidates:
 
 def _cell(obj: str, tilt: float):
     """(scene, grasps) of the stock fingertip for one (object, tilt), built once per process."""
-    from ..grasp_cache import grasp_set
-    from ..objects import PRESET_OBJECTS
-    from ..scene import Scene
+    from ...sim.grasp_cache import grasp_set
+    from ...sim.objects import PRESET_OBJECTS
+    from ...sim.scene import Scene
 
     key = (obj, float(tilt))
     if key not in _WORKER["scenes"]:
@@ -124,7 +124,7 @@ def _cell(obj: str, tilt: float):
 
 def score(job) -> Tuple[float, List[float]]:
     """(fitness, per-episode turns) of one candidate: job = (z, direction, cells [(obj, tilt, seed)], horizon)."""
-    from ..runner import run_episode
+    from ...sim.runner import run_episode
 
     z, direction, cells, horizon_s = job
     axis = _WORKER["task_axis_h"]

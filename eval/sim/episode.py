@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import EvalError
+from ..errors import EvalError
 
 
 @dataclass(frozen=True)

@@ -11,11 +11,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable, Optional
 
-from ..errors import EvalError
+from ...errors import EvalError
 from .coding import N_CODE, decode  # noqa: F401
 from .search import CACHE_SEED, TILTS_DEG, TuneConfig, tune_direction
 
-from ..episode import TASK_AXIS_H  # the axis (hand frame) the built-in gait turns the object about
+from ...sim.episode import TASK_AXIS_H  # the axis (hand frame) the built-in gait turns the object about
 
 
 def check_request(seed: int, evals: Optional[int], workers: int, out: Optional[Path],
@@ -45,8 +45,8 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
     holds the rest of the protocol (the shipped one by default). Returns the written dict."""
     from fingertips.common import atomic_write_bytes, json_bytes, version_of
 
-    from ..policies import builtin
-    from ..policies.pad_gait import policy_dict
+    from .. import builtin
+    from ..pad_gait import policy_dict
 
     cfg = check_request(seed, evals, workers, out, base)
     gaits, records = {}, []

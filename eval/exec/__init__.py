@@ -1,0 +1,1 @@
+"""Where jobs run: this process, a pool of processes, or Ray (:mod:`.ray_exec`)."""
