@@ -180,7 +180,7 @@ def full_grid(policy_ref: str, episodes: int) -> tuple[float, float, int]:
     """(wall of the episodes, wall of the grasp-cache phase, episodes run). Grasp caches are built once per
     (fingertip, object) and then read from disk; the cache phase is reported separately."""
     from eval.api import make_grid
-    from eval.experiment.grid import run_grid
+    from eval.experiment.driver import run_grid
 
     with tempfile.TemporaryDirectory() as tmp:
         grid = make_grid(episodes=episodes, policy=policy_ref, cache_dir=str(Path(tmp) / "cache"))

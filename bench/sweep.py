@@ -59,7 +59,7 @@ def phase_sweep(a: dict) -> dict:
 def phase_eval(a: dict) -> dict:
     """The sweep's feasible points as one ``tipcast eval`` grid (warm caches): its phase walls."""
     from eval.api import make_grid
-    from eval.experiment.grid import run_grid
+    from eval.experiment.driver import run_grid
 
     walls = {}
     grid = make_grid(",".join(a["pairs"]), "cylinder", "0,90,180", a["episodes"], cap_s=a["cap_s"],

@@ -10,7 +10,9 @@ from pathlib import Path
 from typing import Callable
 
 from .errors import EvalError
-from .experiment.grid import SEED_MAX, GridSpec, check_run, run_grid
+from .experiment.checks import check_run
+from .experiment.driver import run_grid
+from .experiment.spec import SEED_MAX, GridSpec
 from .experiment.options import parse_axis, parse_list, parse_tilts
 from .sim.hands import fingertip_spec
 from .sim.objects import parse_object
@@ -143,7 +145,7 @@ def render_run(out, settings=None, fingertips: str | None = None, obj: str | Non
     ``grasp``. Returns the output lines."""
     from fingertips.common import check_out_dir, check_replaceable
 
-    from .experiment.grid import grid_from_config
+    from .experiment.spec import grid_from_config
     from .experiment.journal import read_journal
     from .report import REPORT_KIND
     from .render.video import VideoSettings, render_videos

@@ -1,15 +1,16 @@
-"""Ray executor for grids larger than one machine (``pip install tipcast[ray]``).
+"""Ray backend of :class:`eval.exec.pool.Executor`, for runs larger than one machine (``pip install tipcast[ray]``).
 
-Each job (a grasp-cache build or one episode) becomes a Ray task running the same worker code as the local
-process pool (the grid passes its job function in: this module imports nothing of the grid); results come
-back in completion order and the driver journals each episode at once, so ``--resume`` works the same way.
-Connects to ``address`` (``--address``) or ``RAY_ADDRESS`` if set, else starts a local Ray runtime with
-``workers`` CPUs. At most ``2 * workers`` tasks are in flight. A :class:`RaySession` stays connected across
-calls (a sweep runs many batches); :func:`run_ray` is one call.
+Each job becomes one Ray task running the same job function as the local process pool; results come back in
+completion order, so the driver handles each at once (a grid journals each episode as it finishes, and
+``--resume`` works the same way). Connects to ``address`` (``--address``) or ``RAY_ADDRESS`` if set, else starts
+a local Ray runtime with ``workers`` CPUs. At most ``2 * workers`` tasks are in flight. A :class:`RaySession`
+stays connected across calls (a sweep runs many batches).
 """
+
 from __future__ import annotations
 
 import os
+from typing import Callable
 
 from ..errors import EvalError
 
@@ -30,10 +31,10 @@ class RaySession:
     cluster at ``address`` / ``RAY_ADDRESS``; an already initialised Ray is used as it is) and shut down by
     :meth:`close` only if this session started it."""
 
-    def __init__(self, workers: int, run_job, address: str | None = None):
-        self.workers, self.address, self.run_job = workers, address, run_job
+    def __init__(self, workers: int, address: str | None = None):
+        self.workers, self.address = workers, address
         self._started = False
-        self._remote = None
+        self._remotes: dict = {}
 
     def open(self) -> "RaySession":
         ray = require_ray()
@@ -47,46 +48,36 @@ class RaySession:
                                 "valid: the address of a running Ray cluster (ray start --head), or none for a "
                                 "local runtime") from None
             self._started = True
-        self._remote = ray.remote(num_cpus=1)(self.run_job)
         return self
 
-    def run(self, jobs: list, handle) -> None:
-        """Run ``jobs``, each one ``run_job(job)`` call in a Ray task (``run_job`` must be importable by the
-        workers, e.g. a module-level function): grasp caches first, then episodes; ``handle(*result)`` per
-        finished job, in completion order."""
+    def run(self, job_fn: Callable, jobs: list, on_result: Callable) -> None:
+        """Run each job as one ``job_fn(job)`` Ray task (``job_fn`` importable by the workers: a module-level
+        function); ``on_result(result)`` per finished job, in completion order. On an error (or Ctrl-C) the
+        tasks still pending are cancelled."""
         import ray
 
-        warm = [j for j in jobs if j[0] == "warm"]
-        eps = [j for j in jobs if j[0] != "warm"]
-        for batch in (warm, eps):
-            pending, queue = [], list(batch)
-            try:
-                while queue or pending:
-                    while queue and len(pending) < 2 * self.workers:
-                        pending.append(self._remote.remote(queue.pop(0)))
-                    done, pending = ray.wait(pending, num_returns=1)
-                    for ref in done:
-                        handle(*ray.get(ref))
-            except BaseException:
-                for ref in pending:
-                    try:
-                        ray.cancel(ref, force=True)
-                    except Exception:  # noqa: BLE001 - already finished or gone
-                        pass
-                raise
+        remote = self._remotes.get(job_fn)
+        if remote is None:
+            remote = self._remotes[job_fn] = ray.remote(num_cpus=1)(job_fn)
+        pending, queue = [], list(jobs)
+        try:
+            while queue or pending:
+                while queue and len(pending) < 2 * self.workers:
+                    pending.append(remote.remote(queue.pop(0)))
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    on_result(ray.get(ref))
+        except BaseException:
+            for ref in pending:
+                try:
+                    ray.cancel(ref, force=True)
+                except Exception:  # noqa: BLE001 - already finished or gone
+                    pass
+            raise
 
     def close(self) -> None:
         if self._started:
             import ray
             ray.shutdown()
             self._started = False
-
-
-def run_ray(jobs: list, workers: int, handle, run_job, address: str | None = None) -> None:
-    """Run ``jobs`` on Ray: each job is one ``run_job(job)`` call in a Ray task; ``handle(*result)`` per
-    finished job, in completion order."""
-    session = RaySession(workers, run_job, address).open()
-    try:
-        session.run(jobs, handle)
-    finally:
-        session.close()
+        self._remotes = {}

@@ -17,6 +17,7 @@ import stat
 from pathlib import Path
 
 from ..errors import EvalError
+from .keys import episode_key
 
 JOURNAL_NAME = "journal.jsonl"
 
@@ -143,8 +144,6 @@ def check_episode(rec: dict) -> str | None:
         v = rec.get(key)
         if not isinstance(v, int) or isinstance(v, bool) or v < 0:
             return f"the episode's '{key}' is not a non-negative integer"
-    from .grid import episode_key
-
     if rec["key"] != episode_key(rec["tip"], rec["object"], rec["tilt"], rec["index"]):
         return f"the episode's key {rec['key']!r} does not match its tip, object, tilt and index"
     s = rec.get("summary")

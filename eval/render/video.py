@@ -1,10 +1,10 @@
 """Render grid episodes to MP4 + a time-lapse strip PNG + a JSON sidecar, headless (``MUJOCO_GL=egl`` default).
 
-Each episode is re-run exactly as the grid runs it (:func:`eval.grid.run_task`: same grasp, same seed) twice in
-a child process (the GL backend is fixed when MuJoCo is first imported): once without rendering, which gives the
-recorded time, cumulative turns and grasp quality the overlay shows, and once with the
-:class:`eval.render_frames.FrameRenderer`; the two summaries must be equal (rendering changes nothing) or the
-video is refused. Frames are written as they are drawn (memory stays flat).
+Each episode is re-run exactly as the grid runs it (:func:`eval.experiment.worker.run_episode_task`: same grasp,
+same seed) twice in a child process (the GL backend is fixed when MuJoCo is first imported): once without
+rendering, which gives the recorded time, cumulative turns and grasp quality the overlay shows (as the grid's
+``trajectories/`` would hold them), and once with the :class:`eval.render.render_frames.FrameRenderer`; the two
+summaries must be equal (rendering changes nothing) or the video is refused. Frames are written as they are drawn (memory stays flat).
 
 Files per episode, in ``out_dir``: ``<tip>__<object>__<tilt>__<index>.mp4`` (H.264, real time at ``fps``
 frames per simulated second, the last frame held ``hold_end_s`` with the termination banner), ``<stem>.png``
@@ -99,8 +99,8 @@ class VideoResult:
 
 def episode_for_grasp(grid, tip: str, obj: str, tilt: float, grasp: int, n_grasps: int) -> int:
     """The smallest episode index of cell (tip, obj, tilt) that the grid starts from grasp index ``grasp``
-    (its grasps are dealt by :func:`eval.grid.grasp_order`)."""
-    from ..experiment.grid import grasp_order
+    (its grasps are dealt by :func:`eval.experiment.seeding.grasp_order`)."""
+    from ..experiment.seeding import grasp_order
 
     if not (0 <= grasp < n_grasps):
         raise EvalError(f"--video-grasp = {grasp}; valid: 0..{n_grasps - 1} ({tip}/{obj} has {n_grasps} stable "
@@ -111,9 +111,9 @@ def episode_for_grasp(grid, tip: str, obj: str, tilt: float, grasp: int, n_grasp
 
 def stem(tip: str, obj: str, tilt: float, index: int) -> str:
     """File stem of an episode's video files (its journal key with ``|`` -> ``__``)."""
-    from ..experiment.grid import episode_key
+    from ..experiment.keys import episode_key, key_stem
 
-    return episode_key(tip, obj, tilt, index).replace("|", "__")
+    return key_stem(episode_key(tip, obj, tilt, index))
 
 
 def render_videos(grid, requests: list[dict], out_dir, settings: VideoSettings = VideoSettings(),
@@ -128,8 +128,9 @@ def render_videos(grid, requests: list[dict], out_dir, settings: VideoSettings =
     settings.stride(load_policy(grid.policy, direction=grid.episode.direction).spec.control_hz)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    job = {"config": grid.config(), "hash": grid.config_hash(), "cache_dir": grid.cache_dir,
-           "requests": requests, "out_dir": str(out_dir), "settings": settings.to_dict(),
+    from ..experiment.worker import job_config
+
+    job = {**job_config(grid), "requests": requests, "out_dir": str(out_dir), "settings": settings.to_dict(),
            "journal": {k: v for k, v in (journal or {}).items()
                        if any(k.startswith(f"{r['tip']}|{r['obj']}|{float(r['tilt']):g}|") for r in requests)}}
     backend = gl or os.environ.get("MUJOCO_GL") or "egl"
@@ -175,34 +176,31 @@ def _write_atomic(path: Path, write) -> None:
 
 
 def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, journal: dict | None = None) -> dict:
-    import tempfile
-
     import imageio.v2 as imageio
 
-    from ..experiment.grid import EpisodeTask, _grasps, _scene, _worker_state, episode_seed, run_task
+    from ..experiment import worker
     from .overlay import Caption, FrameInfo, Overlay, evenly_spaced, legend_note, strip
     from .render_frames import FrameRenderer
     from .render_scene import render_model
 
-    state = _worker_state(cfg)
-    grid = state["grid"]
+    state = worker.grid_state(cfg)
+    grid = state.grid
     tip, obj, tilt = req["tip"], req["obj"], float(req["tilt"])
-    scene = _scene(state, tip, obj, tilt)
-    grasps, _source = _grasps(state, tip, obj, scene)
+    grasps, _source = worker.cell_grasps(state, tip, obj, tilt)
     if not grasps:
         raise EvalError(f"{tip}/{obj}: no grasp stable at every checked tilt; nothing to render")
     index = req["index"] if "index" in req else episode_for_grasp(grid, tip, obj, tilt, req["grasp"], len(grasps))
-    task = EpisodeTask(tip, obj, tilt, int(index), episode_seed(grid.seed, obj, tilt, int(index)))
-    # pass 1: the plain episode and its recorded arrays
+    task = grid.task(tip, obj, tilt, int(index))
+    # pass 1: the plain episode and its recorded arrays (as the grid's trajectories/ holds them: float32)
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        plain = run_task(cfg, task, traj_dir=tmp)
-        z = np.load(Path(tmp) / (task.key.replace("|", "__") + ".npz"))
-        t, turns, quality = z["t"].astype(float), z["cum_turns"].astype(float), z["quality"].astype(float)
+    plain, res = worker.run_episode_task(cfg, task)
+    z = worker.trajectory_arrays(res.arrays())
+    t, turns, quality = z["t"].astype(float), z["cum_turns"].astype(float), z["quality"].astype(float)
     physics_s = time.perf_counter() - t0
     n = len(t)
-    dt = float(t[1] - t[0]) if n > 1 else 1.0 / state["policy"].spec.control_hz
-    stride = settings.stride(state["policy"].spec.control_hz)
+    control_hz = state.policy.spec.control_hz
+    dt = float(t[1] - t[0]) if n > 1 else 1.0 / control_hz
+    stride = settings.stride(control_hz)
     video_steps = list(range(0, n, stride))
     if video_steps[-1] != n - 1:
         video_steps.append(n - 1)
@@ -214,7 +212,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     ospec = next(o for o in grid.objects if o.name == obj)
     rscene = render_model(tspec, ospec, tilt, grid.physics, settings.look)
     frames = FrameRenderer(rscene, settings.frames)
-    fps = state["policy"].spec.control_hz / stride
+    fps = control_hz / stride
     name = stem(tip, obj, tilt, task.index)
     mp4 = out_dir / f"{name}.mp4"
     tmp_mp4 = mp4.with_name(name + ".tmp.mp4")
@@ -253,7 +251,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     grasp_index = plain["grasp_index"]
     t0 = time.perf_counter()
     try:
-        rendered = run_task(cfg, task, renderer=renderer)
+        rendered, _res = worker.run_episode_task(cfg, task, renderer=renderer)
     except BaseException:
         writer.close()
         tmp_mp4.unlink(missing_ok=True)
@@ -299,7 +297,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
 def _main(job: dict) -> None:
     from ..sim.scene import PhysicsSpec  # noqa: F401  (imports mujoco with the GL backend of this process)
 
-    cfg = {"config": job["config"], "hash": job["hash"], "cache_dir": job["cache_dir"]}
+    cfg = {k: job[k] for k in ("config", "hash", "cache_dir")}
     settings = VideoSettings.from_dict(job["settings"])
     out_dir = Path(job["out_dir"])
     for req in job["requests"]:

@@ -20,7 +20,7 @@ from fingertips.common import sha256_json
 from fingertips.spec import max_curvature
 
 from ..errors import EvalError
-from ..experiment.grid import GridSpec
+from ..experiment.spec import GridSpec
 
 SCHEMA = "tipcast.sweep/1"
 #: Metrics an objective may weigh, each a per-episode number (the objective of a point is their mean):

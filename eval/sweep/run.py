@@ -1,8 +1,8 @@
 """Run a sweep: every point through fingertip -> mold feasibility -> hand variant -> grasp cache -> episodes.
 
 Stages 1-3 run per point as pool jobs (:func:`eval.sweep.points.prepare`, cached on disk); the feasible
-points then run as one evaluation grid each (:func:`eval.grid.run_grids`: the grid's own workers, journals and
-executors, one pool for the whole sweep), their journals in ``OUT/points/<name>/``. A grid sweep evaluates
+points then run as one evaluation grid each (:func:`eval.experiment.driver.run_grids`: the grid's own workers, journals
+and executors, one :class:`eval.exec.Executor` for the whole sweep), their journals in ``OUT/points/<name>/``. A grid sweep evaluates
 every point with all episodes; a search asks points from its study in batches and runs them rung by rung
 (successive halving on episodes). ``--resume`` skips every journaled episode and every cached stage.
 """
@@ -14,11 +14,13 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import EvalError
-from ..experiment.grid import Workers, check_run, run_grids
+from ..exec import Executor
+from ..experiment.checks import check_run
+from ..experiment.driver import run_grids
 from ..experiment.journal import read_journal
 from . import store
 from .options import SweepSpec
-from .points import cached_record
+from .points import cached_record, prepare_job
 
 
 @dataclass
@@ -83,7 +85,7 @@ def run_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, exec
     out = check_sweep(spec, out, resume, workers, executor, address)
     store.write_header(spec, out)
     run = SweepRun(out, [])
-    with Workers(executor, workers, address) as pool:
+    with Executor(executor, workers, address) as pool:
         if spec.search is None:
             _grid(spec, out, pool, run, hooks, workers, executor)
         else:
@@ -92,7 +94,7 @@ def run_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, exec
 
 
 # ---------------------------------------------------------------- shared steps
-def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Workers, run: SweepRun,
+def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Executor, run: SweepRun,
              hooks: Hooks) -> dict[tuple[float, float], dict]:
     """Stage-1-3 records of ``points`` (cache hits in this process, the rest as pool jobs)."""
     t0 = time.perf_counter()
@@ -104,21 +106,21 @@ def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Workers, 
             out[p] = {**rec, "cached": True, "times": {s: 0.0 for s in run.stage_times}}
             hooks.call("point", out[p])
         else:
-            jobs.append(("call", None, ("eval.sweep.points", "prepare_job", ((p[0], p[1], spec.molds),)), None))
+            jobs.append((p[0], p[1], spec.molds))
 
-    def handle(_kind, rec):
+    def handle(rec):
         out[(rec["kx"], rec["ky"])] = rec
         for s, v in rec["times"].items():
             run.stage_times[s] += v
         hooks.call("point", rec)
 
     if jobs:
-        pool.run(jobs, handle)
+        pool.run(prepare_job, jobs, handle)
     run.walls["prepare"] += time.perf_counter() - t0
     return out
 
 
-def _evaluate(spec: SweepSpec, out: Path, recs: list[dict], pool: Workers, run: SweepRun, hooks: Hooks,
+def _evaluate(spec: SweepSpec, out: Path, recs: list[dict], pool: Executor, run: SweepRun, hooks: Hooks,
               workers: int, executor: str, upto: int | None = None) -> None:
     """Episodes of the feasible points among ``recs`` (each its own grid and journal), up to ``upto`` per cell."""
     from ..sim.hands import pair_spec
@@ -160,7 +162,7 @@ def objective_value(spec: SweepSpec, eps: list[dict]) -> float | None:
 
 
 # ---------------------------------------------------------------- grid sweep
-def _grid(spec: SweepSpec, out: Path, pool: Workers, run: SweepRun, hooks: Hooks, workers: int,
+def _grid(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int,
           executor: str) -> None:
     points = spec.points()
     hooks.call("points", len(points))
@@ -170,7 +172,7 @@ def _grid(spec: SweepSpec, out: Path, pool: Workers, run: SweepRun, hooks: Hooks
 
 
 # ---------------------------------------------------------------- search
-def _search(spec: SweepSpec, out: Path, pool: Workers, run: SweepRun, hooks: Hooks, workers: int,
+def _search(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int,
             executor: str) -> None:
     from optuna.trial import TrialState
 

@@ -11,7 +11,8 @@ import pytest
 
 from eval import EvalError
 from eval.api import make_grid
-from eval.experiment.grid import episode_seed, run_grid
+from eval.experiment.driver import run_grid
+from eval.experiment.seeding import episode_seed
 from eval.experiment.journal import read_journal
 from eval.report import tables
 

@@ -3,7 +3,7 @@ import pytest
 import ray  # noqa: F401  (the CI installs tipcast[ray]; this test is never skipped)
 
 from eval.api import make_grid
-from eval.experiment.grid import run_grid
+from eval.experiment.driver import run_grid
 from eval.experiment.journal import read_journal
 
 

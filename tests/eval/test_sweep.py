@@ -80,7 +80,8 @@ def test_preset_and_its_numeric_twin_share_the_grasp_cache(tmp_path):
 # ---------------------------------------------------------------- --hand
 def test_hand_folder_is_evaluated_as_written(tmp_path):
     from eval.api import make_grid
-    from eval.experiment.grid import grid_from_config, run_grid
+    from eval.experiment.driver import run_grid
+    from eval.experiment.spec import grid_from_config
     from eval.sim.variants import hand_ref
     from hand_models.variant import write_variant
 
@@ -123,7 +124,7 @@ def test_hand_folder_of_an_upstream_base_runs_under_the_evaluation_physics(tmp_p
     import mujoco
 
     from eval.api import make_grid
-    from eval.experiment.grid import run_grid
+    from eval.experiment.driver import run_grid
     from eval.sim.objects import PRESET_OBJECTS
     from eval.sim.scene import PhysicsSpec, Scene
     from eval.sim.variants import hand_ref

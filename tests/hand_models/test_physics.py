@@ -37,7 +37,7 @@ def test_options_record_the_mujoco_version_and_refuse_bad_values():
 
 def test_grid_config_hash_follows_physics_and_version():
     from eval.api import make_grid
-    from eval.experiment.grid import GridSpec
+    from eval.experiment.spec import GridSpec
     from eval.sim.scene import PhysicsSpec
     from dataclasses import replace
 

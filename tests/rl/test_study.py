@@ -42,7 +42,7 @@ def test_summary_from_curves(tmp_path):
 def test_summary_swap_table_with_the_base_gait(tmp_path):
     """Per arm and fingertip, SR and Rot pooled over seeds; the residual's base gait as its own columns."""
     from eval.api import make_grid
-    from eval.experiment.grid import no_grasp_summary
+    from eval.experiment.worker import no_grasp_summary
     from eval.experiment.journal import Journal
 
     cfg = StudyConfig(steps=300, seeds=(0, 1), fingertips=("stock", "orth"))

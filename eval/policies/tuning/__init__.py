@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from ...errors import EvalError
+from ...exec import Executor
 from .coding import N_CODE, decode  # noqa: F401
 from .search import CACHE_SEED, TILTS_DEG, TuneConfig, tune_direction
 
@@ -50,10 +51,11 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
 
     cfg = check_request(seed, evals, workers, out, base)
     gaits, records = {}, []
-    for direction in cfg.directions:
-        gait, rec = tune_direction(cfg, direction, TASK_AXIS_H, cache_dir, log, tick)
-        gaits[direction] = gait
-        records.append(rec)
+    with Executor("process", cfg.workers) as pool:  # one pool for both directions
+        for direction in cfg.directions:
+            gait, rec = tune_direction(cfg, direction, TASK_AXIS_H, cache_dir, log, tick, pool=pool)
+            gaits[direction] = gait
+            records.append(rec)
     provenance = {
         "tool": "tipcast policy tune", "seed": seed, "fingertip": "stock",
         "hand": "eval.hands.hand_spec(stock) = hand_models.variant_spec(stock, base=builtin)",

@@ -18,14 +18,15 @@ always better).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from ...exec import Executor
 from ...sim.episode import EpisodeSpec, Randomization
 from ..pad_gait import PadGait, PadGaitPolicy
 from .coding import N_CODE, decode
@@ -97,41 +98,32 @@ def episode_fitness(result, horizon_s: float) -> float:
 
 
 # ---------------------------------------------------------------- worker side
-_WORKER: dict = {}
-
-
-def _worker_init(task_axis_h: tuple, cache_dir: Optional[str], cache_candidates: int) -> None:
-    _WORKER.clear()
-    _WORKER.update(task_axis_h=task_axis_h, cache_dir=cache_dir, cache_candidates=cache_candidates, scenes={},
-                   grasps={})
-
-
-def _cell(obj: str, tilt: float):
-    """(scene, grasps) of the stock fingertip for one (object, tilt), built once per process."""
-    from ...sim.grasp_cache import grasp_set
+def _stock_cells(setup: tuple):
+    """This process's :class:`eval.sim.cells.Cells` of the stock fingertip for ``setup`` = (task axis in F_h,
+    grasp-cache folder, candidates): scenes at any tilt, grasp sets seeded :data:`CACHE_SEED` and checked at
+    :data:`TILTS_DEG`, each built once per process."""
+    from ...exec import process_state
+    from ...sim.cells import Cells
     from ...sim.objects import PRESET_OBJECTS
-    from ...sim.scene import Scene
+    from ...sim.scene import PhysicsSpec
 
-    key = (obj, float(tilt))
-    if key not in _WORKER["scenes"]:
-        _WORKER["scenes"][key] = Scene.create("stock", PRESET_OBJECTS[obj], float(tilt))
-    if obj not in _WORKER["grasps"]:
-        gs = grasp_set("stock", PRESET_OBJECTS[obj], TILTS_DEG, task_axis_h=_WORKER["task_axis_h"], seed=CACHE_SEED,
-                       n_candidates=_WORKER["cache_candidates"], cache_dir=_WORKER["cache_dir"])
-        _WORKER["grasps"][obj] = gs.stable_grasps()
-    return _WORKER["scenes"][key], _WORKER["grasps"][obj]
+    axis, cache_dir, n_candidates = setup
+    return process_state(("tune", *setup), lambda: Cells({"stock": "stock"}, PRESET_OBJECTS, PhysicsSpec(),
+                                                         TILTS_DEG, axis, n_candidates, CACHE_SEED, cache_dir))
 
 
 def score(job) -> Tuple[float, List[float]]:
-    """(fitness, per-episode turns) of one candidate: job = (z, direction, cells [(obj, tilt, seed)], horizon)."""
+    """(fitness, per-episode turns) of one candidate: job = (z, direction, cells [(obj, tilt, seed)], horizon,
+    setup (task axis, grasp-cache folder, candidates))."""
     from ...sim.runner import run_episode
 
-    z, direction, cells, horizon_s = job
-    axis = _WORKER["task_axis_h"]
+    z, direction, cells, horizon_s, setup = job
+    axis = setup[0]
+    stock = _stock_cells(setup)
     policy = PadGaitPolicy({direction: decode(z)}, axis, control_hz=CONTROL_HZ, direction=direction)
     fits, turns = [], []
     for obj, tilt, seed in cells:
-        scene, grasps = _cell(obj, tilt)
+        scene, grasps = stock.scene("stock", obj, float(tilt)), stock.grasp_set("stock", obj).stable_grasps()
         if not grasps:
             fits.append(-1.0)
             turns.append(0.0)
@@ -183,8 +175,10 @@ class Snapshots:
 
 
 def tune_direction(cfg: TuneConfig, direction: int, task_axis_h: tuple, cache_dir: Optional[str] = None,
-                   log: Callable[[str], None] = print, tick: Callable[[], None] = lambda: None) -> Tuple[PadGait, dict]:
-    """CMA-ES for one direction; returns the selected pad gait and its provenance record."""
+                   log: Callable[[str], None] = print, tick: Callable[[], None] = lambda: None,
+                   pool: Optional[Executor] = None) -> Tuple[PadGait, dict]:
+    """CMA-ES for one direction; returns the selected pad gait and its provenance record. Candidates are
+    scored on ``pool`` (an open :class:`eval.exec.Executor`; else ``cfg.workers`` processes for this call)."""
     import cma
 
     es = cma.CMAEvolutionStrategy(np.zeros(N_CODE), cfg.sigma0,
@@ -193,15 +187,15 @@ def tune_direction(cfg: TuneConfig, direction: int, task_axis_h: tuple, cache_di
     rng = np.random.default_rng([cfg.seed, 1 if direction > 0 else 2])
     snaps = Snapshots(N_CODE, cfg.snapshot_every)
     gen, t0 = 0, time.time()
-    init = (tuple(task_axis_h), cache_dir, cfg.cache_candidates)
-    with ProcessPoolExecutor(max(1, cfg.workers), initializer=_worker_init, initargs=init) as pool:
+    setup = (tuple(task_axis_h), cache_dir, cfg.cache_candidates)
+    with contextlib.ExitStack() as own:
+        pool = pool if pool is not None else own.enter_context(Executor("process", max(1, cfg.workers)))
         while gen * cfg.popsize < cfg.evals:
             cells = _cells(rng, cfg.train_cells)
             xs = es.ask()
-            fs = []
-            for f, _ in pool.map(score, [(x, direction, cells, cfg.horizon_s) for x in xs]):
-                fs.append(f)
-                tick()
+            scored = pool.map(score, [(x, direction, cells, cfg.horizon_s, setup) for x in xs],
+                              on_result=lambda _r: tick())
+            fs = [f for f, _ in scored]
             es.tell(xs, [-f for f in fs])
             gen += 1
             i = snaps.update(gen, xs, fs, es.mean)
@@ -210,7 +204,7 @@ def tune_direction(cfg: TuneConfig, direction: int, task_axis_h: tuple, cache_di
         uniq = snaps.final(gen, es.mean)
         # selection on full-length episodes with held-out seeds (the same for every snapshot)
         sel = _cells(np.random.default_rng([cfg.seed, 3 if direction > 0 else 4]), cfg.select_cells)
-        scored = list(pool.map(score, [(x, direction, sel, cfg.select_horizon_s) for x in uniq.values()]))
+        scored = pool.map(score, [(x, direction, sel, cfg.select_horizon_s, setup) for x in uniq.values()])
     for (tag, _), (f, turns) in zip(uniq.items(), scored):
         log(f"dir {direction:+d} select {tag:9s}: {f:+.3f}  turns {' '.join(f'{t:+.2f}' for t in turns)}")
     k = int(np.argmax([f for f, _ in scored]))
