@@ -183,11 +183,11 @@ def _length(name: str, value: float, lo: float, hi: float) -> None:
 def max_curvature(spec: FingertipSpec) -> tuple[float, float]:
     """Largest |kx|, |ky| (1/m) the envelope admits: the biconic must stay single-valued over
     the palmar face, |k| * (largest distance from the contact point along that axis) < 1."""
-    u_ext, v_ext = _face_extents(spec)
+    u_ext, v_ext = face_extents(spec)
     return 1.0 / u_ext, 1.0 / v_ext
 
 
-def _face_extents(spec: FingertipSpec) -> tuple[float, float]:
+def face_extents(spec: FingertipSpec) -> tuple[float, float]:
     """Largest distance (m) from the contact point to the envelope edge along X_c and Y_c."""
     R = spec.mapping.tip_R_contact()
     lo, hi = spec.envelope_bounds()
@@ -248,7 +248,7 @@ def validate(spec: FingertipSpec) -> None:
         raise FingertipError(f"kx = {kx:g} 1/m is too curved for the envelope; valid: |kx| < {kx_max:.1f} 1/m")
     if abs(ky) >= ky_max:
         raise FingertipError(f"ky = {ky:g} 1/m is too curved for the envelope; valid: |ky| < {ky_max:.1f} 1/m")
-    u, v = _face_extents(spec)
+    u, v = face_extents(spec)
     if (kx * u) ** 2 + (ky * v) ** 2 >= 0.95:
         raise FingertipError(f"kx, ky = {kx:g}, {ky:g} 1/m are together too curved for the envelope; "
                              f"valid: (kx*{u * 1e3:.2f} mm)^2 + (ky*{v * 1e3:.2f} mm)^2 < 0.95")

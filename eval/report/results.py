@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from ..errors import EvalError
 from ..experiment.journal import read_journal
-from ..sim.metrics import DURATION_CAP_S, group_metrics
+from ..experiment.aggregate import group_metrics
+from ..sim.metrics import DURATION_CAP_S
 
 
 class Results:
@@ -31,7 +32,7 @@ class Results:
                 and (tilt is None or float(e["tilt"]) == tilt)]
 
     def metrics(self, tip=None, obj=None, tilt=None) -> dict:
-        """:func:`eval.metrics.group_metrics` of the selection ({"n": 0} when empty)."""
+        """:func:`eval.experiment.aggregate.group_metrics` of the selection ({"n": 0} when empty)."""
         eps = self.select(tip, obj, tilt)
         return group_metrics([e["summary"] for e in eps], cap_s=self.cap) if eps else {"n": 0}
 

@@ -68,7 +68,8 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
     """Check ``path`` is a tipcast hand variant folder (see the module docstring) and load its fingertip spec,
     renamed ``<variant>-<base>`` (``aligned-builtin``, ``kx30_ky5-right_hand``) so tables tell hands apart.
     Raises EvalError naming ``what``, the value and what is valid."""
-    from fingertips.common.paths import _entries, _sha256, read_marker, shown
+    from fingertips.common import sha256_file
+    from fingertips.common.paths import folder_entries, read_marker, shown
 
     text = os.fspath(path)
     p = Path(text)
@@ -84,8 +85,8 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
         raise EvalError(f"{what} = {shown(text)} holds a tipcast {shown(doc['tipcast'], 40)}, not a hand variant; "
                         f"valid: {VALID}")
     try:
-        files, other = _entries(p)
-        changed = other + [rel for rel, f in files.items() if doc["files"].get(rel) != _sha256(f)]
+        files, other = folder_entries(p)
+        changed = other + [rel for rel, f in files.items() if doc["files"].get(rel) != sha256_file(f)]
         missing = [rel for rel in doc["files"] if rel not in files]
     except OSError as exc:
         raise EvalError(f"{what} = {shown(text)} cannot be read ({exc.strerror}); valid: {VALID}") from None

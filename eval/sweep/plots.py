@@ -175,10 +175,10 @@ def prior_maps(surf, gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.nda
     The same definitions as :func:`fingertips.analysis.analyze` (``mobility``, s_f = 2 pi / (K_o + K_f)_xx),
     evaluated on the grid without building a spec per point."""
     from fingertips.analysis import mobility
-    from fingertips.spec import _face_extents, max_curvature
+    from fingertips.spec import face_extents, max_curvature
 
     base = ft.custom(0.0, 0.0)
-    u, v = _face_extents(base)
+    u, v = face_extents(base)
     kx_max, ky_max = max_curvature(base)
     KX, KY = np.meshgrid(gx, gy)
     ok = (np.abs(KX) < kx_max) & (np.abs(KY) < ky_max) & ((KX * u) ** 2 + (KY * v) ** 2 < 0.95)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ..sim.metrics import group_metrics
+from ..experiment.aggregate import group_metrics
 from ..experiment.stats import bootstrap_ci, diff_ci, permutation_p
 from .options import SweepSpec
 from .run import point_episodes

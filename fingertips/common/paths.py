@@ -186,7 +186,7 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _entries(folder: Path) -> tuple[dict[str, Path], list[str]]:
+def folder_entries(folder: Path) -> tuple[dict[str, Path], list[str]]:
     """(regular files by relative posix path, other entries: links, devices, ...) under ``folder``;
     the top-level marker is left out; folders themselves are not entries."""
     files: dict[str, Path] = {}
@@ -219,7 +219,7 @@ def _holds_anything(folder: Path) -> bool:
 def marker_bytes(folder, kind: str) -> bytes:
     """The marker of ``folder``: canonical JSON ``{"tipcast": kind, "files": {relative path: sha256}}``
     over every regular file under it (the top-level marker excluded). Deterministic for equal files."""
-    files, _ = _entries(Path(folder))
+    files, _ = folder_entries(Path(folder))
     doc = {"files": {rel: _sha256(p) for rel, p in sorted(files.items())}, "tipcast": kind}
     return (json.dumps(doc, indent=2, sort_keys=True) + "\n").encode()
 
@@ -266,7 +266,7 @@ def check_replaceable(target, kind: str, what: str = "--out") -> None:
         if doc["tipcast"] != kind:
             raise PathError(f"{what}: {shown(str(target))} holds a tipcast {shown(doc['tipcast'], 40)}, not a "
                             f"{kind}; valid: a new folder or a {kind} (choose another {what})")
-        files, other = _entries(target)
+        files, other = folder_entries(target)
         listed = doc["files"]
         foreign = other + [rel for rel, p in files.items() if listed.get(rel) != _sha256(p)]
     except OSError as exc:

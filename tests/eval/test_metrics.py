@@ -6,8 +6,8 @@ import pytest
 
 from eval.sim.frames import axis_angle, mat_to_quat
 from eval.experiment.stats import bootstrap_ci, diff_ci, permutation_p
-from eval.sim.metrics import (axis_drift, contact_migration, cumulative_rotation, group_metrics,
-                          is_success, time_to_first_turn)
+from eval.experiment.aggregate import group_metrics
+from eval.sim.metrics import axis_drift, contact_migration, cumulative_rotation, is_success, time_to_first_turn
 
 X = np.array([1.0, 0.0, 0.0])
 
