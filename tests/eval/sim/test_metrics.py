@@ -1,11 +1,11 @@
-"""Metric functions on hand-made trajectories with known answers."""
+"""Metric functions on hand-made trajectories with known answers (per episode; the group metrics of the
+same episodes by eval.experiment.aggregate)."""
 import math
 
 import numpy as np
 import pytest
 
 from eval.sim.frames import axis_angle, mat_to_quat
-from eval.experiment.stats import bootstrap_ci, diff_ci, permutation_p
 from eval.experiment.aggregate import group_metrics
 from eval.sim.metrics import axis_drift, contact_migration, cumulative_rotation, is_success, time_to_first_turn
 
@@ -71,7 +71,7 @@ def test_success_gate_edges_and_cap():
     assert g["ttt"] == 35.0 and math.isnan(g["ttft"])
 
 
-def test_contact_migration_and_bootstrap():
+def test_contact_migration():
     p = np.full((4, 4, 3), np.nan)
     p[:, 0] = [[0, 0, 0], [0.001, 0, 0], [0.002, 0, 0], [0.002, 0.003, 0]]
     p[:2, 1] = [[0, 0, 0], [0, 0, 0.005]]   # tip 1 loses contact after two samples
@@ -84,9 +84,6 @@ def test_contact_migration_and_bootstrap():
     slide = np.zeros((40, 4, 3))
     slide[:, :, 1] = np.linspace(0, 0.01, 40)[:, None]  # steady 10 mm slide is kept
     assert contact_migration(slide, window=10)[0] == pytest.approx(0.01 * 30 / 39)
-    lo, hi = bootstrap_ci([1.0, 2.0, 3.0, 4.0])
-    assert lo < 2.5 < hi and bootstrap_ci([1.0, 2.0, 3.0, 4.0]) == (lo, hi)  # seeded
-    assert bootstrap_ci([5.0, 5.0]) == (5.0, 5.0)
 
 
 def test_ttft_counts_only_turns_in_the_task_direction():
@@ -95,13 +92,3 @@ def test_ttft_counts_only_turns_in_the_task_direction():
     t = np.linspace(0, 10, 201)
     assert time_to_first_turn(t, -0.2 * t) is None        # two turns the wrong way: no first turn
     assert time_to_first_turn(t, 0.2 * t) == pytest.approx(5.0, abs=0.05)
-
-
-def test_difference_ci_and_permutation_p():
-    a, b = [1.0, 1.2, 0.9, 1.1, 1.0, 1.05], [0.2, 0.1, 0.3, 0.15, 0.25, 0.2]
-    d, lo, hi = diff_ci(a, b)
-    assert lo < d < hi and lo > 0.5                        # clearly positive
-    assert permutation_p(a, b) < 0.01
-    assert permutation_p(a, a) > 0.5                       # no difference
-    assert diff_ci(a, b) == (d, lo, hi)                    # seeded
-    assert np.isnan(permutation_p([], b))

@@ -17,7 +17,7 @@ from eval.render.render_view import parse_views
 from eval.render.video import VideoSettings
 from eval.render.render_frames import FrameSettings
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _env(**kw):
@@ -26,9 +26,9 @@ def _env(**kw):
 
 @pytest.fixture(scope="module")
 def probe():
-    """Measurements of tests/eval/video_probe.py: a 3 s episode of the built-in policy and of `hold` on the
+    """Measurements of tests/eval/render/video_probe.py: a 3 s episode of the built-in policy and of `hold` on the
     cylinder (stock tip, palm up, canonical grasp), 160 x 120 px frames."""
-    res = subprocess.run([sys.executable, str(ROOT / "tests" / "eval" / "video_probe.py"), "3", "160", "120"],
+    res = subprocess.run([sys.executable, str(ROOT / "tests" / "eval" / "render" / "video_probe.py"), "3", "160", "120"],
                          capture_output=True, text=True, env=_env(), cwd=str(ROOT))
     assert res.returncode == 0, res.stderr[-2000:]
     return json.loads(res.stdout.strip().splitlines()[-1])

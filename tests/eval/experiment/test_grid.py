@@ -16,7 +16,7 @@ from eval.experiment.seeding import episode_seed
 from eval.experiment.journal import read_journal
 from eval.report import tables
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def small(cache_dir, episodes=2, tilts="0,90", cap=1.0, policy="hold", **kw):
@@ -140,7 +140,7 @@ def test_trajectories(tmp_path):
     evaluate(g, tmp_path / "run", workers=1, save_trajectories=True, plots=False)
     z = np.load(tmp_path / "run" / "trajectories" / "stock__ball__0__0.npz")
     assert z["tip_points"].shape == (11, 4, 3) and z["cum_turns"].shape == (11,)
-    assert not (tmp_path / "run" / "videos").exists()  # videos (tests/eval/test_video.py) only on request
+    assert not (tmp_path / "run" / "videos").exists()  # videos (tests/eval/render/test_video.py) only on request
 
 
 def test_the_policy_file_is_part_of_the_configuration(tmp_path):

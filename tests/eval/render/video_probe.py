@@ -1,4 +1,4 @@
-"""Child-process probe for tests/eval/test_video.py: renders short episodes offscreen (MUJOCO_GL set by the
+"""Child-process probe for tests/eval/render/test_video.py: renders short episodes offscreen (MUJOCO_GL set by the
 caller) and prints one JSON line of measurements. Not a test module itself (no test_ prefix)."""
 from __future__ import annotations
 
