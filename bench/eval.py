@@ -38,7 +38,7 @@ def _scene_and_grasp(tip="stock", obj="cylinder", tilt=0.0):
 
 def throughput(policy_ref: str, cap_s: float = 35.0, repeats: int = 5, chunk: int = 10) -> tuple[float, float]:
     """(bare steps/s, harness steps/s), medians over ``repeats`` episodes. The harness runs the episode loop of
-    :func:`eval.runner.run_episode` (policy, observations, checks, contact recording) and its post-processing;
+    :func:`eval.sim.runner.run_episode` (policy, observations, checks, contact recording) and its post-processing;
     the bare loop repeats exactly its joint targets from the same state after the settle with
     ``mj_step(m, d, 25)`` per control step (same physics; the settle, pure physics in both, is left out of
     both). The two alternate in slices of ``chunk`` control steps, so a shared machine's speed drift slows

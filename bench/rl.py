@@ -62,7 +62,7 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: s
     step = mujoco.mj_step
     phys = [0.0]
 
-    def timed_step(m_, d_, n_=1):  # the env's mj_step calls (eval.runner calls mujoco.mj_step)
+    def timed_step(m_, d_, n_=1):  # the env's mj_step calls (eval.sim.runner calls mujoco.mj_step)
         t = time.perf_counter()
         step(m_, d_, n_)
         phys[0] += time.perf_counter() - t

@@ -30,9 +30,9 @@ def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylin
               grasp_cache: bool = True, cache_candidates: int = 24, cache_dir: str | None = None,
               timestep: float = 0.002, hands=()) -> GridSpec:
     """A GridSpec from comma-separated CLI-style options (tilts in degrees, cap in s, axis in F_h, seed
-    0..2^32-1, timestep in s). ``fingertips``: items as :func:`eval.hands.fingertip_spec` reads them (presets,
+    0..2^32-1, timestep in s). ``fingertips``: items as :func:`eval.sim.hands.fingertip_spec` reads them (presets,
     ``KX:KY`` pairs in 1/m, design folders; None = the five presets unless ``hands`` are given); ``hands``:
-    ``tipcast hand`` variant folders, each evaluated as written (:func:`eval.variants.hand_ref`). Nothing is
+    ``tipcast hand`` variant folders, each evaluated as written (:func:`eval.sim.variants.hand_ref`). Nothing is
     written; a bad option raises EvalError naming its flag."""
     if not (0 <= seed <= SEED_MAX):
         raise EvalError(f"--seed = {seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
@@ -65,9 +65,9 @@ def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylin
 def check_evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
                    video=False, save_trajectories: bool = False) -> Path:
     """Check everything :func:`evaluate` will write before any work: the grid's own checks
-    (:func:`eval.grid.check_run`), ``report/`` (absent, empty or an unchanged report tipcast wrote),
+    (:func:`eval.experiment.checks.check_run`), ``report/`` (absent, empty or an unchanged report tipcast wrote),
     ``videos/`` (a folder if present) and the video settings (``video``: False, True or
-    :class:`eval.video.VideoSettings`; its fps must divide the policy's control rate). Returns ``out``."""
+    :class:`eval.render.video.VideoSettings`; its fps must divide the policy's control rate). Returns ``out``."""
     from fingertips.common import check_replaceable
 
     from .report import REPORT_KIND
@@ -91,9 +91,9 @@ def evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, execut
              on_start: Callable[[int, int], None] | None = None, plots: bool = True,
              video_grasp: int = 0) -> tuple[list[str], list[Path]]:
     """Run the grid into ``out`` (journal + optional videos/ + report/). Returns (summary lines, report files).
-    ``video`` (True or a :class:`eval.video.VideoSettings`): per fingertip, render the episode of the first
+    ``video`` (True or a :class:`eval.render.video.VideoSettings`): per fingertip, render the episode of the first
     object and tilt that starts from grasp index ``video_grasp`` (MP4, strip PNG, sidecar; see
-    :mod:`eval.video`) before the report, whose strips then include them. Paths and options are checked first
+    :mod:`eval.render.video`) before the report, whose strips then include them. Paths and options are checked first
     (:func:`check_evaluate`), so a refused run writes nothing."""
     from .report import tables, write_report
 

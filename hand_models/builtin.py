@@ -23,7 +23,7 @@ from .physics import SimOptions
 class TipContact:
     """Contact parameters of the fingertip collision geoms (class ``tip_collision``), for silicone:
     sliding/torsional/rolling friction (-, m, m), condim, solref (time constant s, damping ratio),
-    solimp (dmin, dmax, width m). Defaults: the evaluation physics of names.md."""
+    solimp (dmin, dmax, width m). Defaults: the evaluation physics of docs/names.md."""
 
     friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
     condim: int = 4

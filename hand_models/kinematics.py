@@ -20,7 +20,7 @@ from fingertips.frames import FINGER_TIP_OFFSET, THUMB_TIP_OFFSET
 
 FINGERS = ("ff", "mf", "rf", "th")
 LINKS = ("base", "proximal", "medial", "distal")
-#: THE joint order (names.md): ffj0..ffj3, mfj0..mfj3, rfj0..rfj3, thj0..thj3.
+#: THE joint order (docs/names.md): ffj0..ffj3, mfj0..mfj3, rfj0..rfj3, thj0..thj3.
 JOINT_NAMES = tuple(f"{f}j{i}" for f in FINGERS for i in range(4))
 ACTUATOR_NAMES = tuple(f"{f}a{i}" for f in FINGERS for i in range(4))
 TIP_BODIES = tuple(f"{f}_tip" for f in FINGERS)

@@ -2,7 +2,7 @@
 
 Line 1 is a header ``{"type": "header", "config": ..., "config_hash": ...}``; every other line is
 ``{"type": "episode", "key": ..., "tip": ..., "object": ..., "tilt": ..., "index": ..., "seed": ..., "summary": {...}}``
-(tilt in degrees, summary metrics as :func:`eval.runner.run_episode` writes them: turns, s, m^2, rad).
+(tilt in degrees, summary metrics as :func:`eval.sim.runner.run_episode` writes them: turns, s, m^2, rad).
 A run killed mid-write leaves at most one partial last line, which :func:`read_journal` ignores. Every
 complete line is checked (UTF-8 JSON object of the right type and fields, see :func:`check_header` and
 :func:`check_episode`): a damaged journal is refused with one line naming the file and the line number,

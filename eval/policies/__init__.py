@@ -6,7 +6,7 @@
 - ``*.npz``: a plain numpy MLP (:mod:`eval.policies.mlp`), or a learned residual on a base gait when the file
   holds ``residual_base`` (:mod:`eval.policies.residual`, written by ``tipcast policy train --residual``). ``*.onnx``: an ONNX network (:mod:`eval.policies.onnx_policy`).
 
-Every loaded policy is shape-checked (:func:`eval.policy.check_policy`) before it is returned.
+Every loaded policy is shape-checked (:func:`eval.sim.interface.check_policy`) before it is returned.
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """tipcast's built-in fixed in-hand rotation policy: the shipped, frozen pad-gait file and its loader.
 
 The gait (:mod:`eval.policies.pad_gait`) was tuned on the stock fingertip only (``tipcast policy tune --seed 0``,
-:mod:`eval.tuning`) and is one code path for every fingertip and object.
+:mod:`eval.policies.tuning`) and is one code path for every fingertip and object.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Plain numpy MLP policy stored in one ``.npz`` file.
 
-File layout: ``spec`` (JSON string of :class:`eval.policy.PolicySpec` fields), ``W0, b0, W1, b1, ...``
+File layout: ``spec`` (JSON string of :class:`eval.sim.interface.PolicySpec` fields), ``W0, b0, W1, b1, ...``
 (W_i shape (in, out): y = x @ W_i + b_i), ``activation`` ("elu" | "relu" | "tanh"; hidden layers),
 ``output_activation`` ("none" | "tanh"), optional ``obs_mean`` / ``obs_std`` (input normalisation).
 """
@@ -28,7 +28,7 @@ def spec_from_dict(d, where: str = "policy spec") -> PolicySpec:
     spec came from) when it is not a JSON object with fields of the right types."""
     if not isinstance(d, dict):
         raise EvalError(f"{where}: the policy spec is a JSON {type(d).__name__}, not an object; valid: the fields "
-                        "of eval.policy.PolicySpec")
+                        "of eval.sim.interface.PolicySpec")
     d = dict(d)
     types = {"name": (str,), "control_hz": (int, float), "history": (int,), "action_mode": (str,),
              "action_scale": (int, float)}

@@ -3,7 +3,7 @@
 The base is a pad-gait policy (:mod:`eval.policies.pad_gait`, e.g. the built-in one) that outputs absolute joint
 targets (rad) from its own observation; the residual is a numpy MLP (:mod:`eval.policies.mlp`) that sees
 proprioception only (:data:`RESIDUAL_OBS`: normalised joint positions and the previous targets, which are the
-composed targets). The composite declares one :class:`eval.policy.PolicySpec` whose observation is the
+composed targets). The composite declares one :class:`eval.sim.interface.PolicySpec` whose observation is the
 residual's fields followed by the base's, so the evaluation runner feeds both from one observation.
 
 File (.npz, the MLP layout of :mod:`eval.policies.mlp`) plus ``residual_base`` (its name, e.g. "builtin"),

@@ -22,7 +22,7 @@ END_RGB = {"timeout": (30, 110, 40), "fell": (170, 30, 30), "displaced": (170, 9
 @dataclass(frozen=True)
 class FrameInfo:
     """What the overlay shows for one frame: time (s since the policy started), cumulative turns about the task
-    axis, grasp quality q = lambda_min(G G^T) (:mod:`eval.quality`), and on the last frames the termination
+    axis, grasp quality q = lambda_min(G G^T) (:mod:`eval.sim.quality`), and on the last frames the termination
     reason."""
 
     t: float

@@ -1,7 +1,7 @@
 """Colours (RGBA or RGB, 0..1) of rendered evaluation frames: the hand's (:mod:`hand_models.palette`: links dark
 slate, fingertips silicone orange, designed patch teal, light-grey backdrop), the object painted in white and
 blue sectors, contacts red with magenta force arrows. Plain constants, shared by the render copy
-(:mod:`eval.render_scene`) and the overlay legend (:mod:`eval.overlay`)."""
+(:mod:`eval.render.render_scene`) and the overlay legend (:mod:`eval.render.overlay`)."""
 
 from hand_models.palette import BACKDROP_RGB, LINK_RGBA, PATCH_RGBA, SKY_RGB, TIP_RGBA  # noqa: F401
 

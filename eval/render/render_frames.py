@@ -1,8 +1,8 @@
-"""Offscreen frames of an evaluation episode: the render copy (:mod:`eval.render_scene`) seen by one or two
-cameras that follow the hand frame (:mod:`eval.render_view`), with the physics data's own contacts drawn by
+"""Offscreen frames of an evaluation episode: the render copy (:mod:`eval.render.render_scene`) seen by one or two
+cameras that follow the hand frame (:mod:`eval.render.render_view`), with the physics data's own contacts drawn by
 MuJoCo's visualisation flags (``mjVIS_CONTACTPOINT``, ``mjVIS_CONTACTFORCE``).
 
-:class:`FrameRenderer` is the ``renderer`` callable of :func:`eval.runner.run_episode`: called with the physics
+:class:`FrameRenderer` is the ``renderer`` callable of :func:`eval.sim.runner.run_episode`: called with the physics
 model and data, it copies ``qpos`` into the render data, draws each view and returns the views side by side as
 one RGB image (uint8, height x (views * width) x 3). It never writes to the physics data; it sets the physics
 model's *visual* contact scales (``model.vis``, read by nothing but the visualiser) while it draws and restores
@@ -26,7 +26,7 @@ from .render_view import VIEWS, View, frame_camera, object_points_h, set_camera
 
 @dataclass(frozen=True)
 class FrameSettings:
-    """Image size per view (px), the views (names of :data:`eval.render_view.VIEWS`), contact drawing and the
+    """Image size per view (px), the views (names of :data:`eval.render.render_view.VIEWS`), contact drawing and the
     force arrow scale (m of arrow per N of contact force)."""
 
     width_px: int = 480

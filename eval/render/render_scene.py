@@ -1,15 +1,15 @@
 """A render-only copy of an evaluation scene: the same bodies, joints and poses, plus visual additions.
 
-The physics scene (:mod:`eval.scene`) is never touched: :func:`render_model` builds a *second* MjSpec with
-:func:`eval.scene.build_spec` and decorates it with visual-only geoms (``contype = conaffinity = 0``) that add
+The physics scene (:mod:`eval.sim.scene`) is never touched: :func:`render_model` builds a *second* MjSpec with
+:func:`eval.sim.scene.build_spec` and decorates it with visual-only geoms (``contype = conaffinity = 0``) that add
 no degree of freedom, so the render model's ``qpos`` layout is the physics model's (checked) and a frame is
 drawn by copying ``qpos`` (:meth:`RenderScene.sync`). The additions: the hand's
 (:func:`hand_models.render_look.decorate_hand`: lights and a backdrop fixed to the palm, so the picture looks
 the same at every palm tilt; contrasting materials; the designed patch tinted on each fingertip), cameras fixed
-to the palm (posed per episode by :mod:`eval.render_frames`), and the object painted in alternating sectors so
+to the palm (posed per episode by :mod:`eval.render.render_frames`), and the object painted in alternating sectors so
 that its rotation is visible (:func:`object_pieces`).
 
-Contacts and contact forces are not recomputed here: :mod:`eval.render_frames` draws them from the physics
+Contacts and contact forces are not recomputed here: :mod:`eval.render.render_frames` draws them from the physics
 model's own data with MuJoCo's visualisation flags. Frames: F_h (the ``palm`` body), metres.
 """
 from __future__ import annotations
@@ -60,8 +60,8 @@ class RenderScene:
 
 def render_model(tip: "str | ft.FingertipSpec", obj: ObjectSpec, tilt_deg: float, physics=None,
                  look: SceneLook = SceneLook(), hand: mujoco.MjSpec | None = None) -> RenderScene:
-    """The render copy of the scene :meth:`eval.scene.Scene.create` builds for (tip, obj, tilt, physics);
-    ``hand``: the hand MjSpec to use instead of :func:`eval.hands.hand_spec` (a copy is taken)."""
+    """The render copy of the scene :meth:`eval.sim.scene.Scene.create` builds for (tip, obj, tilt, physics);
+    ``hand``: the hand MjSpec to use instead of :func:`eval.sim.hands.hand_spec` (a copy is taken)."""
     from ..sim.hands import fingertip_spec, hand_spec
     from ..sim.scene import PhysicsSpec, build_spec
 

@@ -2,7 +2,7 @@
 
 The named :data:`VIEWS` are viewing directions in F_h (:class:`hand_models.camera.View`); each is framed on the
 object and the four fingertips at the first frame of an episode (:func:`hand_models.camera.frame_camera`) and set
-on a camera fixed to the palm body of the render copy (:mod:`eval.render_scene`), so the picture is the same at
+on a camera fixed to the palm body of the render copy (:mod:`eval.render.render_scene`), so the picture is the same at
 every palm tilt; gravity is drawn as an arrow in the overlay instead.
 """
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Time-lapse strips of the rendered episodes of a run (``OUT/videos/``), for the report; no GL needed.
 
-The videos (:mod:`eval.video`) already carry the overlay; their JSON sidecars give each video frame's
+The videos (:mod:`eval.render.video`) already carry the overlay; their JSON sidecars give each video frame's
 simulated time. From them the report draws, into ``report/strips/``:
 
 - ``<stem>.png``: ``n`` frames evenly spaced over the episode, one per column (views stacked);

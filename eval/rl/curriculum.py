@@ -1,7 +1,7 @@
 """The hand-orientation curriculum: random hand orientations within a bound that grows 0 -> 45 -> 90 -> 180 deg.
 
 The training scene keeps the hand palm up in its own world (the evaluation's tilt-0 scene) and turns gravity
-instead, as :mod:`eval.grasp_cache` does for palm tilts: rotating the whole hand-object system by R (world)
+instead, as :mod:`eval.sim.grasp_cache` does for palm tilts: rotating the whole hand-object system by R (world)
 equals keeping it and applying gravity R^T g. :func:`sample_rotation` draws R (axis uniform on the sphere, angle
 U[-theta_max, theta_max]); :class:`Curriculum` decides theta_max from the smoothed success rate.
 """

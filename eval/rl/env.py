@@ -1,7 +1,7 @@
 """The Gymnasium environment: in-hand rotation on tipcast's own scene, grasp cache and episode loop.
 
-One environment = one :class:`eval.scene.Scene` (fingertip, object, hand palm up in its world) driven through
-:class:`eval.runner.Episode`, the same episode loop ``tipcast eval`` uses (terminations fell / displaced /
+One environment = one :class:`eval.sim.scene.Scene` (fingertip, object, hand palm up in its world) driven through
+:class:`eval.sim.runner.Episode`, the same episode loop ``tipcast eval`` uses (terminations fell / displaced /
 timeout / unstable, 20 Hz control, 500 Hz physics, PD-tracked joint targets). Per reset: a grasp from the
 training grasp cache (cache seed 1, never the evaluation's 0), the evaluation's domain randomisation (mass,
 friction, CoM, PD gains; drawn by the Episode from its seed) plus the object scale, and a hand orientation
@@ -67,7 +67,7 @@ def policy_spec(settings: EnvSettings) -> tuple[PolicySpec, object, str]:
 
 def _quat_turn(q_now: np.ndarray, q_prev: np.ndarray, axis: np.ndarray) -> float:
     """Rotation (rad, signed) about unit ``axis`` from orientation q_prev to q_now (w x y z, one frame): the
-    rotation vector of q_now * conj(q_prev) projected on the axis (as :func:`eval.metrics.rotation_increments`)."""
+    rotation vector of q_now * conj(q_prev) projected on the axis (as :func:`eval.sim.metrics.rotation_increments`)."""
     aw, ax, ay, az = q_now
     bw, bx, by, bz = q_prev[0], -q_prev[1], -q_prev[2], -q_prev[3]
     w = aw * bw - ax * bx - ay * by - az * bz

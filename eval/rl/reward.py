@@ -4,7 +4,7 @@
 - :class:`GqScale` and :func:`psi`: the grasp-quality shaping term's adaptive scale s_t (an EMA of
   |lambda - eps|) and its clipped map psi = clip(s_t (lambda - eps), -r_max, r_max).
 - :func:`grasp_lambda`: lambda_min(G_h G_h^T) from the fingertip contact points relative to the object CoM in
-  the hand frame (:func:`eval.quality.grasp_quality_batch`, the evaluation's own metric).
+  the hand frame (:func:`eval.sim.quality.grasp_quality_batch`, the evaluation's own metric).
 - :func:`regularisers`: the object-velocity, pose, torque and mechanical-work penalties.
 - :func:`step_reward`: all of them with the weights of :class:`eval.rl.settings.RewardWeights`.
 """

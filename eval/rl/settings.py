@@ -152,13 +152,13 @@ N_PRIVILEGED = sum(n for _, n, _ in PRIVILEGED_FIELDS)
 @dataclass(frozen=True)
 class EnvSettings:
     """One training environment: ``fingertip`` (preset name), ``object`` (preset or spec string of
-    :func:`eval.objects.parse_object`), episode cap ``cap_s`` (s; the paper's 400 steps at 20 Hz = 20 s), the
+    :func:`eval.sim.objects.parse_object`), episode cap ``cap_s`` (s; the paper's 400 steps at 20 Hz = 20 s), the
     action mapping (``action_scale`` rad: targets = cached grasp targets + action_scale * a, a in [-1, 1]^16; with
     ``residual`` = "builtin" or a pad-gait JSON file, targets = the base gait's targets + ``residual_scale`` * a
-    instead), domain randomisation (the evaluation's :class:`eval.episode.Randomization` ranges, object scale
+    instead), domain randomisation (the evaluation's :class:`eval.sim.episode.Randomization` ranges, object scale
     1 +- U(``scale_jitter``)), ``grasp_noise`` (rad, added to the cached grasp), pushes, and the grasp cache
     (``cache_seed``, ``cache_candidates``; grasps stable at every tilt of ``cache_tilts``). Control 20 Hz,
-    physics 500 Hz, termination: those of :class:`eval.episode.EpisodeSpec`."""
+    physics 500 Hz, termination: those of :class:`eval.sim.episode.EpisodeSpec`."""
 
     fingertip: str = "stock"
     object: str = "cylinder"

@@ -39,7 +39,7 @@ KIND = "policy-training"
 RUN_FILE, CURVES, CKPT, CKPT_META, POLICY = "run.json", "curves.csv", "checkpoint.msgpack", "checkpoint.json", "policy.npz"
 FILES = (RUN_FILE, CURVES, CKPT, CKPT_META, POLICY, "provenance.json")
 MAX_STEPS = 10**12
-CONTROL_HZ = 20.0  # env steps per simulated second (eval.scene.PhysicsSpec.control_hz)
+CONTROL_HZ = 20.0  # env steps per simulated second (eval.sim.scene.PhysicsSpec.control_hz)
 CURVE_FIELDS = ("iteration", "env_steps", "wall_s", "sim_hours", "episodes", "return_mean", "length_mean",
                 "turns_mean", "success_rate", "success_ema", "stage", "max_angle_deg", "r_task", "r_gq", "r_vel",
                 "r_pose", "r_tau", "r_work", "lambda_mean", "policy_loss", "value_loss", "action_std", "collect_s",

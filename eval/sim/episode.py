@@ -1,7 +1,7 @@
 """What one episode is: its initial grasp, its randomisation and its task and termination settings (SI units).
 
 Frames: hand frame F_h (the ``palm`` body; palm normal +x, fingers along +z). Used by the runner
-(:mod:`eval.runner`), the grid, the tuner and the RL environment alike.
+(:mod:`eval.sim.runner`), the grid, the tuner and the RL environment alike.
 """
 from __future__ import annotations
 

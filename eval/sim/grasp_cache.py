@@ -8,7 +8,7 @@ rejected candidate is counted under the first filter it fails):
 ``tip_palm`` (a fingertip touches the palm), ``unstable@<tilt>`` (the hand-object system, rotated to that
 palm tilt, does not hold the object for ``hold_s``: moved > 10 mm, turned > 0.3 rad or went unstable).
 The paper rotates each configuration in 90 deg steps and keeps grasps stable at all of them; we check the
-palm tilts 0, 90, 180 and 270 deg about the tilt axis (:func:`eval.scene.palm_rotation`) plus every tilt of
+palm tilts 0, 90, 180 and 270 deg about the tilt axis (:func:`eval.sim.scene.palm_rotation`) plus every tilt of
 the set the cache serves. Only grasps stable at every checked tilt are used (:meth:`GraspSet.stable_grasps`);
 there is no fallback to grasps stable at fewer tilts or to a repeated canonical grasp.
 
@@ -120,9 +120,9 @@ def grasp_set(tip, obj: ObjectSpec, tilts, physics: PhysicsSpec = PhysicsSpec(),
               n_candidates: int = 24, seed: int = 0, cache_dir=None, settings: CacheSettings = CacheSettings(),
               on_candidate: Callable[[int], None] | None = None, hand=None) -> GraspSet:
     """Load the grasp set for these inputs from the disk cache, or build and store it. ``hand``: a
-    :class:`eval.variants.HandRef` (a variant folder evaluated as written) instead of the embedded hand.
+    :class:`eval.sim.variants.HandRef` (a variant folder evaluated as written) instead of the embedded hand.
 
-    The key holds the fingertip's geometry, not its name (:func:`eval.hands.geometry_spec`), so a preset and
+    The key holds the fingertip's geometry, not its name (:func:`eval.sim.hands.geometry_spec`), so a preset and
     the same curvature pair given as numbers share one cache entry."""
     from .hands import fingertip_spec, geometry_spec, hand_spec
     from .scene import build_spec

@@ -10,7 +10,7 @@ The evaluation hand of a fingertip spec is the embedded (builtin) Allegro model 
 ``name`` is replaced by :data:`CANONICAL_NAME` (:func:`geometry_spec`) so a preset and the same curvature pair
 given as numbers (``aligned`` and ``25:0``) compile to the same model and share the CoACD and grasp caches.
 One base MjSpec per geometry is kept per process and every caller gets a copy (scenes add an object to it).
-Hand variant folders written by ``tipcast hand`` (any base) are evaluated as written: :mod:`eval.variants`.
+Hand variant folders written by ``tipcast hand`` (any base) are evaluated as written: :mod:`eval.sim.variants`.
 """
 from __future__ import annotations
 
@@ -107,7 +107,7 @@ def geometry_spec(spec: ft.FingertipSpec) -> ft.FingertipSpec:
 
 def hand_spec(tip: "str | ft.FingertipSpec") -> mujoco.MjSpec:
     """A fresh MjSpec (a copy; safe to modify) of the embedded Allegro hand with fingertip ``tip`` (names as in
-    names.md; the tip meshes are named after :data:`CANONICAL_NAME`, see :func:`geometry_spec`)."""
+    docs/names.md; the tip meshes are named after :data:`CANONICAL_NAME`, see :func:`geometry_spec`)."""
     return _base_spec(geometry_spec(fingertip_spec(tip))).copy()
 
 

@@ -2,7 +2,7 @@
 
 A policy gets proprioception only (joint positions, its own previous targets, optionally elapsed time and the
 grasp it started from); never object state or contacts, so it cannot see which fingertip is mounted.
-The runner (:mod:`eval.runner`) owns physics and PD control.
+The runner (:mod:`eval.sim.runner`) owns physics and PD control.
 
 Joint order: :data:`JOINT_NAMES` (ffj0..ffj3, mfj0..mfj3, rfj0..rfj3, thj0..thj3) unless the policy declares
 another ``joint_order`` (a permutation of the same 16 names); observations and actions then use that order.

@@ -8,8 +8,8 @@ checks -> record. Termination: the object falls ``fall_depth`` below its reset h
 simulation goes unstable ("unstable": MuJoCo warnings, non-finite state, object speed, per-step rotation or
 hand-object penetration beyond bounds) - marked, never raised.
 
-Metrics are computed post hoc from the recorded trajectory (:mod:`eval.metrics`), contact landing from the
-recorded individual fingertip contacts (:mod:`eval.landing`).
+Metrics are computed post hoc from the recorded trajectory (:mod:`eval.sim.metrics`), contact landing from the
+recorded individual fingertip contacts (:mod:`eval.sim.landing`).
 """
 from __future__ import annotations
 
@@ -158,13 +158,13 @@ class Episode:
     @property
     def last_contacts(self) -> tuple[list, list[float]]:
         """The latest recorded sample's fingertip-object contacts: per tip (4) the mean contact point ([x, y, z],
-        m, world) or None where it has none (:meth:`eval.scene.Scene.tip_contact_means`), and the object CoM
+        m, world) or None where it has none (:meth:`eval.sim.scene.Scene.tip_contact_means`), and the object CoM
         ([x, y, z], m, world), computed from the current state, which is the latest sample (the RL environment's
         grasp-quality reward; Python floats, as its step arithmetic is)."""
         return self.scene.tip_contact_means(self.data, self.contact), self.data.xipos[self.scene.obj_body].tolist()
 
     def step(self, action) -> bool:
-        """Apply ``action`` (policy order; see :func:`eval.policy.action_to_targets`), advance one control step,
+        """Apply ``action`` (policy order; see :func:`eval.sim.interface.action_to_targets`), advance one control step,
         check stability and termination, record. Returns :attr:`done`."""
         if self.done:
             raise EvalError("step() called on a finished episode")

@@ -229,7 +229,7 @@ class Scene:
     def create(cls, tip, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec = PhysicsSpec(),
                hand=None) -> "Scene":
         """Build the scene for fingertip ``tip`` (a fingertip item or FingertipSpec) on the embedded hand
-        (:func:`eval.hands.hand_spec`), or on ``hand`` (:class:`eval.variants.HandRef`, a variant folder loaded
+        (:func:`eval.sim.hands.hand_spec`), or on ``hand`` (:class:`eval.sim.variants.HandRef`, a variant folder loaded
         as written; ``tip`` then names its fingertip)."""
         from .hands import fingertip_spec, hand_spec
 

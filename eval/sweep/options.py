@@ -4,7 +4,7 @@ one line naming the flag, the value and the valid range).
 
 Curvatures are the fingertip's principal curvatures along X_c (task rolling direction) and Y_c (off-axis),
 in 1/m; negative = concave. Every point is a cast fingertip on the preset envelope (:func:`fingertips.custom`),
-named ``kx<kx>_ky<ky>`` (:func:`eval.hands.pair_name`), exactly as ``tipcast eval --fingertips KX:KY`` names it.
+named ``kx<kx>_ky<ky>`` (:func:`eval.sim.hands.pair_name`), exactly as ``tipcast eval --fingertips KX:KY`` names it.
 """
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 :func:`prepare` builds the point's fingertip (stage 1), its full mold set with every stage-2 check (castable,
 demoldable, walls, bed, trapped air: :func:`molds.make_mold`) and the evaluation hand variant with its
-collision decomposition (stage 3, :func:`eval.hands.hand_spec`, which fills the CoACD and tip caches the
+collision decomposition (stage 3, :func:`eval.sim.hands.hand_spec`, which fills the CoACD and tip caches the
 episode workers then hit). A point that fails a stage is **infeasible**: its record keeps the stage and the
 one-line reason, and it gets no episodes. Records are cached on disk (``$TIPCAST_CACHE/sweep``) keyed by the
 spec, the mold parameters and the sources of the stages, so a warm re-run skips all three stages.

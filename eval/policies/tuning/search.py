@@ -1,6 +1,6 @@
 """CMA-ES search for one rotation direction of the built-in gait, through the evaluation's own episode loop.
 
-Every candidate is scored with :func:`eval.runner.run_episode` (one episode loop, one set of termination
+Every candidate is scored with :func:`eval.sim.runner.run_episode` (one episode loop, one set of termination
 thresholds) on the stock fingertip, starting from grasp caches built with a seed different from the
 evaluation's (:data:`CACHE_SEED`), so the tuned gait never sees the evaluation's start states. Candidates are
 scored in worker processes; the result does not depend on their number (every episode starts from
