@@ -277,7 +277,7 @@ def eval_cmd(
     objects: str = typer.Option("cylinder,cuboid,ball", "--objects",
                                 help="Comma-separated objects: cylinder, cuboid, ball, or shape:dims_mm:mass_g[:friction] "
                                      "(cylinder:56x130:17, box:60x60x120:47, sphere:50:18, mesh:PATH_m:MASS_g)."),
-    tilts: str = typer.Option("0,45,90,180", "--tilts", help="Comma-separated palm tilts (degrees, about the palm's y axis at tilt 0)."),
+    tilts: str = typer.Option("0,45,90,180", "--tilts", help="Comma-separated palm tilts (degrees): the hand rolls about its own z axis, the forearm axis (0 = palm up, 90 = palm sideways, 180 = palm down)."),
     episodes: int = typer.Option(10, "--episodes", help="Episodes per (fingertip, object, tilt)."),
     policy: str = typer.Option("builtin", "--policy", help="Policy: builtin, hold, zero, or a .onnx / .npz file."),
     seed: int = typer.Option(0, "--seed", help="Base seed (0..4294967295); each episode's seed derives from it and the episode key."),
@@ -342,7 +342,7 @@ def sweep_cmd(
     kx: str = typer.Option(..., "--kx", help="kx range along X_c (1/m): MIN:MAX:N for a grid (one value V = V:V:1), MIN:MAX with --search; negative = concave."),
     ky: str = typer.Option(..., "--ky", help="ky range along Y_c (1/m), as --kx."),
     objects: str = typer.Option("cylinder", "--objects", help="Comma-separated objects, as tipcast eval --objects."),
-    tilts: str = typer.Option("0,90,180", "--tilts", help="Comma-separated palm tilts (degrees)."),
+    tilts: str = typer.Option("0,90,180", "--tilts", help="Comma-separated palm tilts (degrees, about the hand's z axis, the forearm axis; 0 = palm up)."),
     episodes: int = typer.Option(4, "--episodes", help="Episodes per (point, object, tilt); with --search the most a point gets."),
     objective: str = typer.Option("sr", "--objective", help="Maximised: sr, rot, or a weighted sum like sr+0.1*rot over sr, rot, ttt, drift, quality, patch."),
     search: bool = typer.Option(False, "--search", help="Adaptive Optuna study instead of a grid (ask-and-tell, JournalStorage OUT/study.journal)."),
@@ -434,10 +434,10 @@ app.add_typer(policy_app, name="policy")
 
 @policy_app.command("tune")
 def policy_tune_cmd(
-    seed: int = typer.Option(0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file."),
+    seed: int = typer.Option(0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file's gaits."),
     evals: Optional[int] = typer.Option(None, "--evals", help="Candidate evaluations per direction (default: the shipped budget)."),
     workers: int = typer.Option(2, "--workers", help="Processes scoring candidates (the result does not depend on it)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Output policy JSON (default: eval/policies/builtin_gait.json)."),
+    out: Path = typer.Option(..., "--out", help="Output policy JSON (required; the shipped eval/policies/builtin_gait.json is package data and never overwritten)."),
 ) -> None:
     """Tune the built-in policy with CMA-ES on the stock fingertip (one gait per direction, scored through the
     evaluation's own episode loop on held-out grasp caches) and write the policy JSON."""
@@ -451,8 +451,7 @@ def policy_tune_cmd(
     for rec in d["provenance"]["directions"]:
         out_console.print(f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected {rec['selected']}, "
                           f"35 s selection turns {rec['selection_turns']}")
-    from eval.policies import builtin
-    out_console.print(f"policy -> {out if out is not None else builtin.DEFAULT_PATH}")
+    out_console.print(f"policy -> {out}")
 
 
 def _train_config(fingertip, obj, gq, steps, seed, residual, workers, envs_per_worker, cap_s, action_scale,
@@ -537,7 +536,7 @@ def policy_study_cmd(
     residual: str = typer.Option("builtin", "--residual", help="Residual base gait (builtin or a pad-gait JSON), or none (from scratch)."),
     workers: int = typer.Option(2, "--workers", help="Environment / evaluation worker processes."),
     fingertips: str = typer.Option("stock,flat,sphere,aligned,orth", "--fingertips", help="Fingertips of the swap evaluation."),
-    tilts: str = typer.Option("0,45,90,180", "--tilts", help="Palm tilts of the swap evaluation (deg)."),
+    tilts: str = typer.Option("0,45,90,180", "--tilts", help="Palm tilts of the swap evaluation (deg, about the hand's z axis, the forearm axis; 0 = palm up)."),
     episodes: int = typer.Option(10, "--episodes", help="Evaluation episodes per fingertip, tilt and policy."),
     skip_eval: bool = typer.Option(False, "--skip-eval", help="Train only (the summary then has curves only)."),
 ) -> None:

@@ -1,10 +1,11 @@
 """Tune tipcast's built-in gait policy with CMA-ES (stock fingertip only), then freeze it to a JSON file.
 
-``tipcast policy tune --seed 0`` runs :func:`tune` and reproduces the shipped
-``eval/policies/builtin_gait.json``: the CMA-ES seed, the per-generation episode seeds and the evaluation
+``tipcast policy tune --seed 0 --out FILE.json`` runs :func:`tune` and reproduces the shipped
+``eval/policies/builtin_gait.json`` (package data, never written by the tuner: compare or copy it by hand) in
+``FILE.json``: the CMA-ES seed, the per-generation episode seeds and the evaluation
 budget (counted in candidate evaluations, not wall time) are all fixed, and MuJoCo is deterministic, so the
-same seed gives the same file on the same build. Modules: :mod:`eval.tuning.coding` (the search space),
-:mod:`eval.tuning.search` (CMA-ES through :func:`eval.runner.run_episode`).
+same seed gives the same file on the same build. Modules: :mod:`eval.policies.tuning.coding` (the search space),
+:mod:`eval.policies.tuning.search` (CMA-ES through :func:`eval.sim.runner.run_episode`).
 """
 from __future__ import annotations
 
@@ -18,11 +19,15 @@ from .search import CACHE_SEED, TILTS_DEG, TuneConfig, tune_direction
 
 from ...sim.episode import TASK_AXIS_H  # the axis (hand frame) the built-in gait turns the object about
 
+#: tipcast's packages: ``--out`` may not point into any of them.
+PACKAGES = ("fingertips", "molds", "hand_models", "eval")
+
 
 def check_request(seed: int, evals: Optional[int], workers: int, out: Optional[Path],
                   base: TuneConfig = TuneConfig()) -> TuneConfig:
-    """Validate a tuning request before any work (raises EvalError); returns its configuration (``base`` with
-    the seed, budget and workers of the request)."""
+    """Validate a tuning request before any work (raises EvalError / PathError); returns its configuration
+    (``base`` with the seed, budget and workers of the request). ``out`` is required: a new or tipcast-free
+    ``.json`` path outside the installed packages (the shipped policy file is never overwritten)."""
     from dataclasses import replace
 
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
@@ -32,21 +37,39 @@ def check_request(seed: int, evals: Optional[int], workers: int, out: Optional[P
         raise EvalError(f"--evals = {cfg.evals}; valid: >= {cfg.popsize} (one generation)")
     if not 1 <= cfg.workers <= 64:
         raise EvalError(f"--workers = {workers}; valid: 1 to 64")
-    if out is not None:
-        from fingertips.common import check_out_file
-        check_out_file(out, "--out", (".json",))
+    check_out_path(out)
     return cfg
+
+
+def check_out_path(out: Optional[Path]) -> None:
+    """Refuse (EvalError / PathError) a missing ``--out``, one that is not a writable ``.json`` file path, and
+    one inside tipcast's installed packages (where the shipped ``builtin_gait.json`` lives)."""
+    import os
+    from importlib.util import find_spec
+
+    from fingertips.common import check_out_file
+
+    if out is None:
+        raise EvalError("--out is missing; valid: a .json path for the tuned policy (the shipped "
+                        "eval/policies/builtin_gait.json is package data and is never overwritten)")
+    check_out_file(out, "--out", (".json",))
+    target = os.path.realpath(out)
+    for pkg in PACKAGES:
+        for root in find_spec(pkg).submodule_search_locations:
+            root = os.path.realpath(root)
+            if os.path.commonpath([target, root]) == root:
+                raise EvalError(f"--out = {str(out)!r} is inside the installed {pkg} package; valid: a .json path "
+                                "outside tipcast's packages (the shipped policy file is never overwritten)")
 
 
 def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None, workers: int = 2,
          cache_dir: Optional[str] = None, log: Callable[[str], None] = print,
          tick: Callable[[], None] = lambda: None, base: TuneConfig = TuneConfig()) -> dict:
-    """Tune the built-in policy on the stock fingertip and write the policy JSON to ``out`` (default: the shipped
-    ``eval/policies/builtin_gait.json``). One gait per direction (``evals`` candidate evaluations each); ``base``
-    holds the rest of the protocol (the shipped one by default). Returns the written dict."""
+    """Tune the built-in policy on the stock fingertip and write the policy JSON to ``out`` (required, checked
+    by :func:`check_out_path`: never the shipped file). One gait per direction (``evals`` candidate evaluations
+    each); ``base`` holds the rest of the protocol (the shipped one by default). Returns the written dict."""
     from fingertips.common import atomic_write_bytes, json_bytes, version_of
 
-    from .. import builtin
     from ..pad_gait import policy_dict
 
     cfg = check_request(seed, evals, workers, out, base)
@@ -72,8 +95,8 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
         "reproducible": True, "directions": records,
     }
     d = policy_dict(gaits, provenance, task_axis_h=TASK_AXIS_H, control_hz=20.0)
-    atomic_write_bytes(Path(out) if out is not None else builtin.DEFAULT_PATH, json_bytes(d))
+    atomic_write_bytes(Path(out), json_bytes(d))
     return d
 
 
-__all__ = ["TuneConfig", "check_request", "tune"]
+__all__ = ["TuneConfig", "check_out_path", "check_request", "tune"]

@@ -1,4 +1,4 @@
-"""The policy tuner (eval/tuning): its search space, fitness and a tiny deterministic CMA-ES run through the
+"""The policy tuner (eval/policies/tuning): its search space, fitness and a tiny deterministic CMA-ES run through the
 evaluation's own episode loop, on real MuJoCo scenes of the embedded stock-fingertip hand."""
 from __future__ import annotations
 
@@ -69,13 +69,29 @@ def test_tiny_tune_is_deterministic_and_loads(tmp_path):
 
 
 def test_bad_requests_fail_before_any_work(tmp_path, capsys):
-    for args, words in ((["--evals", "3"], "--evals = 3"), (["--seed", "-1"], "--seed"),
-                        (["--workers", "0"], "--workers"), (["--out", "/proc/gait.json"], "--out"),
-                        (["--out", str(tmp_path)], "folder")):
+    good = ["--out", str(tmp_path / "gait.json")]
+    for args, words in ((["--evals", "3", *good], "--evals = 3"), (["--seed", "-1", *good], "--seed"),
+                        (["--workers", "0", *good], "--workers"), (["--out", "/proc/gait.json"], "--out"),
+                        (["--out", str(tmp_path)], "folder"), ([], "--out")):
         code, _, err = run_cli(["policy", "tune", *args], capsys)
         assert code == 2 and words in err and len(err.strip().splitlines()) == 1, (args, err)
+    assert not (tmp_path / "gait.json").exists()
     with pytest.raises(EvalError):
         tuning.check_request(0, 3, 1, None)
+
+
+def test_the_shipped_file_is_never_written(tmp_path, capsys):
+    """--out is required and may not point into tipcast's packages (the shipped policy is package data)."""
+    before = builtin.DEFAULT_PATH.read_bytes()
+    for out in (builtin.DEFAULT_PATH, builtin.DEFAULT_PATH.with_name("other.json")):
+        code, _, err = run_cli(["policy", "tune", "--evals", "12", "--out", out], capsys)
+        assert code == 2 and "inside the installed eval package" in err and len(err.strip().splitlines()) == 1, err
+    with pytest.raises(EvalError, match="--out is missing"):
+        tuning.check_request(0, None, 1, None)
+    with pytest.raises(EvalError, match="--out is missing"):
+        tuning.tune(seed=0, base=TINY, workers=1, log=lambda s: None)
+    assert builtin.DEFAULT_PATH.read_bytes() == before
+    assert not builtin.DEFAULT_PATH.with_name("other.json").exists()
 
 
 def test_shipped_file_records_its_protocol():
