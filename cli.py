@@ -5,6 +5,7 @@ Every user error is one line on stderr (``tipcast: error: ...``) and exit code 2
 anything is written; Ctrl-C prints ``tipcast: aborted`` and exits 130. Output folders are replaced only
 when tipcast wrote them (see :mod:`fingertips.common`).
 """
+
 from __future__ import annotations
 
 import signal
@@ -32,6 +33,7 @@ class EnvironmentProblem(Exception):
 class Interrupted(BaseException):
     """Raised by the SIGINT handler (typer turns a KeyboardInterrupt into a silent exit code)."""
 
+
 try:  # typer >= 0.20 vendors its own click; older versions use click itself
     from typer._click import exceptions as _clickx
 except ImportError:  # pragma: no cover
@@ -40,7 +42,7 @@ except ImportError:  # pragma: no cover
 app = typer.Typer(
     name="tipcast",
     help="Fingertip co-design and fabrication for the Allegro Hand V4: design (kx, ky) fingertips, "
-         "cast them, splice them into hand models and evaluate them under a fixed policy.",
+    "cast them, splice them into hand models and evaluate them under a fixed policy.",
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
@@ -59,80 +61,164 @@ def _print_version(value: bool) -> None:
 
 
 @app.callback()
-def _root(version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
-                                       help="Print tipcast's version and its scientific dependencies' and exit.")) -> None:
+def _root(
+    version: bool = typer.Option(
+        False,
+        "--version",
+        is_eager=True,
+        callback=_print_version,
+        help="Print tipcast's version and its scientific dependencies' and exit.",
+    ),
+) -> None:
     """Fingertip co-design and fabrication for the Allegro Hand V4."""
 
 
 def progress() -> Progress:
     """A rich progress bar (to stderr) for long work."""
     console = Console(stderr=True)
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                    console=console, transient=False, disable=not console.is_terminal)
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=False,
+        disable=not console.is_terminal,
+    )
 
 
 # ---------------------------------------------------------------- shared fingertip options
 PresetOpt = typer.Option(None, "--preset", help="Preset fingertip: stock, flat, sphere, aligned, orth.")
-KxOpt = typer.Option(None, "--kx", help="Curvature along X_c, the task rolling direction (1/m; 25 = R 40 mm; negative = concave).")
+KxOpt = typer.Option(
+    None, "--kx", help="Curvature along X_c, the task rolling direction (1/m; 25 = R 40 mm; negative = concave)."
+)
 KyOpt = typer.Option(None, "--ky", help="Curvature along Y_c, the off-axis direction (1/m).")
 AllOpt = typer.Option(False, "--all-presets", help="All five presets (stock, flat, sphere, aligned, orth).")
 NameOpt = typer.Option(None, "--name", help="Name of a custom (--kx/--ky) design (default k<kx>_<ky>).")
 WidthOpt = typer.Option(None, "--width-mm", help="Envelope width along the tip y axis (mm; default 26.9).")
-DepthOpt = typer.Option(None, "--depth-mm", help="Envelope depth along the tip x axis, dorsal to palmar (mm; default 21.8).")
-LengthOpt = typer.Option(None, "--length-mm", help="Envelope length along the finger from the mount face (mm; default 23).")
+DepthOpt = typer.Option(
+    None, "--depth-mm", help="Envelope depth along the tip x axis, dorsal to palmar (mm; default 21.8)."
+)
+LengthOpt = typer.Option(
+    None, "--length-mm", help="Envelope length along the finger from the mount face (mm; default 23)."
+)
 SkinOpt = typer.Option(None, "--skin-min-mm", help="Minimum silicone skin thickness over the core (mm; default 2).")
-RollOpt = typer.Option(None, "--rolling-axis", help="Tip axis that is X_c, the rolling direction: +z (default, along the finger), -z, +y, -y.")
+RollOpt = typer.Option(
+    None,
+    "--rolling-axis",
+    help="Tip axis that is X_c, the rolling direction: +z (default, along the finger), -z, +y, -y.",
+)
 SkinRhoOpt = typer.Option(None, "--skin-density", help="Silicone density (kg/m^3; default 1080, Dragon Skin 30).")
 CoreRhoOpt = typer.Option(None, "--core-density", help="Core density (kg/m^3; default 1240, PLA).")
 
 
-def fingertip_specs(preset_name, kx, ky, all_presets, name=None, width_mm=None, depth_mm=None, length_mm=None,
-                    skin_min_mm=None, rolling_axis=None, skin_density=None, core_density=None, default_all=False):
+def fingertip_specs(
+    preset_name,
+    kx,
+    ky,
+    all_presets,
+    name=None,
+    width_mm=None,
+    depth_mm=None,
+    length_mm=None,
+    skin_min_mm=None,
+    rolling_axis=None,
+    skin_density=None,
+    core_density=None,
+    default_all=False,
+):
     """Specs selected by the shared fingertip options (see :func:`fingertips.presets.specs_from_options`)."""
     from fingertips.presets import specs_from_options
 
-    flags = {"--width-mm": width_mm, "--depth-mm": depth_mm, "--length-mm": length_mm, "--skin-min-mm": skin_min_mm,
-             "--skin-density": skin_density, "--core-density": core_density}
+    flags = {
+        "--width-mm": width_mm,
+        "--depth-mm": depth_mm,
+        "--length-mm": length_mm,
+        "--skin-min-mm": skin_min_mm,
+        "--skin-density": skin_density,
+        "--core-density": core_density,
+    }
     return specs_from_options(preset_name, kx, ky, all_presets, name, flags, rolling_axis, default_all)
 
 
 # ---------------------------------------------------------------- fingertips (stage 1)
 @app.command("fingertip")
 def fingertip_cmd(
-    out: str = typer.Option(..., "--out", help="Output folder; one sub-folder per design (replaced only if tipcast wrote it)."),
-    preset_name: Optional[str] = PresetOpt, kx: Optional[float] = KxOpt, ky: Optional[float] = KyOpt,
-    all_presets: bool = AllOpt, name: Optional[str] = NameOpt, width_mm: Optional[float] = WidthOpt,
-    depth_mm: Optional[float] = DepthOpt, length_mm: Optional[float] = LengthOpt,
-    skin_min_mm: Optional[float] = SkinOpt, rolling_axis: Optional[str] = RollOpt,
-    skin_density: Optional[float] = SkinRhoOpt, core_density: Optional[float] = CoreRhoOpt,
+    out: str = typer.Option(
+        ..., "--out", help="Output folder; one sub-folder per design (replaced only if tipcast wrote it)."
+    ),
+    preset_name: Optional[str] = PresetOpt,
+    kx: Optional[float] = KxOpt,
+    ky: Optional[float] = KyOpt,
+    all_presets: bool = AllOpt,
+    name: Optional[str] = NameOpt,
+    width_mm: Optional[float] = WidthOpt,
+    depth_mm: Optional[float] = DepthOpt,
+    length_mm: Optional[float] = LengthOpt,
+    skin_min_mm: Optional[float] = SkinOpt,
+    rolling_axis: Optional[str] = RollOpt,
+    skin_density: Optional[float] = SkinRhoOpt,
+    core_density: Optional[float] = CoreRhoOpt,
 ) -> None:
     """Generate fingertip meshes (outer, skin, core; STL and OBJ in mm) and design.json."""
     from fingertips.design import write_designs
 
-    specs = fingertip_specs(preset_name, kx, ky, all_presets, name, width_mm, depth_mm, length_mm, skin_min_mm,
-                            rolling_axis, skin_density, core_density)
+    specs = fingertip_specs(
+        preset_name,
+        kx,
+        ky,
+        all_presets,
+        name,
+        width_mm,
+        depth_mm,
+        length_mm,
+        skin_min_mm,
+        rolling_axis,
+        skin_density,
+        core_density,
+    )
     with progress() as bar:
         task = bar.add_task("fingertips", total=len(specs))
         designs = write_designs(specs, out, on_done=lambda _n: bar.advance(task), what="--out")
     for d in designs:
         m, k = d["masses"], d["measured_curvature"]
-        parts = f"skin {m['skin'] * 1e3:5.2f} g + core {m['core'] * 1e3:4.2f} g" if "core" in m else f"{m['total'] * 1e3:5.2f} g (stock)"
-        out_console.print(f"{d['spec']['name']:>10}  {parts}  measured kx {k['kx']:6.2f}, ky {k['ky']:6.2f} 1/m"
-                          f"  -> {Path(out) / d['spec']['name']}", soft_wrap=True)
+        parts = (
+            f"skin {m['skin'] * 1e3:5.2f} g + core {m['core'] * 1e3:4.2f} g"
+            if "core" in m
+            else f"{m['total'] * 1e3:5.2f} g (stock)"
+        )
+        out_console.print(
+            f"{d['spec']['name']:>10}  {parts}  measured kx {k['kx']:6.2f}, ky {k['ky']:6.2f} 1/m"
+            f"  -> {Path(out) / d['spec']['name']}",
+            soft_wrap=True,
+        )
 
 
 @app.command("analyze")
 def analyze_cmd(
-    preset_name: Optional[str] = PresetOpt, kx: Optional[float] = KxOpt, ky: Optional[float] = KyOpt,
-    all_presets: bool = AllOpt, name: Optional[str] = NameOpt,
-    obj: str = typer.Option("cylinder", "--object", help="Object: cylinder (axis along Y_c), sphere, cuboid (flat face)."),
-    radius_mm: float = typer.Option(28.0, "--radius-mm", help="Cylinder or sphere radius (mm; default 28, the paper's can)."),
+    preset_name: Optional[str] = PresetOpt,
+    kx: Optional[float] = KxOpt,
+    ky: Optional[float] = KyOpt,
+    all_presets: bool = AllOpt,
+    name: Optional[str] = NameOpt,
+    obj: str = typer.Option(
+        "cylinder", "--object", help="Object: cylinder (axis along Y_c), sphere, cuboid (flat face)."
+    ),
+    radius_mm: float = typer.Option(
+        28.0, "--radius-mm", help="Cylinder or sphere radius (mm; default 28, the paper's can)."
+    ),
     load_n: Optional[float] = typer.Option(None, "--load-n", help="Normal load for Hertz contact-patch semi-axes (N)."),
-    modulus_mpa: float = typer.Option(0.593, "--modulus-mpa", help="Silicone Young's modulus (MPa; default 0.593, Dragon Skin 30)."),
+    modulus_mpa: float = typer.Option(
+        0.593, "--modulus-mpa", help="Silicone Young's modulus (MPa; default 0.593, Dragon Skin 30)."
+    ),
     poisson: float = typer.Option(0.49, "--poisson", help="Silicone Poisson ratio (default 0.49)."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
-    sim: bool = typer.Option(False, "--sim", help="Also run the MuJoCo rolling probe on the cylinder and the sphere "
-                             "(press at --load-n, default 1 N; roll +-20 deg along X_c and Y_c) beside the analysis."),
+    sim: bool = typer.Option(
+        False,
+        "--sim",
+        help="Also run the MuJoCo rolling probe on the cylinder and the sphere "
+        "(press at --load-n, default 1 N; roll +-20 deg along X_c and Y_c) beside the analysis.",
+    ),
     theta_deg: float = typer.Option(20.0, "--theta-deg", help="Roll angle of the --sim probe (deg)."),
 ) -> None:
     """Contact-geometry analysis: K_o, K_f, K, rolling mobility along X_c / Y_c, arc length per turn
@@ -146,21 +232,30 @@ def analyze_cmd(
         from eval.sim import probe
 
         settings = probe.ProbeSettings(load=1.0 if load_n is None else load_n, theta=math.radians(theta_deg))
-        objects = (("cylinder", radius_mm * 1e-3 if obj == "cylinder" else 0.028),
-                   ("sphere", radius_mm * 1e-3 if obj == "sphere" else 0.025))
+        objects = (
+            ("cylinder", radius_mm * 1e-3 if obj == "cylinder" else 0.028),
+            ("sphere", radius_mm * 1e-3 if obj == "sphere" else 0.025),
+        )
         with progress() as bar:
             task = bar.add_task("rolling probe", total=len(specs) * len(objects))
             res = probe.probe_many(specs, objects, settings, on_done=lambda _r: bar.advance(task))
         if as_json:
             from fingertips.common import json_bytes
+
             sys.stdout.write(json_bytes(res).decode())
         else:
             sys.stdout.write(probe.markdown(res))
         return
-    result = analysis.analyze_many(specs, analysis.ObjectSurface.named(obj, radius_mm * 1e-3),
-                                   load=load_n, modulus=modulus_mpa * 1e6, poisson=poisson)
+    result = analysis.analyze_many(
+        specs,
+        analysis.ObjectSurface.named(obj, radius_mm * 1e-3),
+        load=load_n,
+        modulus=modulus_mpa * 1e6,
+        poisson=poisson,
+    )
     if as_json:
         from fingertips.common import json_bytes
+
         sys.stdout.write(json_bytes([r.to_dict() for r in result]).decode())
     else:
         out_console.print(analysis.table(result))
@@ -169,28 +264,71 @@ def analyze_cmd(
 # ---------------------------------------------------------------- molds (stage 2)
 @app.command("mold")
 def mold_cmd(
-    out: str = typer.Option(..., "--out", help="Output folder; one sub-folder per design (replaced only if tipcast wrote it)."),
-    preset_name: Optional[str] = PresetOpt, kx: Optional[float] = KxOpt, ky: Optional[float] = KyOpt,
-    all_presets: bool = typer.Option(False, "--all-presets", help="The four cast presets (stock is skipped with a note)."),
-    name: Optional[str] = NameOpt, width_mm: Optional[float] = WidthOpt,
-    depth_mm: Optional[float] = DepthOpt, length_mm: Optional[float] = LengthOpt,
-    skin_min_mm: Optional[float] = SkinOpt, rolling_axis: Optional[str] = RollOpt,
-    skin_density: Optional[float] = SkinRhoOpt, core_density: Optional[float] = CoreRhoOpt,
-    clearance_mm: float = typer.Option(0.2, "--clearance-mm", help="Printing clearance of pins in sockets and core pins (mm, radial; default 0.2)."),
-    wall_mm: float = typer.Option(3.0, "--wall-mm", help="Cavity wall around the fingertip envelope and base plate thickness (mm; default 3)."),
-    min_wall_mm: float = typer.Option(1.2, "--min-wall-mm", help="Thinnest wall the geometric check accepts in any part (mm; default 1.2)."),
-    shrinkage: float = typer.Option(0.0, "--shrinkage", help="Linear shrinkage of the silicone to compensate (fraction, 0 to 0.05; default 0, Dragon Skin 30)."),
-    bed_mm: str = typer.Option("180", "--bed-mm", help="Print bed size (mm): one number (cube) or three as 'X,Y,Z' (default 180)."),
-    waste: float = typer.Option(0.10, "--waste", help="Extra silicone mixed beyond the cast, sprue and vents (fraction; default 0.10)."),
+    out: str = typer.Option(
+        ..., "--out", help="Output folder; one sub-folder per design (replaced only if tipcast wrote it)."
+    ),
+    preset_name: Optional[str] = PresetOpt,
+    kx: Optional[float] = KxOpt,
+    ky: Optional[float] = KyOpt,
+    all_presets: bool = typer.Option(
+        False, "--all-presets", help="The four cast presets (stock is skipped with a note)."
+    ),
+    name: Optional[str] = NameOpt,
+    width_mm: Optional[float] = WidthOpt,
+    depth_mm: Optional[float] = DepthOpt,
+    length_mm: Optional[float] = LengthOpt,
+    skin_min_mm: Optional[float] = SkinOpt,
+    rolling_axis: Optional[str] = RollOpt,
+    skin_density: Optional[float] = SkinRhoOpt,
+    core_density: Optional[float] = CoreRhoOpt,
+    clearance_mm: float = typer.Option(
+        0.2, "--clearance-mm", help="Printing clearance of pins in sockets and core pins (mm, radial; default 0.2)."
+    ),
+    wall_mm: float = typer.Option(
+        3.0, "--wall-mm", help="Cavity wall around the fingertip envelope and base plate thickness (mm; default 3)."
+    ),
+    min_wall_mm: float = typer.Option(
+        1.2, "--min-wall-mm", help="Thinnest wall the geometric check accepts in any part (mm; default 1.2)."
+    ),
+    shrinkage: float = typer.Option(
+        0.0,
+        "--shrinkage",
+        help="Linear shrinkage of the silicone to compensate (fraction, 0 to 0.05; default 0, Dragon Skin 30).",
+    ),
+    bed_mm: str = typer.Option(
+        "180", "--bed-mm", help="Print bed size (mm): one number (cube) or three as 'X,Y,Z' (default 180)."
+    ),
+    waste: float = typer.Option(
+        0.10, "--waste", help="Extra silicone mixed beyond the cast, sprue and vents (fraction; default 0.10)."
+    ),
     bolt: str = typer.Option("M3", "--bolt", help="Clamping bolts with nut traps: M2, M2.5, M3 (default) or M4."),
 ) -> None:
     """Casting molds (base, core, two cavity halves; STL in mm), exploded view, fabrication.md, mold.json."""
     import molds
 
-    specs = fingertip_specs(preset_name, kx, ky, all_presets, name, width_mm, depth_mm, length_mm, skin_min_mm,
-                            rolling_axis, skin_density, core_density)
-    params = molds.params_from_cli(clearance_mm=clearance_mm, wall_mm=wall_mm, min_wall_mm=min_wall_mm,
-                                   shrinkage=shrinkage, bed_mm=bed_mm, waste=waste, bolt_name=bolt)
+    specs = fingertip_specs(
+        preset_name,
+        kx,
+        ky,
+        all_presets,
+        name,
+        width_mm,
+        depth_mm,
+        length_mm,
+        skin_min_mm,
+        rolling_axis,
+        skin_density,
+        core_density,
+    )
+    params = molds.params_from_cli(
+        clearance_mm=clearance_mm,
+        wall_mm=wall_mm,
+        min_wall_mm=min_wall_mm,
+        shrinkage=shrinkage,
+        bed_mm=bed_mm,
+        waste=waste,
+        bolt_name=bolt,
+    )
     cast, _ = molds.mold_specs(specs)
     with progress() as bar:
         task = bar.add_task("molds", total=len(cast))
@@ -199,24 +337,47 @@ def mold_cmd(
         out_console.print(f"note: {note}")
     for r in records:
         bom = r["bill_of_materials"]
-        out_console.print(f"{r['spec']['name']:>10}  silicone A {bom['silicone']['part_a_mass'] * 1e3:5.1f} g + B "
-                          f"{bom['silicone']['part_b_mass'] * 1e3:5.1f} g  PLA {bom['pla']['total_mass'] * 1e3:5.1f} g  "
-                          f"parting x {r['parting_plane']['x'] * 1e3:5.2f} mm  -> {Path(out) / r['spec']['name']}")
+        out_console.print(
+            f"{r['spec']['name']:>10}  silicone A {bom['silicone']['part_a_mass'] * 1e3:5.1f} g + B "
+            f"{bom['silicone']['part_b_mass'] * 1e3:5.1f} g  PLA {bom['pla']['total_mass'] * 1e3:5.1f} g  "
+            f"parting x {r['parting_plane']['x'] * 1e3:5.2f} mm  -> {Path(out) / r['spec']['name']}"
+        )
 
 
 # ---------------------------------------------------------------- hand models (stage 3)
 @app.command("hand")
 def hand_cmd(
-    out: str = typer.Option(..., "--out", help="Output folder; one self-contained variant folder per fingertip (replaced only if tipcast wrote it)."),
-    preset_name: Optional[str] = PresetOpt, kx: Optional[float] = KxOpt, ky: Optional[float] = KyOpt,
-    all_presets: bool = AllOpt, name: Optional[str] = NameOpt,
-    base: str = typer.Option("builtin", "--base", help="Base hand: builtin (embedded, default), menagerie (needs "
-                             "robot_descriptions, online), or a path to an Allegro MJCF (.xml) or URDF (.urdf)."),
-    threshold: float = typer.Option(0.05, "--coacd-threshold", help="CoACD concavity threshold (-, 0.01..1; smaller = more hulls)."),
+    out: str = typer.Option(
+        ...,
+        "--out",
+        help="Output folder; one self-contained variant folder per fingertip (replaced only if tipcast wrote it).",
+    ),
+    preset_name: Optional[str] = PresetOpt,
+    kx: Optional[float] = KxOpt,
+    ky: Optional[float] = KyOpt,
+    all_presets: bool = AllOpt,
+    name: Optional[str] = NameOpt,
+    base: str = typer.Option(
+        "builtin",
+        "--base",
+        help="Base hand: builtin (embedded, default), menagerie (needs "
+        "robot_descriptions, online), or a path to an Allegro MJCF (.xml) or URDF (.urdf).",
+    ),
+    threshold: float = typer.Option(
+        0.05, "--coacd-threshold", help="CoACD concavity threshold (-, 0.01..1; smaller = more hulls)."
+    ),
     max_hulls: int = typer.Option(-1, "--max-hulls", help="CoACD maximum number of hulls per fingertip (-1 = no cap)."),
-    friction: float = typer.Option(1.0, "--friction", help="Sliding friction coefficient of the tip collision geoms (-)."),
-    cache_dir: Optional[str] = typer.Option(None, "--cache-dir", help="CoACD cache folder (default $TIPCAST_CACHE/coacd or ~/.cache/tipcast/coacd)."),
-    render: bool = typer.Option(False, "--render", help="Also write hand.png: the full hand next to close-ups of the index fingertip (designed patch tinted, profiles with 10 mm scale bars; MuJoCo offscreen, headless)."),
+    friction: float = typer.Option(
+        1.0, "--friction", help="Sliding friction coefficient of the tip collision geoms (-)."
+    ),
+    cache_dir: Optional[str] = typer.Option(
+        None, "--cache-dir", help="CoACD cache folder (default $TIPCAST_CACHE/coacd or ~/.cache/tipcast/coacd)."
+    ),
+    render: bool = typer.Option(
+        False,
+        "--render",
+        help="Also write hand.png: the full hand next to close-ups of the index fingertip (designed patch tinted, profiles with 10 mm scale bars; MuJoCo offscreen, headless).",
+    ),
 ) -> None:
     """Splice fingertips into Allegro hand models: per variant hand.xml (MJCF), hand.urdf, meshes/ (m), manifest.json."""
     from hand_models import CoacdParams, TipContact
@@ -227,27 +388,47 @@ def hand_cmd(
     with progress() as bar:
         task = bar.add_task("hand variants", total=len(specs))
         renders: list[dict] = []
-        paths = write_variants(specs, out, base=base, coacd=coacd, contact=TipContact().with_friction(friction),
-                               cache=cache_dir, render=render, on_done=lambda _n: bar.advance(task), what="--out",
-                               on_render=renders.append)
+        paths = write_variants(
+            specs,
+            out,
+            base=base,
+            coacd=coacd,
+            contact=TipContact().with_friction(friction),
+            cache=cache_dir,
+            render=render,
+            on_done=lambda _n: bar.advance(task),
+            what="--out",
+            on_render=renders.append,
+        )
     import json
+
     for p in paths:
         m = json.loads((p / "manifest.json").read_text())
         d = m["decomposition"]
-        out_console.print(f"{m['variant']:>10}  {d['n_hulls']} hull(s){' (convex: single hull)' if d['convex'] else ''}"
-                          f"  volume {d['volume_ratio'] * 100:.2f} %  surface dist mean {d['surface_distance_mean'] * 1e3:.3f}"
-                          f" / max {d['surface_distance_max'] * 1e3:.3f} mm  tip {m['tip_inertial']['mass'] * 1e3:.2f} g"
-                          f"  -> {p}", soft_wrap=True)
+        out_console.print(
+            f"{m['variant']:>10}  {d['n_hulls']} hull(s){' (convex: single hull)' if d['convex'] else ''}"
+            f"  volume {d['volume_ratio'] * 100:.2f} %  surface dist mean {d['surface_distance_mean'] * 1e3:.3f}"
+            f" / max {d['surface_distance_max'] * 1e3:.3f} mm  tip {m['tip_inertial']['mass'] * 1e3:.2f} g"
+            f"  -> {p}",
+            soft_wrap=True,
+        )
     for r in renders:
-        out_console.print(f"render: {r['path']} ({r['width_px']}x{r['height_px']} px, {r['render_s']:.1f} s)",
-                          soft_wrap=True)
+        out_console.print(
+            f"render: {r['path']} ({r['width_px']}x{r['height_px']} px, {r['render_s']:.1f} s)", soft_wrap=True
+        )
 
 
 # ---------------------------------------------------------------- evaluation (stage 4)
 VideoWidthOpt = typer.Option(480, "--width-px", help="Video frame width per view (px; default 480).")
 VideoHeightOpt = typer.Option(360, "--height-px", help="Video frame height (px; default 360).")
-VideoFpsOpt = typer.Option(20.0, "--fps", help="Video frames per simulated second, played in real time: the control rate (20 Hz) divided by a whole number (20, 10, 5, ...).")
-VideoViewsOpt = typer.Option("palm", "--views", help="Camera views, following the hand frame: one or two of palm, end, side (e.g. palm,end).")
+VideoFpsOpt = typer.Option(
+    20.0,
+    "--fps",
+    help="Video frames per simulated second, played in real time: the control rate (20 Hz) divided by a whole number (20, 10, 5, ...).",
+)
+VideoViewsOpt = typer.Option(
+    "palm", "--views", help="Camera views, following the hand frame: one or two of palm, end, side (e.g. palm,end)."
+)
 StripFramesOpt = typer.Option(6, "--strip-frames", help="Frames in each time-lapse strip (1..24).")
 
 
@@ -264,44 +445,108 @@ def video_settings(width_px: int, height_px: int, fps: float, views: str, strip_
     names = tuple(v.name for v in parse_views(views))
     return VideoSettings(FrameSettings(width_px, height_px, names), fps=fps, strip_frames=strip_frames)
 
+
 @app.command("eval")
 def eval_cmd(
-    out: str = typer.Option(..., "--out", help="Output folder: journal.jsonl, report/, videos/ (a report/ is replaced only if tipcast wrote it)."),
-    fingertips: Optional[str] = typer.Option(None, "--fingertips",
-                                             help="Comma-separated fingertips: presets (stock, flat, sphere, aligned, "
-                                                  "orth), curvature pairs KX:KY in 1/m (30:5, -10:25; named kx30_ky5), "
-                                                  "or tipcast fingertip design folders / design.json (default: the "
-                                                  "five presets, none when --hand is given)."),
-    hand: Optional[List[str]] = typer.Option(None, "--hand", help="A variant folder written by tipcast hand (any "
-                                             "base), evaluated exactly as written; repeatable. Named <variant>-<base>."),
-    objects: str = typer.Option("cylinder,cuboid,ball", "--objects",
-                                help="Comma-separated objects: cylinder, cuboid, ball, or shape:dims_mm:mass_g[:friction] "
-                                     "(cylinder:56x130:17, box:60x60x120:47, sphere:50:18, mesh:PATH_m:MASS_g)."),
-    tilts: str = typer.Option("0,45,90,180", "--tilts", help="Comma-separated palm tilts (degrees): the hand rolls about its own z axis, the forearm axis (0 = palm up, 90 = palm sideways, 180 = palm down)."),
+    out: str = typer.Option(
+        ...,
+        "--out",
+        help="Output folder: journal.jsonl, report/, videos/ (a report/ is replaced only if tipcast wrote it).",
+    ),
+    fingertips: Optional[str] = typer.Option(
+        None,
+        "--fingertips",
+        help="Comma-separated fingertips: presets (stock, flat, sphere, aligned, "
+        "orth), curvature pairs KX:KY in 1/m (30:5, -10:25; named kx30_ky5), "
+        "or tipcast fingertip design folders / design.json (default: the "
+        "five presets, none when --hand is given).",
+    ),
+    hand: Optional[List[str]] = typer.Option(
+        None,
+        "--hand",
+        help="A variant folder written by tipcast hand (any "
+        "base), evaluated exactly as written; repeatable. Named <variant>-<base>.",
+    ),
+    objects: str = typer.Option(
+        "cylinder,cuboid,ball",
+        "--objects",
+        help="Comma-separated objects: cylinder, cuboid, ball, or shape:dims_mm:mass_g[:friction] "
+        "(cylinder:56x130:17, box:60x60x120:47, sphere:50:18, mesh:PATH_m:MASS_g).",
+    ),
+    tilts: str = typer.Option(
+        "0,45,90,180",
+        "--tilts",
+        help="Comma-separated palm tilts (degrees): the hand rolls about its own z axis, the forearm axis (0 = palm up, 90 = palm sideways, 180 = palm down).",
+    ),
     episodes: int = typer.Option(10, "--episodes", help="Episodes per (fingertip, object, tilt)."),
     policy: str = typer.Option("builtin", "--policy", help="Policy: builtin, hold, zero, or a .onnx / .npz file."),
-    seed: int = typer.Option(0, "--seed", help="Base seed (0..4294967295); each episode's seed derives from it and the episode key."),
+    seed: int = typer.Option(
+        0, "--seed", help="Base seed (0..4294967295); each episode's seed derives from it and the episode key."
+    ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
-    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in --out; finished episodes are kept."),
+    resume: bool = typer.Option(
+        False, "--resume", help="Continue an interrupted run in --out; finished episodes are kept."
+    ),
     cap_s: float = typer.Option(35.0, "--cap-s", help="Episode cap (s; the paper uses 35)."),
     direction: int = typer.Option(1, "--direction", help="Rotation direction about the task axis: 1 or -1."),
-    task_axis: str = typer.Option("0,-1,0", "--task-axis", help="Task axis in the hand frame (unitless x,y,z; default -y, across the finger row: palm up, the object's top rolls toward the fingertips; the built-in policy turns about it)."),
-    randomize: bool = typer.Option(False, "--randomize", help="Domain randomisation (mass, friction, CoM, PD gains; paper ranges)."),
-    no_grasp_cache: bool = typer.Option(False, "--no-grasp-cache", help="Use the canonical grasp + seeded noise instead of the cache."),
-    cache_candidates: int = typer.Option(24, "--cache-candidates", help="Grasp-cache candidates per (fingertip, object)."),
-    cache_dir: Optional[str] = typer.Option(None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps, else ~/.cache/tipcast/grasps)."),
-    executor: str = typer.Option("process", "--executor", help="process (local processes) or ray (pip install tipcast[ray])."),
-    video: bool = typer.Option(False, "--video", help="Also render, per fingertip, the episode of the first object and tilt that starts from grasp index --video-grasp: MP4, time-lapse strip PNG and JSON in OUT/videos/ (headless), strips in the report."),
-    video_grasp: int = typer.Option(0, "--video-grasp", help="Grasp index (slot of each fingertip's grasp cache) the --video episodes start from (default 0)."),
-    width_px: int = VideoWidthOpt, height_px: int = VideoHeightOpt, fps: float = VideoFpsOpt, views: str = VideoViewsOpt,
+    task_axis: str = typer.Option(
+        "0,-1,0",
+        "--task-axis",
+        help="Task axis in the hand frame (unitless x,y,z; default -y, across the finger row: palm up, the object's top rolls toward the fingertips; the built-in policy turns about it).",
+    ),
+    randomize: bool = typer.Option(
+        False, "--randomize", help="Domain randomisation (mass, friction, CoM, PD gains; paper ranges)."
+    ),
+    no_grasp_cache: bool = typer.Option(
+        False, "--no-grasp-cache", help="Use the canonical grasp + seeded noise instead of the cache."
+    ),
+    cache_candidates: int = typer.Option(
+        24, "--cache-candidates", help="Grasp-cache candidates per (fingertip, object)."
+    ),
+    cache_dir: Optional[str] = typer.Option(
+        None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps, else ~/.cache/tipcast/grasps)."
+    ),
+    executor: str = typer.Option(
+        "process", "--executor", help="process (local processes) or ray (pip install tipcast[ray])."
+    ),
+    video: bool = typer.Option(
+        False,
+        "--video",
+        help="Also render, per fingertip, the episode of the first object and tilt that starts from grasp index --video-grasp: MP4, time-lapse strip PNG and JSON in OUT/videos/ (headless), strips in the report.",
+    ),
+    video_grasp: int = typer.Option(
+        0,
+        "--video-grasp",
+        help="Grasp index (slot of each fingertip's grasp cache) the --video episodes start from (default 0).",
+    ),
+    width_px: int = VideoWidthOpt,
+    height_px: int = VideoHeightOpt,
+    fps: float = VideoFpsOpt,
+    views: str = VideoViewsOpt,
     strip_frames: int = StripFramesOpt,
-    save_trajectories: bool = typer.Option(False, "--save-trajectories", help="Write per-episode trajectories (npz) to OUT/trajectories."),
+    save_trajectories: bool = typer.Option(
+        False, "--save-trajectories", help="Write per-episode trajectories (npz) to OUT/trajectories."
+    ),
 ) -> None:
     """Fixed-policy fingertip-swap evaluation over fingertips x objects x tilts x episodes, then its report."""
     from eval.api import evaluate, make_grid
 
-    grid = make_grid(fingertips, objects, tilts, episodes, seed, policy, cap_s, direction, task_axis, randomize,
-                     not no_grasp_cache, cache_candidates, cache_dir, hands=tuple(hand or ()))
+    grid = make_grid(
+        fingertips,
+        objects,
+        tilts,
+        episodes,
+        seed,
+        policy,
+        cap_s,
+        direction,
+        task_axis,
+        randomize,
+        not no_grasp_cache,
+        cache_candidates,
+        cache_dir,
+        hands=tuple(hand or ()),
+    )
     if video and video_grasp < 0:
         raise EvalError(f"--video-grasp = {video_grasp}; valid: a grasp index >= 0")
     if video:
@@ -314,18 +559,31 @@ def eval_cmd(
             bar.update(caches, total=n_caches)
             bar.update(task, total=n_episodes)
 
-        lines, _ = evaluate(grid, out, resume=resume, workers=workers, executor=executor, save_trajectories=save_trajectories,
-                            video=video_settings(width_px, height_px, fps, views, strip_frames) if video else False,
-                            video_grasp=video_grasp, on_start=start,
-                            on_cache=lambda _l: bar.advance(caches), on_episode=lambda _r: bar.advance(task))
+        lines, _ = evaluate(
+            grid,
+            out,
+            resume=resume,
+            workers=workers,
+            executor=executor,
+            save_trajectories=save_trajectories,
+            video=video_settings(width_px, height_px, fps, views, strip_frames) if video else False,
+            video_grasp=video_grasp,
+            on_start=start,
+            on_cache=lambda _l: bar.advance(caches),
+            on_episode=lambda _r: bar.advance(task),
+        )
     for line in lines:
         out_console.print(line)
 
 
 @app.command("report")
-def report_cmd(out: str = typer.Argument(..., help="Folder of a `tipcast eval` run (holds journal.jsonl)."),
-               no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG plots."),
-               strip_frames: int = typer.Option(6, "--strip-frames", help="Frames per time-lapse strip of the rendered episodes (1..24).")) -> None:
+def report_cmd(
+    out: str = typer.Argument(..., help="Folder of a `tipcast eval` run (holds journal.jsonl)."),
+    no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG plots."),
+    strip_frames: int = typer.Option(
+        6, "--strip-frames", help="Frames per time-lapse strip of the rendered episodes (1..24)."
+    ),
+) -> None:
     """Tables (Markdown, CSV, LaTeX) and PNG plots from a run's journal into OUT/report/ (replaced only if
     tipcast wrote it); when the run has videos (eval --video, tipcast video), time-lapse strips of each and
     side-by-side strips comparing fingertips on the same grasp index in OUT/report/strips/ (no GL needed)."""
@@ -338,19 +596,45 @@ def report_cmd(out: str = typer.Argument(..., help="Folder of a `tipcast eval` r
 
 @app.command("sweep")
 def sweep_cmd(
-    out: str = typer.Option(..., "--out", help="Output folder: sweep.json, points/<name>/journal.jsonl, study.journal (--search), report/, best/."),
-    kx: str = typer.Option(..., "--kx", help="kx range along X_c (1/m): MIN:MAX:N for a grid (one value V = V:V:1), MIN:MAX with --search; negative = concave."),
+    out: str = typer.Option(
+        ...,
+        "--out",
+        help="Output folder: sweep.json, points/<name>/journal.jsonl, study.journal (--search), report/, best/.",
+    ),
+    kx: str = typer.Option(
+        ...,
+        "--kx",
+        help="kx range along X_c (1/m): MIN:MAX:N for a grid (one value V = V:V:1), MIN:MAX with --search; negative = concave.",
+    ),
     ky: str = typer.Option(..., "--ky", help="ky range along Y_c (1/m), as --kx."),
     objects: str = typer.Option("cylinder", "--objects", help="Comma-separated objects, as tipcast eval --objects."),
-    tilts: str = typer.Option("0,90,180", "--tilts", help="Comma-separated palm tilts (degrees, about the hand's z axis, the forearm axis; 0 = palm up)."),
-    episodes: int = typer.Option(4, "--episodes", help="Episodes per (point, object, tilt); with --search the most a point gets."),
-    objective: str = typer.Option("sr", "--objective", help="Maximised: sr, rot, or a weighted sum like sr+0.1*rot over sr, rot, ttt, drift, quality, patch."),
-    search: bool = typer.Option(False, "--search", help="Adaptive Optuna study instead of a grid (ask-and-tell, JournalStorage OUT/study.journal)."),
+    tilts: str = typer.Option(
+        "0,90,180",
+        "--tilts",
+        help="Comma-separated palm tilts (degrees, about the hand's z axis, the forearm axis; 0 = palm up).",
+    ),
+    episodes: int = typer.Option(
+        4, "--episodes", help="Episodes per (point, object, tilt); with --search the most a point gets."
+    ),
+    objective: str = typer.Option(
+        "sr",
+        "--objective",
+        help="Maximised: sr, rot, or a weighted sum like sr+0.1*rot over sr, rot, ttt, drift, quality, patch.",
+    ),
+    search: bool = typer.Option(
+        False,
+        "--search",
+        help="Adaptive Optuna study instead of a grid (ask-and-tell, JournalStorage OUT/study.journal).",
+    ),
     trials: int = typer.Option(16, "--trials", help="--search: points to evaluate (trials, infeasible ones included)."),
     sampler: str = typer.Option("tpe", "--sampler", help="--search: tpe or cmaes."),
     batch: int = typer.Option(2, "--batch", help="--search: points asked and evaluated together."),
-    min_episodes: int = typer.Option(1, "--min-episodes", help="--search: episodes per cell of the first successive-halving rung."),
-    eta: int = typer.Option(2, "--eta", help="--search: successive-halving factor (episodes grow and survivors shrink by it)."),
+    min_episodes: int = typer.Option(
+        1, "--min-episodes", help="--search: episodes per cell of the first successive-halving rung."
+    ),
+    eta: int = typer.Option(
+        2, "--eta", help="--search: successive-halving factor (episodes grow and survivors shrink by it)."
+    ),
     policy: str = typer.Option("builtin", "--policy", help="Policy: builtin, hold, zero, or a .onnx / .npz file."),
     seed: int = typer.Option(0, "--seed", help="Base seed (episodes and the study's sampler)."),
     cap_s: float = typer.Option(35.0, "--cap-s", help="Episode cap (s)."),
@@ -358,12 +642,20 @@ def sweep_cmd(
     task_axis: str = typer.Option("0,-1,0", "--task-axis", help="Task axis in the hand frame (x,y,z)."),
     randomize: bool = typer.Option(False, "--randomize", help="Domain randomisation (paper ranges)."),
     cache_candidates: int = typer.Option(8, "--cache-candidates", help="Grasp-cache candidates per (point, object)."),
-    cache_dir: Optional[str] = typer.Option(None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps)."),
-    bed_mm: str = typer.Option("180", "--bed-mm", help="Print bed of the mold feasibility check (mm): one number or X,Y,Z."),
+    cache_dir: Optional[str] = typer.Option(
+        None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps)."
+    ),
+    bed_mm: str = typer.Option(
+        "180", "--bed-mm", help="Print bed of the mold feasibility check (mm): one number or X,Y,Z."
+    ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
     executor: str = typer.Option("process", "--executor", help="process (local processes) or ray."),
-    address: Optional[str] = typer.Option(None, "--address", help="--executor ray: address of a running Ray cluster (default: a local runtime)."),
-    resume: bool = typer.Option(False, "--resume", help="Continue the sweep in --out; finished episodes and cached stages are kept."),
+    address: Optional[str] = typer.Option(
+        None, "--address", help="--executor ray: address of a running Ray cluster (default: a local runtime)."
+    ),
+    resume: bool = typer.Option(
+        False, "--resume", help="Continue the sweep in --out; finished episodes and cached stages are kept."
+    ),
     no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG heat maps and prior maps."),
 ) -> None:
     """Sweep or search the fingertip curvatures (kx, ky): every point through fingertip -> mold feasibility ->
@@ -372,13 +664,41 @@ def sweep_cmd(
 
     from eval.sweep import Hooks, make_sweep, sweep
 
-    spec = make_sweep(kx, ky, objects, tilts, episodes, seed, policy, cap_s, direction, task_axis, randomize,
-                      cache_candidates, cache_dir, objective, search, trials, sampler, batch, min_episodes, eta,
-                      bed_mm)
+    spec = make_sweep(
+        kx,
+        ky,
+        objects,
+        tilts,
+        episodes,
+        seed,
+        policy,
+        cap_s,
+        direction,
+        task_axis,
+        randomize,
+        cache_candidates,
+        cache_dir,
+        objective,
+        search,
+        trials,
+        sampler,
+        batch,
+        min_episodes,
+        eta,
+        bed_mm,
+    )
     console = Console(stderr=True)
-    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   TextColumn("ETA"), TimeRemainingColumn(), console=console, transient=False,
-                   disable=not console.is_terminal)
+    bar = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
+        disable=not console.is_terminal,
+    )
     with bar:
         t_pts = bar.add_task("points: fingertip, molds, CoACD", total=0)
         t_trials = bar.add_task("trials", total=trials) if search else None
@@ -390,29 +710,61 @@ def sweep_cmd(
 
         def trial(info):
             bar.advance(t_trials)
-            bar.console.print(f"trial {info['number']}: {info['name']} {info['state']}"
-                              + (f" at {info['episodes']} episode(s) per cell, objective {info['value']:.3g}"
-                                 if info.get("value") is not None else ""), highlight=False)
+            bar.console.print(
+                f"trial {info['number']}: {info['name']} {info['state']}"
+                + (
+                    f" at {info['episodes']} episode(s) per cell, objective {info['value']:.3g}"
+                    if info.get("value") is not None
+                    else ""
+                ),
+                highlight=False,
+            )
 
-        hooks = Hooks(points=lambda n: grow(t_pts, n), point=lambda _r: bar.advance(t_pts),
-                      start=lambda c, e: (grow(t_cache, c), grow(t_eps, e)), cache=lambda _l: bar.advance(t_cache),
-                      episode=lambda _r: bar.advance(t_eps), trial=trial if search else None)
-        lines, _ = sweep(spec, out, resume=resume, workers=workers, executor=executor, address=address, hooks=hooks,
-                         plots=not no_plots)
+        hooks = Hooks(
+            points=lambda n: grow(t_pts, n),
+            point=lambda _r: bar.advance(t_pts),
+            start=lambda c, e: (grow(t_cache, c), grow(t_eps, e)),
+            cache=lambda _l: bar.advance(t_cache),
+            episode=lambda _r: bar.advance(t_eps),
+            trial=trial if search else None,
+        )
+        lines, _ = sweep(
+            spec,
+            out,
+            resume=resume,
+            workers=workers,
+            executor=executor,
+            address=address,
+            hooks=hooks,
+            plots=not no_plots,
+        )
     for line in lines:
         out_console.print(line, soft_wrap=True, highlight=False)
 
 
 @app.command("video")
 def video_cmd(
-    out: str = typer.Argument(..., help="Folder of a `tipcast eval` run (holds journal.jsonl); videos go to OUT/videos/."),
-    fingertips: Optional[str] = typer.Option(None, "--fingertips", help="Comma-separated fingertips of the run (default: all of them)."),
+    out: str = typer.Argument(
+        ..., help="Folder of a `tipcast eval` run (holds journal.jsonl); videos go to OUT/videos/."
+    ),
+    fingertips: Optional[str] = typer.Option(
+        None, "--fingertips", help="Comma-separated fingertips of the run (default: all of them)."
+    ),
     obj: Optional[str] = typer.Option(None, "--object", help="Object of the run (default: its first)."),
     tilt: Optional[float] = typer.Option(None, "--tilt", help="Palm tilt of the run (degrees; default: its first)."),
-    episode: Optional[int] = typer.Option(None, "--episode", help="Episode index to render (default: the one from grasp index --grasp)."),
-    grasp: int = typer.Option(0, "--grasp", help="Grasp index the rendered episodes start from, per fingertip (default 0)."),
-    cache_dir: Optional[str] = typer.Option(None, "--cache-dir", help="Grasp-cache folder the run used (default $TIPCAST_CACHE/grasps)."),
-    width_px: int = VideoWidthOpt, height_px: int = VideoHeightOpt, fps: float = VideoFpsOpt, views: str = VideoViewsOpt,
+    episode: Optional[int] = typer.Option(
+        None, "--episode", help="Episode index to render (default: the one from grasp index --grasp)."
+    ),
+    grasp: int = typer.Option(
+        0, "--grasp", help="Grasp index the rendered episodes start from, per fingertip (default 0)."
+    ),
+    cache_dir: Optional[str] = typer.Option(
+        None, "--cache-dir", help="Grasp-cache folder the run used (default $TIPCAST_CACHE/grasps)."
+    ),
+    width_px: int = VideoWidthOpt,
+    height_px: int = VideoHeightOpt,
+    fps: float = VideoFpsOpt,
+    views: str = VideoViewsOpt,
     strip_frames: int = StripFramesOpt,
 ) -> None:
     """Render episodes of a finished run again, exactly (same grasp and seed), to MP4 + time-lapse strip PNG +
@@ -427,17 +779,28 @@ def video_cmd(
         out_console.print(line, soft_wrap=True)
 
 
-policy_app = typer.Typer(help="Fixed rotation policies: tune the built-in pad gait, or train one with PPO.",
-                         no_args_is_help=True)
+policy_app = typer.Typer(
+    help="Fixed rotation policies: tune the built-in pad gait, or train one with PPO.", no_args_is_help=True
+)
 app.add_typer(policy_app, name="policy")
 
 
 @policy_app.command("tune")
 def policy_tune_cmd(
-    seed: int = typer.Option(0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file's gaits."),
-    evals: Optional[int] = typer.Option(None, "--evals", help="Candidate evaluations per direction (default: the shipped budget)."),
-    workers: int = typer.Option(2, "--workers", help="Processes scoring candidates (the result does not depend on it)."),
-    out: Path = typer.Option(..., "--out", help="Output policy JSON (required; the shipped eval/policies/builtin_gait.json is package data and never overwritten)."),
+    seed: int = typer.Option(
+        0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file's gaits."
+    ),
+    evals: Optional[int] = typer.Option(
+        None, "--evals", help="Candidate evaluations per direction (default: the shipped budget)."
+    ),
+    workers: int = typer.Option(
+        2, "--workers", help="Processes scoring candidates (the result does not depend on it)."
+    ),
+    out: Path = typer.Option(
+        ...,
+        "--out",
+        help="Output policy JSON (required; the shipped eval/policies/builtin_gait.json is package data and never overwritten).",
+    ),
 ) -> None:
     """Tune the built-in policy with CMA-ES on the stock fingertip (one gait per direction, scored through the
     evaluation's own episode loop on held-out grasp caches) and write the policy JSON."""
@@ -446,26 +809,54 @@ def policy_tune_cmd(
     cfg = tuning.check_request(seed, evals, workers, out)
     with progress() as bar:
         task = bar.add_task("tuning (candidate evaluations)", total=cfg.evals * len(cfg.directions))
-        d = tuning.tune(seed=seed, out=out, evals=evals, workers=workers,
-                        log=lambda s: bar.console.print(s, highlight=False), tick=lambda: bar.advance(task))
+        d = tuning.tune(
+            seed=seed,
+            out=out,
+            evals=evals,
+            workers=workers,
+            log=lambda s: bar.console.print(s, highlight=False),
+            tick=lambda: bar.advance(task),
+        )
     for rec in d["provenance"]["directions"]:
-        out_console.print(f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected {rec['selected']}, "
-                          f"35 s selection turns {rec['selection_turns']}")
+        out_console.print(
+            f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected {rec['selected']}, "
+            f"35 s selection turns {rec['selection_turns']}"
+        )
     out_console.print(f"policy -> {out}")
 
 
-def _train_config(fingertip, obj, gq, steps, seed, residual, workers, envs_per_worker, cap_s, action_scale,
-                  residual_scale, weights: dict):
+def _train_config(
+    fingertip,
+    obj,
+    gq,
+    steps,
+    seed,
+    residual,
+    workers,
+    envs_per_worker,
+    cap_s,
+    action_scale,
+    residual_scale,
+    weights: dict,
+):
     """TrainConfig from the CLI options (every value checked by the settings; errors name the flag)."""
     from eval.rl.ppo import PPOSettings
     from eval.rl.settings import EnvSettings, RewardWeights
     from eval.rl.train import TrainConfig
 
     reward = RewardWeights(gq=gq, **{k: v for k, v in weights.items() if v is not None})
-    env = EnvSettings(fingertip=fingertip, object=obj, cap_s=cap_s, action_scale=action_scale, residual=residual,
-                      residual_scale=residual_scale, reward=reward)
-    return TrainConfig(env=env, ppo=PPOSettings(workers=workers, envs_per_worker=envs_per_worker), steps=steps,
-                       seed=seed)
+    env = EnvSettings(
+        fingertip=fingertip,
+        object=obj,
+        cap_s=cap_s,
+        action_scale=action_scale,
+        residual=residual,
+        residual_scale=residual_scale,
+        reward=reward,
+    )
+    return TrainConfig(
+        env=env, ppo=PPOSettings(workers=workers, envs_per_worker=envs_per_worker), steps=steps, seed=seed
+    )
 
 
 WeightOpt = lambda flag, what: typer.Option(None, flag, help=what)  # noqa: E731
@@ -473,24 +864,48 @@ WeightOpt = lambda flag, what: typer.Option(None, flag, help=what)  # noqa: E731
 
 @policy_app.command("train")
 def policy_train_cmd(
-    out: str = typer.Option(..., "--out", help="Run folder: run.json, curves.csv, checkpoint.*, policy.npz, provenance.json."),
-    fingertip: str = typer.Option("stock", "--fingertip", help="Fingertip preset trained on (stock, flat, sphere, aligned, orth)."),
-    obj: str = typer.Option("cylinder", "--object", help="Object trained on (cylinder, cuboid, ball or a spec string)."),
-    gq: bool = typer.Option(True, "--gq/--no-gq", help="With (default) or without the paper's grasp-quality reward term."),
-    steps: int = typer.Option(1_000_000, "--steps", help="Env-step budget, summed over all environments (20 steps = 1 simulated s)."),
+    out: str = typer.Option(
+        ..., "--out", help="Run folder: run.json, curves.csv, checkpoint.*, policy.npz, provenance.json."
+    ),
+    fingertip: str = typer.Option(
+        "stock", "--fingertip", help="Fingertip preset trained on (stock, flat, sphere, aligned, orth)."
+    ),
+    obj: str = typer.Option(
+        "cylinder", "--object", help="Object trained on (cylinder, cuboid, ball or a spec string)."
+    ),
+    gq: bool = typer.Option(
+        True, "--gq/--no-gq", help="With (default) or without the paper's grasp-quality reward term."
+    ),
+    steps: int = typer.Option(
+        1_000_000, "--steps", help="Env-step budget, summed over all environments (20 steps = 1 simulated s)."
+    ),
     seed: int = typer.Option(0, "--seed", help="Training seed (0..4294967295)."),
-    residual: Optional[str] = typer.Option(None, "--residual", help="Learn a residual on a base gait: builtin or a pad-gait JSON file."),
+    residual: Optional[str] = typer.Option(
+        None, "--residual", help="Learn a residual on a base gait: builtin or a pad-gait JSON file."
+    ),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out (same options; --steps may grow)."),
-    workers: int = typer.Option(2, "--workers", help="Environment worker processes (0 = environments in this process)."),
+    workers: int = typer.Option(
+        2, "--workers", help="Environment worker processes (0 = environments in this process)."
+    ),
     envs_per_worker: int = typer.Option(8, "--envs-per-worker", help="Environments per worker process."),
     cap_s: float = typer.Option(20.0, "--cap-s", help="Training episode cap (s; the paper's 400 steps = 20 s)."),
-    action_scale: float = typer.Option(0.4, "--action-scale", help="rad per unit action around the cached grasp targets."),
-    residual_scale: float = typer.Option(0.1, "--residual-scale", help="rad per unit action of the residual (with --residual)."),
-    alpha_par: Optional[float] = WeightOpt("--alpha-par", "Task reward weight on max(0, w.n)^2 (s^2/rad^2; default 1)."),
-    alpha_perp: Optional[float] = WeightOpt("--alpha-perp", "Off-axis rotation penalty on |w_perp|^2 (s^2/rad^2; default 0.3)."),
+    action_scale: float = typer.Option(
+        0.4, "--action-scale", help="rad per unit action around the cached grasp targets."
+    ),
+    residual_scale: float = typer.Option(
+        0.1, "--residual-scale", help="rad per unit action of the residual (with --residual)."
+    ),
+    alpha_par: Optional[float] = WeightOpt(
+        "--alpha-par", "Task reward weight on max(0, w.n)^2 (s^2/rad^2; default 1)."
+    ),
+    alpha_perp: Optional[float] = WeightOpt(
+        "--alpha-perp", "Off-axis rotation penalty on |w_perp|^2 (s^2/rad^2; default 0.3)."
+    ),
     beta_gq: Optional[float] = WeightOpt("--beta-gq", "Grasp-quality term weight beta_gq (default 10)."),
     lambda_vel: Optional[float] = WeightOpt("--lambda-vel", "Object velocity penalty on |v|^2 (s^2/m^2; default 1)."),
-    lambda_pose: Optional[float] = WeightOpt("--lambda-pose", "Pose penalty on |q - q_cache|^2 (1/rad^2; default 0.3)."),
+    lambda_pose: Optional[float] = WeightOpt(
+        "--lambda-pose", "Pose penalty on |q - q_cache|^2 (1/rad^2; default 0.3)."
+    ),
     lambda_tau: Optional[float] = WeightOpt("--lambda-tau", "Torque penalty on |tau|^2 (1/(N m)^2; default 0.1)."),
     lambda_work: Optional[float] = WeightOpt("--lambda-work", "Mechanical work penalty (1/J; default 1)."),
     drop_penalty: Optional[float] = WeightOpt("--drop-penalty", "Penalty at a drop (not in the paper; default 0)."),
@@ -501,29 +916,60 @@ def policy_train_cmd(
 
     from eval.rl.train import train
 
-    weights = {"alpha_par": alpha_par, "alpha_perp": alpha_perp, "beta_gq": beta_gq, "lambda_vel": lambda_vel,
-               "lambda_pose": lambda_pose, "lambda_tau": lambda_tau, "lambda_work": lambda_work,
-               "drop_penalty": drop_penalty}
-    cfg = _train_config(fingertip, obj, gq, steps, seed, residual, workers, envs_per_worker, cap_s, action_scale,
-                        residual_scale, weights)
+    weights = {
+        "alpha_par": alpha_par,
+        "alpha_perp": alpha_perp,
+        "beta_gq": beta_gq,
+        "lambda_vel": lambda_vel,
+        "lambda_pose": lambda_pose,
+        "lambda_tau": lambda_tau,
+        "lambda_work": lambda_work,
+        "drop_penalty": drop_penalty,
+    }
+    cfg = _train_config(
+        fingertip,
+        obj,
+        gq,
+        steps,
+        seed,
+        residual,
+        workers,
+        envs_per_worker,
+        cap_s,
+        action_scale,
+        residual_scale,
+        weights,
+    )
     console = Console(stderr=True)
-    bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   TimeRemainingColumn(), TextColumn("{task.fields[note]}"), console=console,
-                   disable=not console.is_terminal)
+    bar = Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        TextColumn("{task.fields[note]}"),
+        console=console,
+        disable=not console.is_terminal,
+    )
     with bar:
         task = bar.add_task("env steps", total=cfg.steps, note="")
 
         def tick(done: int, total: int, row) -> None:
-            note = "" if row is None else (f"return {row['return_mean']:.1f}  turns {row['turns_mean']:.2f}  "
-                                           f"stage {int(row['stage'])}")
+            note = (
+                ""
+                if row is None
+                else (f"return {row['return_mean']:.1f}  turns {row['turns_mean']:.2f}  stage {int(row['stage'])}")
+            )
             bar.update(task, completed=done, total=total, note=note)
 
         res = train(cfg, out, resume=resume, on_progress=tick, log=lambda s: bar.console.print(s, highlight=False))
     last = res.last
-    out_console.print(f"trained {res.steps} env steps ({res.steps / 20 / 3600:.2f} simulated h) in "
-                      f"{res.timing['train_s']:.0f} s; PPO updates {100 * res.timing['update_s'] / max(res.timing['train_s'], 1e-9):.0f} % "
-                      f"of the time; last update: return {last.get('return_mean', float('nan')):.2f}, "
-                      f"turns {last.get('turns_mean', float('nan')):.2f}, success {last.get('success_rate', float('nan')):.2f}")
+    out_console.print(
+        f"trained {res.steps} env steps ({res.steps / 20 / 3600:.2f} simulated h) in "
+        f"{res.timing['train_s']:.0f} s; PPO updates {100 * res.timing['update_s'] / max(res.timing['train_s'], 1e-9):.0f} % "
+        f"of the time; last update: return {last.get('return_mean', float('nan')):.2f}, "
+        f"turns {last.get('turns_mean', float('nan')):.2f}, success {last.get('success_rate', float('nan')):.2f}"
+    )
     out_console.print(f"curves -> {res.out / 'curves.csv'}")
     out_console.print(f"policy -> {res.policy}  (tipcast eval --policy {res.policy} --out EVAL_DIR)")
 
@@ -531,12 +977,24 @@ def policy_train_cmd(
 @policy_app.command("study")
 def policy_study_cmd(
     out: str = typer.Option(..., "--out", help="Study folder: runs/, eval/, summary/ (resumable)."),
-    steps: int = typer.Option(100_000, "--steps", help="Env steps per training run (each arm x seed; 1e5 = 1.39 simulated h, about 9 min on 2 idle cores)."),
+    steps: int = typer.Option(
+        100_000,
+        "--steps",
+        help="Env steps per training run (each arm x seed; 1e5 = 1.39 simulated h, about 9 min on 2 idle cores).",
+    ),
     seeds: str = typer.Option("0,1,2", "--seeds", help="Comma-separated training seeds."),
-    residual: str = typer.Option("builtin", "--residual", help="Residual base gait (builtin or a pad-gait JSON), or none (from scratch)."),
+    residual: str = typer.Option(
+        "builtin", "--residual", help="Residual base gait (builtin or a pad-gait JSON), or none (from scratch)."
+    ),
     workers: int = typer.Option(2, "--workers", help="Environment / evaluation worker processes."),
-    fingertips: str = typer.Option("stock,flat,sphere,aligned,orth", "--fingertips", help="Fingertips of the swap evaluation."),
-    tilts: str = typer.Option("0,45,90,180", "--tilts", help="Palm tilts of the swap evaluation (deg, about the hand's z axis, the forearm axis; 0 = palm up)."),
+    fingertips: str = typer.Option(
+        "stock,flat,sphere,aligned,orth", "--fingertips", help="Fingertips of the swap evaluation."
+    ),
+    tilts: str = typer.Option(
+        "0,45,90,180",
+        "--tilts",
+        help="Palm tilts of the swap evaluation (deg, about the hand's z axis, the forearm axis; 0 = palm up).",
+    ),
     episodes: int = typer.Option(10, "--episodes", help="Evaluation episodes per fingertip, tilt and policy."),
     skip_eval: bool = typer.Option(False, "--skip-eval", help="Train only (the summary then has curves only)."),
 ) -> None:
@@ -550,8 +1008,15 @@ def policy_study_cmd(
     except ValueError:
         raise EvalError(f"--seeds = {seeds!r}; valid: comma-separated integers like 0,1,2") from None
     tips = tuple(parse_list(fingertips, "fingertips"))
-    cfg = StudyConfig(steps=steps, seeds=seed_list, residual=None if residual == "none" else residual,
-                      workers=workers, fingertips=tips, tilts=tuple(parse_tilts(tilts)), episodes=episodes)
+    cfg = StudyConfig(
+        steps=steps,
+        seeds=seed_list,
+        residual=None if residual == "none" else residual,
+        workers=workers,
+        fingertips=tips,
+        tilts=tuple(parse_tilts(tilts)),
+        episodes=episodes,
+    )
     for s_ in seed_list:  # every run's settings are checked before any training starts
         cfg.train_config("gq", s_)
     path = run_study(cfg, out, log=lambda s_: out_console.print(s_, highlight=False), evaluate_policies=not skip_eval)
@@ -560,8 +1025,13 @@ def policy_study_cmd(
 
 # ---------------------------------------------------------------- demo
 @app.command("demo")
-def demo_cmd(out: str = typer.Argument(..., help="Output folder for the whole pipeline on embedded defaults (its stage folders are replaced only if a demo wrote them)."),
-             quick: bool = typer.Option(False, "--quick", help="Smallest settings (for smoke tests).")) -> None:
+def demo_cmd(
+    out: str = typer.Argument(
+        ...,
+        help="Output folder for the whole pipeline on embedded defaults (its stage folders are replaced only if a demo wrote them).",
+    ),
+    quick: bool = typer.Option(False, "--quick", help="Smallest settings (for smoke tests)."),
+) -> None:
     """Run the whole pipeline on the embedded defaults: fingertips -> molds -> hand variants -> evaluation -> report."""
     from eval.demo import run_demo
 

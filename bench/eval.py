@@ -12,6 +12,7 @@
 
     python bench/eval.py [--policy builtin] [--grid-episodes 10] [--skip-grid]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,7 +59,12 @@ def throughput(policy_ref: str, cap_s: float = 35.0, repeats: int = 5, chunk: in
             policy.reset(ep.policy_seed, ep.policy_grasp)
             d, d2 = ep.data, mujoco.MjData(m)
             d2.qpos[:], d2.qvel[:], d2.qacc_warmstart[:], d2.ctrl[:], d2.time = (
-                d.qpos, d.qvel, d.qacc_warmstart, d.ctrl, d.time)
+                d.qpos,
+                d.qvel,
+                d.qacc_warmstart,
+                d.ctrl,
+                d.time,
+            )
             mujoco.mj_forward(m, d2)
             t_h = t_b = 0.0
             n = 0
@@ -186,7 +192,9 @@ def full_grid(policy_ref: str, episodes: int) -> tuple[float, float, int]:
         grid = make_grid(episodes=episodes, policy=policy_ref, cache_dir=str(Path(tmp) / "cache"))
         marks = {}
         t0 = time.perf_counter()
-        run = run_grid(grid, Path(tmp) / "out", workers=2, on_cache=lambda _l: marks.__setitem__("c", time.perf_counter()))
+        run = run_grid(
+            grid, Path(tmp) / "out", workers=2, on_cache=lambda _l: marks.__setitem__("c", time.perf_counter())
+        )
         t1 = time.perf_counter()
     cache = marks.get("c", t0) - t0
     return t1 - t0 - cache, cache, run.n_run
@@ -199,23 +207,31 @@ def main() -> None:
     ap.add_argument("--skip-grid", action="store_true", help="skip the full-grid timing")
     a = ap.parse_args()
     bare, harness = throughput(a.policy)
-    print(f"throughput: bare mj_step {bare:,.0f} steps/s, harness {harness:,.0f} steps/s -> ratio "
-          f"{harness / bare:.3f} (goal >= 0.9: {'OK' if harness / bare >= 0.9 else 'MISSED'})")
+    print(
+        f"throughput: bare mj_step {bare:,.0f} steps/s, harness {harness:,.0f} steps/s -> ratio "
+        f"{harness / bare:.3f} (goal >= 0.9: {'OK' if harness / bare >= 0.9 else 'MISSED'})"
+    )
     w, wo = landing_cost(a.policy)
-    print(f"landing bookkeeping: episode {w:.3f} s with, {wo:.3f} s without -> +{100 * (w / wo - 1):.1f} % "
-          f"(goal <= 5 %: {'OK' if w / wo - 1 <= 0.05 else 'MISSED'})")
+    print(
+        f"landing bookkeeping: episode {w:.3f} s with, {wo:.3f} s without -> +{100 * (w / wo - 1):.1f} % "
+        f"(goal <= 5 %: {'OK' if w / wo - 1 <= 0.05 else 'MISSED'})"
+    )
     r1, r2 = scaling(a.policy)
     b1, b2 = bare_scaling()
-    print(f"scaling: 1 process {r1:,.0f} steps/s, 2 processes {r2:,.0f} steps/s -> {r2 / r1:.2f}x "
-          f"(goal >= 1.8x: {'OK' if r2 / r1 >= 1.8 else 'MISSED'}); this machine's ceiling, a bare mj_step loop "
-          f"in 1 vs 2 processes: {b2 / b1:.2f}x -> harness reaches {(r2 / r1) / (b2 / b1):.2f} of it")
+    print(
+        f"scaling: 1 process {r1:,.0f} steps/s, 2 processes {r2:,.0f} steps/s -> {r2 / r1:.2f}x "
+        f"(goal >= 1.8x: {'OK' if r2 / r1 >= 1.8 else 'MISSED'}); this machine's ceiling, a bare mj_step loop "
+        f"in 1 vs 2 processes: {b2 / b1:.2f}x -> harness reaches {(r2 / r1) / (b2 / b1):.2f} of it"
+    )
     if not a.skip_grid:
         wall, cache, n = full_grid(a.policy, a.grid_episodes)
         full = wall * 10 / a.grid_episodes
         print(f"grasp caches: 15 built on 2 processes in {cache:.0f} s (once; later runs read them from disk)")
-        print(f"grid: {n} episodes (5 x 3 x 4 x {a.grid_episodes}, 35 s cap) on 2 processes in {wall:.0f} s"
-              + (f" -> {full:.0f} s extrapolated to 10 episodes" if a.grid_episodes != 10 else "")
-              + f" (goal <= 300 s: ratio {full / 300:.2f}, {'OK' if full <= 300 else 'MISSED'})")
+        print(
+            f"grid: {n} episodes (5 x 3 x 4 x {a.grid_episodes}, 35 s cap) on 2 processes in {wall:.0f} s"
+            + (f" -> {full:.0f} s extrapolated to 10 episodes" if a.grid_episodes != 10 else "")
+            + f" (goal <= 300 s: ratio {full / 300:.2f}, {'OK' if full <= 300 else 'MISSED'})"
+        )
 
 
 if __name__ == "__main__":

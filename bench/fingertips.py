@@ -1,4 +1,5 @@
 """Median build time per preset fingertip, as a ratio to the 50 ms goal (run: python bench/fingertips.py)."""
+
 from __future__ import annotations
 
 import statistics

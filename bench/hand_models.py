@@ -6,6 +6,7 @@ Also times CoACD on a concave tip (default settings) cold vs cached. Prints rati
 
     python bench/hand_models.py [--base PATH]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,14 @@ print(json.dumps({"seconds": time.perf_counter() - t}))
 
 def _run(cache: str, out: str, base: str, what: str) -> float:
     env = dict(os.environ, TIPCAST_CACHE=cache, PYTHONPATH=str(REPO))
-    proc = subprocess.run([sys.executable, "-c", _CHILD, base, out, what], env=env, capture_output=True, text=True,
-                          check=True, cwd=str(REPO))
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, base, out, what],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=str(REPO),
+    )
     return json.loads(proc.stdout.strip().splitlines()[-1])["seconds"]
 
 
@@ -54,10 +61,14 @@ def main() -> None:
         c_cached = _run(cache, "-", args.base, "coacd")
     print(f"five preset variants (base {args.base}), goal cached <= {GOAL_CACHED_S:g} s total")
     print(f"  cold   {cold:7.2f} s  = {cold / GOAL_CACHED_S:5.2f} x goal")
-    print(f"  cached {cached:7.2f} s  = {cached / GOAL_CACHED_S:5.2f} x goal  ({'meets' if cached <= GOAL_CACHED_S else 'misses'} the goal;"
-          f" speed-up {cold / cached:.1f}x)")
-    print(f"CoACD, concave tip (kx -20 1/m), default settings: cold {c_cold:.2f} s, cached {c_cached:.3f} s"
-          f" = {c_cached / c_cold:.4f} x cold")
+    print(
+        f"  cached {cached:7.2f} s  = {cached / GOAL_CACHED_S:5.2f} x goal  ({'meets' if cached <= GOAL_CACHED_S else 'misses'} the goal;"
+        f" speed-up {cold / cached:.1f}x)"
+    )
+    print(
+        f"CoACD, concave tip (kx -20 1/m), default settings: cold {c_cold:.2f} s, cached {c_cached:.3f} s"
+        f" = {c_cached / c_cold:.4f} x cold"
+    )
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ Writing the files (STL, fabrication.md, mold.json, exploded PNG) is timed separa
 
     python bench/molds.py [--rounds N] [--preset NAME]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,8 +53,10 @@ def main() -> None:
     print(f"mold set '{args.preset}', median of {args.rounds} rounds (caches cleared each round):")
     for k in ("fingertip", "mold", "checks"):
         print(f"  {k:>9}: {med[k] * 1e3:7.1f} ms")
-    print(f"  {'total':>9}: {med['total'] * 1e3:7.1f} ms  -> {med['total'] / GOAL_S:.2f} x the {GOAL_S:g} s goal "
-          f"({'met' if med['total'] <= GOAL_S else 'NOT met'})")
+    print(
+        f"  {'total':>9}: {med['total'] * 1e3:7.1f} ms  -> {med['total'] / GOAL_S:.2f} x the {GOAL_S:g} s goal "
+        f"({'met' if med['total'] <= GOAL_S else 'NOT met'})"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         ms = molds.make_mold(spec)
         t = time.perf_counter()

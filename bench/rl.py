@@ -25,6 +25,7 @@
     python bench/rl.py [--repeats 5] [--seconds 8] [--envs-per-worker 8] [--train-steps 4096] [--skip-train]
                        [--env-only]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,8 +42,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: str | None = "builtin",
-                random_actions: bool = False) -> list[tuple[float, float, float]]:
+def env_vs_bare(
+    repeats: int = 3, steps: int = 400, chunk: int = 10, residual: str | None = "builtin", random_actions: bool = False
+) -> list[tuple[float, float, float]]:
     """[(bare control steps/s, environment steps/s, the env's mj_step time / the replay's)] per repeat (one
     episode each; see the module doc). The environment and its replay run in alternating slices of ``chunk``
     control steps (the environment first, then the bare loop repeats exactly those steps on its own MjData), so
@@ -75,7 +77,12 @@ def env_vs_bare(repeats: int = 3, steps: int = 400, chunk: int = 10, residual: s
         d = env.data
         d2 = mujoco.MjData(m)
         d2.qpos[:], d2.qvel[:], d2.qacc_warmstart[:], d2.ctrl[:], d2.time = (
-            d.qpos, d.qvel, d.qacc_warmstart, d.ctrl, d.time)
+            d.qpos,
+            d.qvel,
+            d.qacc_warmstart,
+            d.ctrl,
+            d.time,
+        )
         mujoco.mj_forward(m, d2)
         n, t_env, t_bare, done = 0, 0.0, 0.0, False
         phys[0] = 0.0
@@ -126,9 +133,11 @@ def env_line(pairs) -> str:
     ratios = sorted(e / b for b, e, _ in pairs)
     bare, env = np.median([b for b, _, _ in pairs]), np.median([e for _, e, _ in pairs])
     slow = np.median([p for _, _, p in pairs])
-    return (f"env steps/s {env:.0f} vs bare physics+PD {bare:.0f} (medians); per-episode ratios "
-            f"{', '.join(f'{r:.2f}' for r in ratios)}: median {np.median(ratios):.2f}x (goal >= 0.85x); "
-            f"the env's mj_step takes {slow:.3f}x the replay's (median)")
+    return (
+        f"env steps/s {env:.0f} vs bare physics+PD {bare:.0f} (medians); per-episode ratios "
+        f"{', '.join(f'{r:.2f}' for r in ratios)}: median {np.median(ratios):.2f}x (goal >= 0.85x); "
+        f"the env's mj_step takes {slow:.3f}x the replay's (median)"
+    )
 
 
 def workers_scaling(seconds: float = 8.0, per_worker: int = 8, rounds: int = 3) -> tuple[float, float]:
@@ -224,29 +233,48 @@ def main(argv=None) -> None:
     if extra is None:
         print("1b. (no AVX-512 on this CPU: nothing to switch off)", flush=True)
     else:  # the same figure in a fresh process whose numpy and OpenBLAS load without their AVX-512 kernels
-        out = subprocess.run([sys.executable, __file__, "--env-only", "--repeats", str(args.repeats)],
-                             env={**os.environ, **extra}, capture_output=True, text=True, check=True).stdout
+        out = subprocess.run(
+            [sys.executable, __file__, "--env-only", "--repeats", str(args.repeats)],
+            env={**os.environ, **extra},
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
         line = out.strip().splitlines()[-1].split(". ", 1)[1]
-        print(f"1b. numpy/OpenBLAS AVX-512 kernels off ({' '.join(f'{k}={v!r}' for k, v in extra.items())}): "
-              f"{line}", flush=True)
-    print(f"1c. plain environment (no residual), uniform random actions: "
-          f"{env_line(env_vs_bare(args.repeats, residual=None, random_actions=True))}", flush=True)
-    print(f"1d. plain environment (no residual) holding still, zero actions: "
-          f"{env_line(env_vs_bare(args.repeats, residual=None))}", flush=True)
+        print(
+            f"1b. numpy/OpenBLAS AVX-512 kernels off ({' '.join(f'{k}={v!r}' for k, v in extra.items())}): {line}",
+            flush=True,
+        )
+    print(
+        f"1c. plain environment (no residual), uniform random actions: "
+        f"{env_line(env_vs_bare(args.repeats, residual=None, random_actions=True))}",
+        flush=True,
+    )
+    print(
+        f"1d. plain environment (no residual) holding still, zero actions: "
+        f"{env_line(env_vs_bare(args.repeats, residual=None))}",
+        flush=True,
+    )
     one, two = workers_scaling(args.seconds, args.envs_per_worker)
     ceiling = bare_ceiling(args.seconds)
-    print(f"2. {args.envs_per_worker} envs/worker: 1 worker {one:.0f} steps/s, 2 workers {two:.0f}: "
-          f"{two / one:.2f}x (goal >= 1.7x); this machine's ceiling, bare mj_step loops in 2 processes vs 1: "
-          f"{ceiling:.2f}x", flush=True)
+    print(
+        f"2. {args.envs_per_worker} envs/worker: 1 worker {one:.0f} steps/s, 2 workers {two:.0f}: "
+        f"{two / one:.2f}x (goal >= 1.7x); this machine's ceiling, bare mj_step loops in 2 processes vs 1: "
+        f"{ceiling:.2f}x",
+        flush=True,
+    )
     if not args.skip_train:
         t = update_share(args.train_steps)
         rows = t["rows"]
         later = rows[1:] if len(rows) > 1 else rows
         share = sum(r["update_s"] for r in later) / sum(r["update_s"] + r["collect_s"] for r in later)
-        print(f"3. PPO update {t['update_s']:.1f} s of {t['train_s']:.1f} s training wall time: "
-              f"{100 * t['update_s'] / t['train_s']:.1f} % including the first update's JIT compile "
-              f"({rows[0]['update_s']:.1f} s); {100 * share:.1f} % over updates 2..{len(rows)} (goal <= 20 %); "
-              f"{t['env_steps_per_s']:.0f} env steps/s while collecting", flush=True)
+        print(
+            f"3. PPO update {t['update_s']:.1f} s of {t['train_s']:.1f} s training wall time: "
+            f"{100 * t['update_s'] / t['train_s']:.1f} % including the first update's JIT compile "
+            f"({rows[0]['update_s']:.1f} s); {100 * share:.1f} % over updates 2..{len(rows)} (goal <= 20 %); "
+            f"{t['env_steps_per_s']:.0f} env steps/s while collecting",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -67,8 +67,17 @@ def draw(out: Path) -> None:
     w, h = 3.4, 0.74
     for r in rooms:
         y = row[r]
-        ax.add_patch(FancyBboxPatch((0, y - h / 2), w, h, boxstyle="round,pad=0.02,rounding_size=0.12",
-                                    fc=(*colour[r][:3], 0.28), ec=colour[r], lw=1.4))
+        ax.add_patch(
+            FancyBboxPatch(
+                (0, y - h / 2),
+                w,
+                h,
+                boxstyle="round,pad=0.02,rounding_size=0.12",
+                fc=(*colour[r][:3], 0.28),
+                ec=colour[r],
+                lw=1.4,
+            )
+        )
         ax.text(0.12, y + 0.1, r, fontsize=10.5, fontweight="bold", va="center")
         ax.text(0.12, y - 0.2, HOLDS.get(r, ""), fontsize=8.5, va="center", color="0.25")
     for layer in LAYERS:
@@ -78,15 +87,27 @@ def draw(out: Path) -> None:
             ax.text(-0.3, (lo + hi) / 2, "one layer:\nsiblings", fontsize=8, ha="right", va="center", color="0.3")
     for (a, b), n in sorted(counts.items(), key=lambda kv: row[kv[0][0]] - row[kv[0][1]], reverse=True):
         span = row[a] - row[b]
-        arrow = FancyArrowPatch((w, row[a]), (w, row[b]), connectionstyle=f"arc3,rad={-0.55 if span > 0 else 0.55}",
-                                arrowstyle="-|>", mutation_scale=9, lw=0.6 + 0.55 * math.log2(n),
-                                color=colour[a], alpha=0.75, shrinkA=2, shrinkB=2)
+        arrow = FancyArrowPatch(
+            (w, row[a]),
+            (w, row[b]),
+            connectionstyle=f"arc3,rad={-0.55 if span > 0 else 0.55}",
+            arrowstyle="-|>",
+            mutation_scale=9,
+            lw=0.6 + 0.55 * math.log2(n),
+            color=colour[a],
+            alpha=0.75,
+            shrinkA=2,
+            shrinkB=2,
+        )
         ax.add_patch(arrow)
     ax.set_xlim(-1.45, w + 2.3)
     ax.set_ylim(-0.8, len(rooms) - 0.2)
     ax.axis("off")
-    ax.set_title("Rooms, bottom-up, and who imports whom (arc: importer -> imported,\nwidth ~ log2 of the "
-                 "import statements; colour of the importer)", fontsize=11)
+    ax.set_title(
+        "Rooms, bottom-up, and who imports whom (arc: importer -> imported,\nwidth ~ log2 of the "
+        "import statements; colour of the importer)",
+        fontsize=11,
+    )
 
     # right: the matrix of import statements (rows import columns)
     order = rooms[::-1]
@@ -111,10 +132,17 @@ def draw(out: Path) -> None:
     mx.tick_params(length=0)
     for s in mx.spines.values():
         s.set_visible(False)
-    mx.set_title("Import statements, row imports column: every count right of the diagonal\n(pale: upward, "
-                 "forbidden; hatched: between siblings, forbidden; grey: own room)", fontsize=11)
-    fig.suptitle("tipcast's layers: a module imports its own room and lower layers only; siblings never "
-                 "import each other; no cycles (tests/test_layers.py)", fontsize=12.5, y=0.995)
+    mx.set_title(
+        "Import statements, row imports column: every count right of the diagonal\n(pale: upward, "
+        "forbidden; hatched: between siblings, forbidden; grey: own room)",
+        fontsize=11,
+    )
+    fig.suptitle(
+        "tipcast's layers: a module imports its own room and lower layers only; siblings never "
+        "import each other; no cycles (tests/test_layers.py)",
+        fontsize=12.5,
+        y=0.995,
+    )
     fig.tight_layout(rect=(0, 0.01, 1, 0.985))
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110, bbox_inches="tight", pad_inches=0.15, metadata={"Software": None})

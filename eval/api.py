@@ -3,6 +3,7 @@
 Every option is checked here or in the grid before anything is written; errors are one line naming the
 CLI flag, the value and the valid range (EvalError / fingertips.common.PathError, exit 2 in the CLI).
 """
+
 from __future__ import annotations
 
 import os
@@ -24,11 +25,23 @@ from .sim.scene import PhysicsSpec
 DEFAULT_FINGERTIPS = "stock,aligned,orth,sphere,flat"
 
 
-def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylinder,cuboid,ball",
-              tilts: str = "0,45,90,180", episodes: int = 10, seed: int = 0, policy: str = "builtin",
-              cap_s: float = 35.0, direction: int = 1, task_axis: str = "0,-1,0", randomize: bool = False,
-              grasp_cache: bool = True, cache_candidates: int = 24, cache_dir: str | None = None,
-              timestep: float = 0.002, hands=()) -> GridSpec:
+def make_grid(
+    fingertips: str | None = DEFAULT_FINGERTIPS,
+    objects: str = "cylinder,cuboid,ball",
+    tilts: str = "0,45,90,180",
+    episodes: int = 10,
+    seed: int = 0,
+    policy: str = "builtin",
+    cap_s: float = 35.0,
+    direction: int = 1,
+    task_axis: str = "0,-1,0",
+    randomize: bool = False,
+    grasp_cache: bool = True,
+    cache_candidates: int = 24,
+    cache_dir: str | None = None,
+    timestep: float = 0.002,
+    hands=(),
+) -> GridSpec:
     """A GridSpec from comma-separated CLI-style options (tilts in degrees, cap in s, axis in F_h, seed
     0..2^32-1, timestep in s). ``fingertips``: items as :func:`eval.sim.hands.fingertip_spec` reads them (presets,
     ``KX:KY`` pairs in 1/m, design folders; None = the five presets unless ``hands`` are given); ``hands``:
@@ -42,6 +55,7 @@ def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylin
         raise EvalError(f"--cache-candidates = {cache_candidates}; valid: 1..100000")
     if cache_dir is not None:
         from fingertips.common import check_out_dir
+
         check_out_dir(cache_dir, "--cache-dir")
     from .sim.variants import hand_ref
 
@@ -56,14 +70,34 @@ def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylin
             raise EvalError(f"--fingertips/--hand: {n!r} appears twice; valid: each fingertip or hand once")
     objs = tuple(parse_object(o) for o in parse_list(objects, "objects"))
     axis = parse_axis(task_axis)
-    ep = EpisodeSpec(cap_s=cap_s, task_axis_h=axis, direction=direction,
-                     randomization=Randomization() if randomize else None)
-    return GridSpec(tips, objs, parse_tilts(tilts), episodes, seed, policy, ep, PhysicsSpec(timestep=timestep),
-                    grasp_cache, cache_candidates, cache_dir, hands=tuple(r for r, _spec in refs))
+    ep = EpisodeSpec(
+        cap_s=cap_s, task_axis_h=axis, direction=direction, randomization=Randomization() if randomize else None
+    )
+    return GridSpec(
+        tips,
+        objs,
+        parse_tilts(tilts),
+        episodes,
+        seed,
+        policy,
+        ep,
+        PhysicsSpec(timestep=timestep),
+        grasp_cache,
+        cache_candidates,
+        cache_dir,
+        hands=tuple(r for r, _spec in refs),
+    )
 
 
-def check_evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-                   video=False, save_trajectories: bool = False) -> Path:
+def check_evaluate(
+    grid: GridSpec,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    video=False,
+    save_trajectories: bool = False,
+) -> Path:
     """Check everything :func:`evaluate` will write before any work: the grid's own checks
     (:func:`eval.experiment.checks.check_run`), ``report/`` (absent, empty or an unchanged report tipcast wrote),
     ``videos/`` (a folder if present) and the video settings (``video``: False, True or
@@ -80,16 +114,26 @@ def check_evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, 
     if video:
         from .policies import load_policy
         from .render.video import VideoSettings
+
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         settings.stride(load_policy(grid.policy, direction=grid.episode.direction).spec.control_hz)
     return out
 
 
-def evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-             video=False, save_trajectories: bool = False,
-             on_episode: Callable[[dict], None] | None = None, on_cache: Callable[[str], None] | None = None,
-             on_start: Callable[[int, int], None] | None = None, plots: bool = True,
-             video_grasp: int = 0) -> tuple[list[str], list[Path]]:
+def evaluate(
+    grid: GridSpec,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    video=False,
+    save_trajectories: bool = False,
+    on_episode: Callable[[dict], None] | None = None,
+    on_cache: Callable[[str], None] | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    plots: bool = True,
+    video_grasp: int = 0,
+) -> tuple[list[str], list[Path]]:
     """Run the grid into ``out`` (journal + optional videos/ + report/). Returns (summary lines, report files).
     ``video`` (True or a :class:`eval.render.video.VideoSettings`): per fingertip, render the episode of the first
     object and tilt that starts from grasp index ``video_grasp`` (MP4, strip PNG, sidecar; see
@@ -98,18 +142,33 @@ def evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, execut
     from .report import tables, write_report
 
     out = check_evaluate(grid, out, resume, workers, executor, video, save_trajectories)
-    run = run_grid(grid, out, resume=resume, workers=workers, executor=executor, on_episode=on_episode,
-                   on_cache=on_cache, on_start=on_start, save_trajectories=save_trajectories)
+    run = run_grid(
+        grid,
+        out,
+        resume=resume,
+        workers=workers,
+        executor=executor,
+        on_episode=on_episode,
+        on_cache=on_cache,
+        on_start=on_start,
+        save_trajectories=save_trajectories,
+    )
     lines = list(run.cache_lines)
-    lines.append(f"eval: {run.n_run} episodes run, {run.n_skipped} already in the journal -> {Path(out) / 'journal.jsonl'}")
+    lines.append(
+        f"eval: {run.n_run} episodes run, {run.n_skipped} already in the journal -> {Path(out) / 'journal.jsonl'}"
+    )
     strip_frames = 6
     if video:
         from .render.video import VideoSettings, render_videos
+
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         strip_frames = settings.strip_frames
-        reqs = [{"tip": t.name, "obj": grid.objects[0].name, "tilt": float(grid.tilts[0]), "grasp": int(video_grasp)}
-                for t in grid.fingertips]
+        reqs = [
+            {"tip": t.name, "obj": grid.objects[0].name, "tilt": float(grid.tilts[0]), "grasp": int(video_grasp)}
+            for t in grid.fingertips
+        ]
         from .experiment.journal import read_journal
+
         journal = {e["key"]: e["summary"] for e in read_journal(out)[1]}
         for res in render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal):
             lines.append(res if isinstance(res, str) else res.line())
@@ -136,8 +195,16 @@ def report(out, plots: bool = True, strip_frames: int = 6) -> tuple[str, list[Pa
     return tables(out)[0].markdown(), files
 
 
-def render_run(out, settings=None, fingertips: str | None = None, obj: str | None = None, tilt: float | None = None,
-               episode: int | None = None, grasp: int = 0, cache_dir: str | None = None) -> list[str]:
+def render_run(
+    out,
+    settings=None,
+    fingertips: str | None = None,
+    obj: str | None = None,
+    tilt: float | None = None,
+    episode: int | None = None,
+    grasp: int = 0,
+    cache_dir: str | None = None,
+) -> list[str]:
     """``tipcast video OUT``: render episodes of the finished run in ``out`` again (exactly: the grid is rebuilt
     from the journal's configuration, which must still hash the same, i.e. same policy file and MuJoCo) into
     ``out/videos/``, then rewrite ``out/report/``. Per fingertip (default: all of the run's), the episode
@@ -159,8 +226,10 @@ def render_run(out, settings=None, fingertips: str | None = None, obj: str | Non
         check_out_dir(cache_dir, "--cache-dir")
     grid = grid_from_config(header["config"], cache_dir)
     if grid.config_hash() != header["config_hash"]:
-        raise EvalError(f"the run in {out} was made with another policy file or MuJoCo version than this tipcast "
-                        "has (its configuration hash differs); valid: the tipcast that ran it")
+        raise EvalError(
+            f"the run in {out} was made with another policy file or MuJoCo version than this tipcast "
+            "has (its configuration hash differs); valid: the tipcast that ran it"
+        )
     names = [s.name for s in grid.fingertips]
     tips = parse_list(fingertips, "fingertips") if fingertips is not None else names
     for t in tips:
@@ -181,11 +250,14 @@ def render_run(out, settings=None, fingertips: str | None = None, obj: str | Non
     if os.path.lexists(videos) and (os.path.islink(videos) or not os.path.isdir(videos)):
         raise EvalError(f"OUT: {videos} is not a folder; valid: a folder for the videos (move it away)")
     check_replaceable(out / "report", REPORT_KIND, "OUT")
-    reqs = [{"tip": t, "obj": obj, "tilt": tilt, **({"index": episode} if episode is not None else {"grasp": grasp})}
-            for t in tips]
+    reqs = [
+        {"tip": t, "obj": obj, "tilt": tilt, **({"index": episode} if episode is not None else {"grasp": grasp})}
+        for t in tips
+    ]
     journal = {e["key"]: e["summary"] for e in eps}
-    lines = [r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings,
-                                                                           journal=journal)]
+    lines = [
+        r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings, journal=journal)
+    ]
     _table, files = report(out, strip_frames=settings.strip_frames)
     lines.append(f"report: {out / 'report'} ({len(files)} files)")
     return lines

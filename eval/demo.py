@@ -6,13 +6,19 @@ Every stage function takes (out_dir, quick, progress) and returns summary lines;
 written whole (atomically) and replaces only a folder an earlier demo wrote (see :mod:`fingertips.common`).
 Every stage folder is checked before the first stage runs, so a refused OUT leaves nothing behind.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 
 #: Stage folder -> kind of folder (ownership marker).
-FOLDERS = {"fingertips": "demo fingertips stage", "molds": "demo molds stage", "hands": "demo hands stage",
-           "eval": "demo eval stage", "sweep": "demo sweep stage"}
+FOLDERS = {
+    "fingertips": "demo fingertips stage",
+    "molds": "demo molds stage",
+    "hands": "demo hands stage",
+    "eval": "demo eval stage",
+    "sweep": "demo sweep stage",
+}
 
 
 def _stage_dir(out: Path, name: str):
@@ -44,8 +50,13 @@ def _hands(out: Path, quick: bool, progress) -> list[str]:
     specs = all_presets()
     task = progress.add_task("hand variants", total=len(specs)) if progress else None
     with _stage_dir(out, "hands") as tmp:
-        write_variants(specs, tmp, coacd=CoacdParams.quick() if quick else None,
-                       on_done=(lambda _n: progress.advance(task)) if progress else None, what="OUT")
+        write_variants(
+            specs,
+            tmp,
+            coacd=CoacdParams.quick() if quick else None,
+            on_done=(lambda _n: progress.advance(task)) if progress else None,
+            what="OUT",
+        )
     return [f"hands: {len(specs)} variants (MJCF + URDF) -> {out / 'hands'}"]
 
 
@@ -66,13 +77,21 @@ def _eval(out: Path, quick: bool, progress) -> list[str]:
 
     from eval.api import evaluate, make_grid
 
-    grid = make_grid(",".join(ft.PRESET_NAMES), "cylinder", "0" if quick else "0,90", 2 if quick else 3,
-                     policy="builtin", cap_s=12.0 if quick else 35.0, cache_candidates=4 if quick else 16)
+    grid = make_grid(
+        ",".join(ft.PRESET_NAMES),
+        "cylinder",
+        "0" if quick else "0,90",
+        2 if quick else 3,
+        policy="builtin",
+        cap_s=12.0 if quick else 35.0,
+        cache_candidates=4 if quick else 16,
+    )
     task = progress.add_task("swap evaluation", total=len(grid.tasks())) if progress else None
     with _stage_dir(out, "eval") as tmp:
         lines, _ = evaluate(grid, tmp, workers=2, on_episode=(lambda _r: progress.advance(task)) if progress else None)
-    return [line.replace(str(tmp), str(out / "eval")) for line in lines if not line.startswith("**")] + \
-        [f"eval: swap table -> {out / 'eval' / 'report' / 'swap.md'}"]
+    return [line.replace(str(tmp), str(out / "eval")) for line in lines if not line.startswith("**")] + [
+        f"eval: swap table -> {out / 'eval' / 'report' / 'swap.md'}"
+    ]
 
 
 def _sweep(out: Path, quick: bool, progress) -> list[str]:
@@ -82,8 +101,15 @@ def _sweep(out: Path, quick: bool, progress) -> list[str]:
     candidates, so they reuse its grasp caches."""
     from eval.sweep import Hooks, make_sweep, sweep
 
-    spec = make_sweep("0:25:2", "0" if quick else "0:25:2", "cylinder", "0" if quick else "0,90", 1 if quick else 2,
-                      cap_s=2.0 if quick else 10.0, cache_candidates=4 if quick else 16)
+    spec = make_sweep(
+        "0:25:2",
+        "0" if quick else "0:25:2",
+        "cylinder",
+        "0" if quick else "0,90",
+        1 if quick else 2,
+        cap_s=2.0 if quick else 10.0,
+        cache_candidates=4 if quick else 16,
+    )
     n = len(spec.points()) * len(spec.grid.tilts) * spec.grid.episodes
     task = progress.add_task("(kx, ky) sweep episodes", total=n) if progress else None
     hooks = Hooks(episode=(lambda _r: progress.advance(task)) if progress else None)

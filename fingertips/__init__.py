@@ -8,6 +8,7 @@ Public API (all SI: m, 1/m, kg; geometry in the Allegro tip frame, see :mod:`fin
 - :func:`write_design` (meshes + design JSON into a folder)
 - :mod:`fingertips.analysis` (contact-geometry prior: K_o, K_f, mobility, arc length, Hertz)
 """
+
 from .errors import FingertipError
 from .measure import MeasuredCurvature, fit_curvature
 from .presets import CAST_PRESETS, PRESET_NAMES, all_presets, custom, preset
@@ -15,7 +16,19 @@ from .solid import FingertipSolid, build, insert_positions
 from .spec import ContactMapping, CoreSpec, FingertipSpec, InsertSpec
 
 __all__ = [
-    "CAST_PRESETS", "PRESET_NAMES", "ContactMapping", "CoreSpec", "FingertipError", "FingertipSolid",
-    "FingertipSpec", "InsertSpec", "MeasuredCurvature", "all_presets", "build", "custom", "fit_curvature",
-    "insert_positions", "preset",
+    "CAST_PRESETS",
+    "PRESET_NAMES",
+    "ContactMapping",
+    "CoreSpec",
+    "FingertipError",
+    "FingertipSolid",
+    "FingertipSpec",
+    "InsertSpec",
+    "MeasuredCurvature",
+    "all_presets",
+    "build",
+    "custom",
+    "fit_curvature",
+    "insert_positions",
+    "preset",
 ]

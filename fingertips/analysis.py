@@ -6,6 +6,7 @@ Y_c = off-axis direction, Z_c = inward object normal. Curvature matrices K_o (ob
 X_c, Y_c). Under pure rolling (Montana) the fingertip contact point moves as
 u_f' = K^-1 [-w_y, w_x], and a task-aligned rolling angle theta moves it by s_f = theta / K_xx.
 """
+
 from __future__ import annotations
 
 import math
@@ -92,8 +93,9 @@ def _ellip_ke(m: float) -> tuple[float, float]:
     return K, K * (1.0 - total)
 
 
-def hertz(kx_rel: float, ky_rel: float, load: float, modulus: float, poisson: float,
-          span_x: float, span_y: float) -> HertzPatch:
+def hertz(
+    kx_rel: float, ky_rel: float, load: float, modulus: float, poisson: float, span_x: float, span_y: float
+) -> HertzPatch:
     """Hertz patch semi-axes (m) for relative curvatures (1/m) along X_c / Y_c, normal ``load`` (N),
     silicone Young's ``modulus`` (Pa) and Poisson ratio against a rigid body. ``span_x``/``span_y``
     (m) are the fingertip's extents along X_c / Y_c, used for line contacts.
@@ -152,11 +154,19 @@ class ContactAnalysis:
 
     def to_dict(self) -> dict:
         return {
-            "fingertip": self.fingertip, "object": self.object.name, "object_radius": self.object.radius,
-            "K_o": self.K_o.tolist(), "K_f": self.K_f.tolist(), "K": self.K.tolist(),
-            "mobility_x": self.mobility_x, "mobility_y": self.mobility_y,
-            "arc_per_turn": self.arc_per_turn, "usable_x": self.usable_x, "turn_fraction": self.turn_fraction,
-            "theta_usable": self.theta_usable, "hertz": None if self.hertz is None else self.hertz.to_dict(),
+            "fingertip": self.fingertip,
+            "object": self.object.name,
+            "object_radius": self.object.radius,
+            "K_o": self.K_o.tolist(),
+            "K_f": self.K_f.tolist(),
+            "K": self.K.tolist(),
+            "mobility_x": self.mobility_x,
+            "mobility_y": self.mobility_y,
+            "arc_per_turn": self.arc_per_turn,
+            "usable_x": self.usable_x,
+            "turn_fraction": self.turn_fraction,
+            "theta_usable": self.theta_usable,
+            "hertz": None if self.hertz is None else self.hertz.to_dict(),
         }
 
 
@@ -171,8 +181,9 @@ def usable_extents(spec: FingertipSpec) -> tuple[float, float]:
     return float(np.abs(R[:, 0]) @ sizes), float(np.abs(R[:, 1]) @ sizes)
 
 
-def analyze(spec: FingertipSpec, obj: ObjectSurface, load: float | None = None,
-            modulus: float = 0.593e6, poisson: float = 0.49) -> ContactAnalysis:
+def analyze(
+    spec: FingertipSpec, obj: ObjectSurface, load: float | None = None, modulus: float = 0.593e6, poisson: float = 0.49
+) -> ContactAnalysis:
     """Analyse ``spec`` against ``obj``. ``load`` (N) enables the Hertz patch; ``modulus`` (Pa)
     defaults to Dragon Skin 30's 100 % modulus (86 psi), ``poisson`` to 0.49."""
     if load is not None and not (math.isfinite(load) and 0.0 < load <= 100.0):
@@ -191,9 +202,15 @@ def analyze(spec: FingertipSpec, obj: ObjectSurface, load: float | None = None,
     if load is not None:
         patch = hertz(kxx, float(K[1, 1]), load, modulus, poisson, usable_x, usable_y)
     return ContactAnalysis(
-        fingertip=spec.name, object=obj, K_o=K_o, K_f=K_f, K=K,
-        mobility_x=mobility(obj.kx, spec.kx), mobility_y=mobility(obj.ky, spec.ky),
-        arc_per_turn=arc, usable_x=usable_x,
+        fingertip=spec.name,
+        object=obj,
+        K_o=K_o,
+        K_f=K_f,
+        K=K,
+        mobility_x=mobility(obj.kx, spec.kx),
+        mobility_y=mobility(obj.ky, spec.ky),
+        arc_per_turn=arc,
+        usable_x=usable_x,
         turn_fraction=None if arc is None else arc / usable_x,
         theta_usable=usable_x * kxx if kxx > _TOL else None,
         hertz=patch,
@@ -210,20 +227,31 @@ def table(results: list[ContactAnalysis]):
     from rich.table import Table
 
     obj = results[0].object if results else None
-    title = "Contact-geometry prior" + (f" on {obj.name}" + (f" r = {obj.radius * 1e3:g} mm" if obj and obj.radius else "") if obj else "")
+    title = "Contact-geometry prior" + (
+        f" on {obj.name}" + (f" r = {obj.radius * 1e3:g} mm" if obj and obj.radius else "") if obj else ""
+    )
     title += " (patch frame: X_c = +z_tip along the finger, Y_c = -y_tip, Z_c = +x_tip; see fingertips/frames.py)"
     t = Table(title=title)
-    for col in ("tip", "K_f 1/m", "K 1/m", "X_c mob.", "Y_c mob.", "s_f/turn mm", "turn/usable",
-                "Hertz mm"):
+    for col in ("tip", "K_f 1/m", "K 1/m", "X_c mob.", "Y_c mob.", "s_f/turn mm", "turn/usable", "Hertz mm"):
         t.add_column(col, no_wrap=True)
     for r in results:
         hz = "-"
         if r.hertz is not None:
-            hz = r.hertz.kind if r.hertz.a_x is None else f"{r.hertz.a_x * 1e3:.2f}x{r.hertz.a_y * 1e3:.2f} {r.hertz.kind}"
-        t.add_row(r.fingertip, f"{r.K_f[0, 0]:.1f}, {r.K_f[1, 1]:.1f}", f"{r.K[0, 0]:.1f}, {r.K[1, 1]:.1f}",
-                  r.mobility_x, r.mobility_y,
-                  "-" if r.arc_per_turn is None else f"{r.arc_per_turn * 1e3:.1f}",
-                  "-" if r.turn_fraction is None else f"{r.turn_fraction:.2f}", hz)
+            hz = (
+                r.hertz.kind
+                if r.hertz.a_x is None
+                else f"{r.hertz.a_x * 1e3:.2f}x{r.hertz.a_y * 1e3:.2f} {r.hertz.kind}"
+            )
+        t.add_row(
+            r.fingertip,
+            f"{r.K_f[0, 0]:.1f}, {r.K_f[1, 1]:.1f}",
+            f"{r.K[0, 0]:.1f}, {r.K[1, 1]:.1f}",
+            r.mobility_x,
+            r.mobility_y,
+            "-" if r.arc_per_turn is None else f"{r.arc_per_turn * 1e3:.1f}",
+            "-" if r.turn_fraction is None else f"{r.turn_fraction:.2f}",
+            hz,
+        )
     return t
 
 
@@ -231,20 +259,33 @@ def markdown(specs, load: float = 1.0) -> str:
     """Markdown report of every spec against the paper's three objects (cylinder r 28 mm with its
     axis along Y_c, ball r 25 mm, cuboid face), with Hertz patches at ``load`` N."""
     objs = [ObjectSurface.named("cylinder", 0.028), ObjectSurface.named("sphere", 0.025), ObjectSurface.named("cuboid")]
-    lines = ["# Contact-geometry prior", "",
-             "Contact frame (the designed patch's own tangent frame): X_c = task rolling direction (default +z of the "
-             "tip frame, along the finger), Y_c = off-axis (-y_tip), Z_c = inward object normal (+x_tip). "
-             f"Curvatures in 1/m, lengths in mm, Hertz patch at {load:g} N on Dragon Skin 30 (E = 0.593 MPa).", ""]
+    lines = [
+        "# Contact-geometry prior",
+        "",
+        "Contact frame (the designed patch's own tangent frame): X_c = task rolling direction (default +z of the "
+        "tip frame, along the finger), Y_c = off-axis (-y_tip), Z_c = inward object normal (+x_tip). "
+        f"Curvatures in 1/m, lengths in mm, Hertz patch at {load:g} N on Dragon Skin 30 (E = 0.593 MPa).",
+        "",
+    ]
     for o in objs:
-        lines += [f"## {o.name}" + (f" (r = {o.radius * 1e3:g} mm)" if o.radius else " (flat face)"), "",
-                  "| fingertip | K_f | K = K_o + K_f | X_c mobility | Y_c mobility | s_f per turn (mm) | turn / usable | Hertz a_x x a_y (mm) |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"## {o.name}" + (f" (r = {o.radius * 1e3:g} mm)" if o.radius else " (flat face)"),
+            "",
+            "| fingertip | K_f | K = K_o + K_f | X_c mobility | Y_c mobility | s_f per turn (mm) | turn / usable | Hertz a_x x a_y (mm) |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for s in specs:
             r = analyze(s, o, load=load)
-            hz = r.hertz.kind if r.hertz.a_x is None else f"{r.hertz.a_x * 1e3:.2f} x {r.hertz.a_y * 1e3:.2f} ({r.hertz.kind})"
-            lines.append(f"| {s.name} | diag({s.kx:.1f}, {s.ky:.1f}) | diag({r.K[0, 0]:.1f}, {r.K[1, 1]:.1f}) | "
-                         f"{r.mobility_x} | {r.mobility_y} | "
-                         f"{'-' if r.arc_per_turn is None else f'{r.arc_per_turn * 1e3:.1f}'} | "
-                         f"{'-' if r.turn_fraction is None else f'{r.turn_fraction:.2f}'} | {hz} |")
+            hz = (
+                r.hertz.kind
+                if r.hertz.a_x is None
+                else f"{r.hertz.a_x * 1e3:.2f} x {r.hertz.a_y * 1e3:.2f} ({r.hertz.kind})"
+            )
+            lines.append(
+                f"| {s.name} | diag({s.kx:.1f}, {s.ky:.1f}) | diag({r.K[0, 0]:.1f}, {r.K[1, 1]:.1f}) | "
+                f"{r.mobility_x} | {r.mobility_y} | "
+                f"{'-' if r.arc_per_turn is None else f'{r.arc_per_turn * 1e3:.1f}'} | "
+                f"{'-' if r.turn_fraction is None else f'{r.turn_fraction:.2f}'} | {hz} |"
+            )
         lines.append("")
     return "\n".join(lines)

@@ -1,4 +1,5 @@
 """Write fingertip designs to disk: meshes (STL + OBJ, mm) and a design JSON per design."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -30,8 +31,11 @@ def design_record(solid: FingertipSolid) -> dict:
     else:
         masses = {"skin": vol["skin"] * spec.skin_density, "core": vol["core"] * spec.core_density}
         masses["total"] = masses["skin"] + masses["core"]
-    objects = [analysis.ObjectSurface.named("cylinder", 0.028), analysis.ObjectSurface.named("sphere", 0.025),
-               analysis.ObjectSurface.named("cuboid")]
+    objects = [
+        analysis.ObjectSurface.named("cylinder", 0.028),
+        analysis.ObjectSurface.named("sphere", 0.025),
+        analysis.ObjectSurface.named("cuboid"),
+    ]
     rec = {
         "schema": SCHEMA,
         "spec": spec.to_dict(),
@@ -87,8 +91,9 @@ def check_targets(names: Iterable[str], out: str | Path, kind: str, what: str = 
     return out
 
 
-def write_designs(specs: Iterable[FingertipSpec], out: str | Path,
-                  on_done: Callable[[str], None] | None = None, what: str = "--out") -> list[dict]:
+def write_designs(
+    specs: Iterable[FingertipSpec], out: str | Path, on_done: Callable[[str], None] | None = None, what: str = "--out"
+) -> list[dict]:
     """Check the output paths, build every spec (so a bad one fails before anything is written), then
     write ``out/<name>/`` for each (meshes in mm, design.json in SI). Returns the design records."""
     specs = list(specs)

@@ -20,6 +20,7 @@ the fingertip pads press on it, and as it turns about that axis the contact roll
 paper's mobility table). ``tip_R_contact`` holds X_c, Y_c, Z_c as its columns, so a vector
 v_contact maps to v_tip = tip_R_contact @ v_contact.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,9 +37,12 @@ FINGER_TIP_OFFSET = 0.0267
 THUMB_TIP_OFFSET = 0.0423
 
 _AXES = {
-    "+x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0),
-    "+y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0),
-    "+z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0),
+    "+x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "+z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
 }
 AXIS_NAMES = tuple(_AXES)
 
@@ -65,9 +69,12 @@ def tip_R_contact(rolling_axis: str = "+y", offaxis_axis: str = "+z", normal_axi
     if abs(float(x @ z)) > 0.5:
         raise FingertipError(f"rolling_axis = {rolling_axis!r} must be tangent to the palmar face; valid: ±y, ±z")
     if abs(float(y @ z)) > 0.5 or abs(float(y @ x)) > 0.5:
-        raise FingertipError(f"offaxis_axis = {offaxis_axis!r} must be the tangent axis other than rolling_axis; valid: ±y, ±z")
+        raise FingertipError(
+            f"offaxis_axis = {offaxis_axis!r} must be the tangent axis other than rolling_axis; valid: ±y, ±z"
+        )
     if not np.allclose(np.cross(x, y), z):
         raise FingertipError(
             f"offaxis_axis = {offaxis_axis!r} makes a left-handed contact frame with rolling_axis = {rolling_axis!r}; "
-            f"valid: {'-' if offaxis_axis.startswith('+') else '+'}{offaxis_axis.lstrip('+-')}")
+            f"valid: {'-' if offaxis_axis.startswith('+') else '+'}{offaxis_axis.lstrip('+-')}"
+        )
     return np.column_stack([x, y, z])

@@ -1,4 +1,5 @@
 """Measure the contact-surface curvature back from a generated mesh."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,8 +24,14 @@ class MeasuredCurvature:
     rms_residual: float  # m
 
     def to_dict(self) -> dict:
-        return {"kx": self.kx, "ky": self.ky, "twist": self.twist, "radius": self.radius,
-                "points": self.points, "rms_residual": self.rms_residual}
+        return {
+            "kx": self.kx,
+            "ky": self.ky,
+            "twist": self.twist,
+            "radius": self.radius,
+            "points": self.points,
+            "rms_residual": self.rms_residual,
+        }
 
 
 def fit_curvature(spec: FingertipSpec, outer: trimesh.Trimesh, radius: float | None = None) -> MeasuredCurvature:
@@ -40,10 +47,18 @@ def fit_curvature(spec: FingertipSpec, outer: trimesh.Trimesh, radius: float | N
         near &= outer.vertices[:, 2] >= -1e-9
     u, v, h = uvh[near].T
     if len(u) < 6:
-        raise FingertipError(f"mesh has only {len(u)} vertices within {radius * 1e3:g} mm of the contact point; "
-                             "valid: at least 6 (a finer resolution)")
+        raise FingertipError(
+            f"mesh has only {len(u)} vertices within {radius * 1e3:g} mm of the contact point; "
+            "valid: at least 6 (a finer resolution)"
+        )
     X = np.column_stack([np.ones_like(u), u, v, 0.5 * u * u, u * v, 0.5 * v * v])
     coef, *_ = np.linalg.lstsq(X, h, rcond=None)
     rms = float(np.sqrt(np.mean((X @ coef - h) ** 2)))
-    return MeasuredCurvature(kx=float(-coef[3]), ky=float(-coef[5]), twist=float(-coef[4]),
-                             radius=radius, points=int(len(u)), rms_residual=rms)
+    return MeasuredCurvature(
+        kx=float(-coef[3]),
+        ky=float(-coef[5]),
+        twist=float(-coef[4]),
+        radius=radius,
+        points=int(len(u)),
+        rms_residual=rms,
+    )

@@ -14,6 +14,7 @@ pitch window distally is the end, beyond the yaw window the sides, proximally of
 half the back (where a cast tip meets its mount edge). So
 landing compares like with like across every fingertip.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -53,11 +54,20 @@ class DesignedPatch:
     def to_dict(self) -> dict:
         """JSON-ready description (SI, tip frame)."""
         (u0, u1), (v0, v1) = self.extent()
-        return {"frame": "tip", "centre": self.centre, "normal": self.normal, "x_axis": self.x_axis,
-                "y_axis": self.y_axis, "y_range": list(self.y_range), "z_range": list(self.z_range),
-                "extent_x": [u0, u1], "extent_y": [v0, v1], "depth": self.depth,
-                "regions": "patch: |y| and z inside the face rectangle, x >= palmar_x - depth - 1.5 mm; "
-                           "end: z beyond the face rectangle distally; side: |y| beyond it; back: the rest"}
+        return {
+            "frame": "tip",
+            "centre": self.centre,
+            "normal": self.normal,
+            "x_axis": self.x_axis,
+            "y_axis": self.y_axis,
+            "y_range": list(self.y_range),
+            "z_range": list(self.z_range),
+            "extent_x": [u0, u1],
+            "extent_y": [v0, v1],
+            "depth": self.depth,
+            "regions": "patch: |y| and z inside the face rectangle, x >= palmar_x - depth - 1.5 mm; "
+            "end: z beyond the face rectangle distally; side: |y| beyond it; back: the rest",
+        }
 
 
 #: Tolerance (m) below the patch surface within which a contact point still counts as on the patch
@@ -76,15 +86,32 @@ def designed_patch(spec: FingertipSpec) -> DesignedPatch:
     R = spec.mapping.tip_R_contact()
     if spec.kind == "stock":
         r = spec.stock_radius
-        return DesignedPatch(np.array([r, 0.0, 0.0]), R[:, 2].copy(), R[:, 0].copy(), R[:, 1].copy(),
-                             (-_STOCK_Y, _STOCK_Y), _STOCK_Z, r, r, stock=True)
+        return DesignedPatch(
+            np.array([r, 0.0, 0.0]),
+            R[:, 2].copy(),
+            R[:, 0].copy(),
+            R[:, 1].copy(),
+            (-_STOCK_Y, _STOCK_Y),
+            _STOCK_Z,
+            r,
+            r,
+            stock=True,
+        )
     y_half = spec.width / 2 - spec.edge_fillet
     z_range = (spec.mount_z, spec.distal_z - spec.tip_fillet)
     ys, zs = np.linspace(-y_half, y_half, 9), np.linspace(*z_range, 9)
     pts = np.array([[spec.palmar_x, y, z] for y in ys for z in zs]) - spec.contact_point()
     sag = biconic_sag(spec.kx, spec.ky, pts @ R[:, 0], pts @ R[:, 1])
-    return DesignedPatch(spec.contact_point(), R[:, 2].copy(), R[:, 0].copy(), R[:, 1].copy(),
-                         (-y_half, y_half), z_range, float(sag.max() - min(sag.min(), 0.0)), spec.palmar_x)
+    return DesignedPatch(
+        spec.contact_point(),
+        R[:, 2].copy(),
+        R[:, 0].copy(),
+        R[:, 1].copy(),
+        (-y_half, y_half),
+        z_range,
+        float(sag.max() - min(sag.min(), 0.0)),
+        spec.palmar_x,
+    )
 
 
 def classify(patch: DesignedPatch, points_tip: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
 """The five preset fingertips. The four cast presets share envelope, length, mount and core and
 differ only in the curvature pair (R = 40 mm, kappa = 25 1/m, as in the paper)."""
+
 from __future__ import annotations
 
 import math
@@ -64,9 +65,16 @@ FLAGS = {
 CAST_ONLY = ("--width-mm", "--depth-mm", "--length-mm", "--skin-min-mm")
 
 
-def specs_from_options(preset_name: str | None = None, kx: float | None = None, ky: float | None = None,
-                       all_presets_: bool = False, name: str | None = None, flags: dict | None = None,
-                       rolling_axis: str | None = None, default_all: bool = False) -> list[FingertipSpec]:
+def specs_from_options(
+    preset_name: str | None = None,
+    kx: float | None = None,
+    ky: float | None = None,
+    all_presets_: bool = False,
+    name: str | None = None,
+    flags: dict | None = None,
+    rolling_axis: str | None = None,
+    default_all: bool = False,
+) -> list[FingertipSpec]:
     """The specs chosen by the CLI's fingertip options (curvatures in 1/m; ``flags`` maps the flags of
     :data:`FLAGS` to values in their own units, None = default). Raises FingertipError (or
     :class:`fingertips.common.PathError` for ``--name``), naming the flag, the value and the valid range."""
@@ -85,8 +93,9 @@ def specs_from_options(preset_name: str | None = None, kx: float | None = None, 
         over[field] = v * scale
     for flag, value in (("--kx", kx), ("--ky", ky)):
         if value is not None and not math.isfinite(value):
-            raise FingertipError(f"{flag} = {value} is not a finite number; valid: a curvature in 1/m "
-                                 "(e.g. 25 = R 40 mm)")
+            raise FingertipError(
+                f"{flag} = {value} is not a finite number; valid: a curvature in 1/m (e.g. 25 = R 40 mm)"
+            )
     if rolling_axis is not None:
         try:
             over["mapping"] = ContactMapping.for_rolling_axis(str(rolling_axis))
@@ -101,14 +110,17 @@ def specs_from_options(preset_name: str | None = None, kx: float | None = None, 
         all_presets_ = True
     if name is not None:
         if kx is None and ky is None:
-            raise FingertipError(f"--name = {name!r} names a custom design only; valid: with --kx/--ky (presets "
-                                 "keep their names)")
+            raise FingertipError(
+                f"--name = {name!r} names a custom design only; valid: with --kx/--ky (presets keep their names)"
+            )
         check_name(name, "--name")
     if preset_name == "stock":
         used = [f for f in CAST_ONLY if (flags or {}).get(f) is not None]
         if used:
-            raise FingertipError(f"{used[0]} does not apply to --preset stock (the Allegro's own tip has a fixed "
-                                 "shape); valid: a cast preset (flat, sphere, aligned, orth) or --kx/--ky")
+            raise FingertipError(
+                f"{used[0]} does not apply to --preset stock (the Allegro's own tip has a fixed "
+                "shape); valid: a cast preset (flat, sphere, aligned, orth) or --kx/--ky"
+            )
     given = [f"{flag} = {value:g} {FLAGS[flag][4]}" for flag, value in (flags or {}).items() if value is not None]
     try:
         if all_presets_:

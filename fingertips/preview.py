@@ -1,5 +1,6 @@
 """A preview picture of fingertips (matplotlib, headless): the outer shapes side by side, the
 contact face toward the viewer, coloured by depth below the envelope's palmar face."""
+
 from __future__ import annotations
 
 from pathlib import Path

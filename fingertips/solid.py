@@ -4,6 +4,7 @@ All solids are in the Allegro tip frame, in metres. The cast outer shape is one 
 any (kx, ky): a filleted envelope block is refined to ``spec.resolution`` edges and warped so
 that its palmar face becomes the biconic contact surface (see :mod:`fingertips.surface`).
 """
+
 from __future__ import annotations
 
 import functools
@@ -96,8 +97,12 @@ def weld(solid: m3d.Manifold, tol: float = 1e-9) -> m3d.Manifold:
     keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
     if keep.all() and len(first) == len(mesh.vertices):
         return solid
-    out = m3d.Manifold(m3d.Mesh64(vert_properties=np.ascontiguousarray(mesh.vertices[first]),
-                                  tri_verts=np.ascontiguousarray(faces[keep].astype(np.uint64))))
+    out = m3d.Manifold(
+        m3d.Mesh64(
+            vert_properties=np.ascontiguousarray(mesh.vertices[first]),
+            tri_verts=np.ascontiguousarray(faces[keep].astype(np.uint64)),
+        )
+    )
     if out.status() != m3d.Error.NoError:
         raise FingertipError(f"welding short edges broke the solid ({out.status()})")
     return out
@@ -187,7 +192,8 @@ def build(spec: FingertipSpec) -> FingertipSolid:
     if thickness < spec.skin_min * (1 - 1e-6):
         raise FingertipError(
             f"kx, ky = {spec.kx:g}, {spec.ky:g} 1/m leave {thickness * 1e3:.2f} mm of skin over the core; "
-            f"valid: skin_min = {spec.skin_min * 1e3:g} mm or more (flatten the surface or shrink the core)")
+            f"valid: skin_min = {spec.skin_min * 1e3:g} mm or more (flatten the surface or shrink the core)"
+        )
     blank = _core_blank(spec)
     holes = _insert_holes(spec)
     core = blank - holes if holes is not None else blank

@@ -10,6 +10,7 @@ frame axes (X_c, Y_c), placed so that its highest point touches the envelope's p
 Positive curvature is convex (bulging toward the object), negative is concave.
 A ``stock`` fingertip is the Allegro's own 12 mm hemispherical tip (simulation only).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -139,8 +140,7 @@ class FingertipSpec:
         if self.kind == "stock":
             r = self.stock_radius
             return np.array([[-r, -r, -self.stock_length], [r, r, r]])
-        return np.array([[self.dorsal_x, -self.width / 2, MOUNT_Z],
-                         [self.palmar_x, self.width / 2, self.distal_z]])
+        return np.array([[self.dorsal_x, -self.width / 2, MOUNT_Z], [self.palmar_x, self.width / 2, self.distal_z]])
 
     def curvature_matrix(self) -> np.ndarray:
         """K_f = diag(kx, ky) in the contact frame (1/m)."""
@@ -225,8 +225,10 @@ def validate(spec: FingertipSpec) -> None:
     _length("tip_fillet", spec.tip_fillet, 0.0, min(spec.width, spec.depth, spec.length) / 2 - 1e-4)
     _length("contact_z", spec.contact_z, MOUNT_Z + spec.tip_fillet, spec.distal_z - spec.tip_fillet)
     if spec.palmar_x <= 0.0:
-        raise FingertipError(f"depth = {_mm(spec.depth)} leaves the palmar face at x = {_mm(spec.palmar_x)}; "
-                             f"valid: depth > {_mm(-spec.dorsal_x)} (palmar face on the +x side)")
+        raise FingertipError(
+            f"depth = {_mm(spec.depth)} leaves the palmar face at x = {_mm(spec.palmar_x)}; "
+            f"valid: depth > {_mm(-spec.dorsal_x)} (palmar face on the +x side)"
+        )
     c = spec.core
     _length("core.length", c.length, 0.003, spec.length - spec.skin_min)
     _length("core.width", c.width, 0.003, spec.width - 2 * spec.skin_min)
@@ -241,8 +243,10 @@ def validate(spec: FingertipSpec) -> None:
     span = ins.spacing * max(ins.count - 1, 0) + ins.hole_diameter
     _length("core.inserts.spacing", ins.spacing, 0.0 if ins.count <= 1 else ins.hole_diameter + 0.0005, 0.08)
     if span > c.width - 0.002:
-        raise FingertipError(f"core.inserts.spacing = {_mm(ins.spacing)} puts the holes outside the core; "
-                             f"valid: up to {_mm((c.width - 0.002 - ins.hole_diameter) / max(ins.count - 1, 1))}")
+        raise FingertipError(
+            f"core.inserts.spacing = {_mm(ins.spacing)} puts the holes outside the core; "
+            f"valid: up to {_mm((c.width - 0.002 - ins.hole_diameter) / max(ins.count - 1, 1))}"
+        )
     kx_max, ky_max = max_curvature(spec)
     if abs(kx) >= kx_max:
         raise FingertipError(f"kx = {kx:g} 1/m is too curved for the envelope; valid: |kx| < {kx_max:.1f} 1/m")
@@ -250,5 +254,7 @@ def validate(spec: FingertipSpec) -> None:
         raise FingertipError(f"ky = {ky:g} 1/m is too curved for the envelope; valid: |ky| < {ky_max:.1f} 1/m")
     u, v = face_extents(spec)
     if (kx * u) ** 2 + (ky * v) ** 2 >= 0.95:
-        raise FingertipError(f"kx, ky = {kx:g}, {ky:g} 1/m are together too curved for the envelope; "
-                             f"valid: (kx*{u * 1e3:.2f} mm)^2 + (ky*{v * 1e3:.2f} mm)^2 < 0.95")
+        raise FingertipError(
+            f"kx, ky = {kx:g}, {ky:g} 1/m are together too curved for the envelope; "
+            f"valid: (kx*{u * 1e3:.2f} mm)^2 + (ky*{v * 1e3:.2f} mm)^2 < 0.95"
+        )

@@ -1,4 +1,5 @@
 """The contact surface: a biconic of principal curvatures (kx, ky) along the contact frame axes."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -9,7 +9,6 @@ Public API (SI units; names as in MuJoCo Menagerie ``wonik_allegro``; tip frames
 - :func:`diff_models`: what differs between a base and a variant outside the tip bodies (compiled models)
 """
 
-
 from .builtin import TipContact, builtin_spec
 from .compare import diff_models
 from .decompose import CoacdParams, Decomposition, decompose
@@ -18,7 +17,20 @@ from .kinematics import ACTUATOR_NAMES, JOINT_NAMES, TIP_BODIES, TIP_SITES
 from .variant import MJCF_NAME, URDF_NAME, variant_spec, write_variant, write_variants
 
 __all__ = [
-    "ACTUATOR_NAMES", "CoacdParams", "Decomposition", "HandModelError", "JOINT_NAMES", "TIP_BODIES", "TIP_SITES",
-    "MJCF_NAME", "TipContact", "URDF_NAME", "builtin_spec", "decompose", "diff_models", "variant_spec", "write_variant",
+    "ACTUATOR_NAMES",
+    "CoacdParams",
+    "Decomposition",
+    "HandModelError",
+    "JOINT_NAMES",
+    "TIP_BODIES",
+    "TIP_SITES",
+    "MJCF_NAME",
+    "TipContact",
+    "URDF_NAME",
+    "builtin_spec",
+    "decompose",
+    "diff_models",
+    "variant_spec",
+    "write_variant",
     "write_variants",
 ]

@@ -5,6 +5,7 @@ Every base comes back as an ``MjSpec`` with Menagerie names (URDF bases are conv
 joints renamed, the palm posed palm-up as in Menagerie, position actuators ``ffa0..tha3`` added,
 kp 3, force limit 0.5 N m), plus a :class:`BaseInfo` saying where it came from.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -57,23 +58,28 @@ def resolve_base(base: str | os.PathLike) -> BaseInfo:
         try:
             from robot_descriptions import allegro_hand_mj_description as desc  # type: ignore
         except Exception as exc:  # not installed or offline
-            raise HandModelError(f"base = menagerie needs the robot_descriptions package online ({exc.__class__.__name__}); "
-                                 "valid: builtin, or a path to Menagerie's wonik_allegro/right_hand.xml") from None
+            raise HandModelError(
+                f"base = menagerie needs the robot_descriptions package online ({exc.__class__.__name__}); "
+                "valid: builtin, or a path to Menagerie's wonik_allegro/right_hand.xml"
+            ) from None
         base = desc.MJCF_PATH
     from fingertips.common import shown
 
     path = Path(base).expanduser()
     if not os.path.isfile(path):
-        raise HandModelError(f"base = {shown(str(base))} is not a file; valid: builtin, menagerie, or a path to an "
-                             "Allegro MJCF (.xml) or URDF (.urdf)")
+        raise HandModelError(
+            f"base = {shown(str(base))} is not a file; valid: builtin, menagerie, or a path to an "
+            "Allegro MJCF (.xml) or URDF (.urdf)"
+        )
     suffix = path.suffix.lower()
     if suffix not in (".xml", ".mjcf", ".urdf"):
         raise HandModelError(f"base = {shown(str(base))} has suffix {suffix!r}; valid: .xml (MJCF) or .urdf")
     try:
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
     except OSError as exc:
-        raise HandModelError(f"base = {shown(str(base))} cannot be read ({exc.strerror}); valid: a readable "
-                             "MJCF or URDF file") from None
+        raise HandModelError(
+            f"base = {shown(str(base))} cannot be read ({exc.strerror}); valid: a readable MJCF or URDF file"
+        ) from None
     kind = "urdf" if suffix == ".urdf" else "mjcf"
     info = BaseInfo(kind, path.stem, str(path.resolve()), digest)
     if kind == "urdf":
@@ -111,18 +117,20 @@ def _find_mesh(urdf: Path, name: str) -> Path:
     rel = name
     pkg = None
     if name.startswith("package://"):
-        pkg, _, rel = name[len("package://"):].partition("/")
+        pkg, _, rel = name[len("package://") :].partition("/")
     elif name.startswith("file://"):
-        rel = name[len("file://"):]
+        rel = name[len("file://") :]
     if os.path.isabs(rel) and Path(rel).is_file():
         return Path(rel)
     folders = [urdf.resolve().parent, *list(urdf.resolve().parents)[:3]]
     for folder in folders:
-        for cand in ([folder / rel] + ([folder / pkg / rel] if pkg else [])):
+        for cand in [folder / rel] + ([folder / pkg / rel] if pkg else []):
             if cand.is_file():
                 return cand.resolve()
-    raise HandModelError(f"base = {str(urdf)!r}: mesh {name!r} not found next to the URDF or in its parent folders; "
-                         "valid: package:// or relative paths whose files exist")
+    raise HandModelError(
+        f"base = {str(urdf)!r}: mesh {name!r} not found next to the URDF or in its parent folders; "
+        "valid: package:// or relative paths whose files exist"
+    )
 
 
 def _parse(path: Path) -> etree._Element:
@@ -139,15 +147,18 @@ def urdf_to_spec(urdf: Path, meshes: dict[str, str]) -> mujoco.MjSpec:
     links = {el.get("name") for el in root.iter("link")}
     missing = [t for t in URDF_TIP_LINKS.values() if t not in links]
     if missing:
-        raise HandModelError(f"base = {str(urdf)!r} has no Allegro tip links {', '.join(missing)}; valid: an Allegro "
-                             "URDF with links link_3.0_tip, link_7.0_tip, link_11.0_tip, link_15.0_tip")
+        raise HandModelError(
+            f"base = {str(urdf)!r} has no Allegro tip links {', '.join(missing)}; valid: an Allegro "
+            "URDF with links link_3.0_tip, link_7.0_tip, link_11.0_tip, link_15.0_tip"
+        )
     for el in root.iter("mesh"):
         el.set("filename", meshes[el.get("filename")])
     for el in root.findall("mujoco"):
         root.remove(el)
     ext = etree.SubElement(root, "mujoco")
-    etree.SubElement(ext, "compiler", balanceinertia="true", discardvisual="false", fusestatic="false",
-                     strippath="false")
+    etree.SubElement(
+        ext, "compiler", balanceinertia="true", discardvisual="false", fusestatic="false", strippath="false"
+    )
     try:
         spec = mujoco.MjSpec.from_string(etree.tostring(root).decode())
         spec.compile()
@@ -170,8 +181,10 @@ def urdf_to_spec(urdf: Path, meshes: dict[str, str]) -> mujoco.MjSpec:
     for name in kin.JOINT_NAMES:
         joint = spec.joint(name)
         if joint is None:
-            raise HandModelError(f"base = {str(urdf)!r} lacks the Allegro joint for {name}; valid: an Allegro URDF "
-                                 "with joints joint_0.0 .. joint_15.0")
+            raise HandModelError(
+                f"base = {str(urdf)!r} lacks the Allegro joint for {name}; valid: an Allegro URDF "
+                "with joints joint_0.0 .. joint_15.0"
+            )
         act = spec.add_actuator(name=name.replace("j", "a"), target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=kin.KP)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE

@@ -6,6 +6,7 @@ Menagerie-style: bodies ``palm``, ``{ff,mf,rf,th}_{base,proximal,medial,distal,t
 like Menagerie's, primitive visuals, the stock tip as a capsule. Tip bodies have the Allegro
 tip frame (distal frame + 26.7 mm / thumb 42.3 mm along z) and carry the site ``{f}_tip_site``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -99,8 +100,9 @@ def add_defaults(spec: mujoco.MjSpec, contact: TipContact = TipContact()) -> dic
     return classes
 
 
-def add_tip_collision_default(spec: mujoco.MjSpec, parent: mujoco.MjsDefault,
-                              contact: TipContact = TipContact()) -> mujoco.MjsDefault:
+def add_tip_collision_default(
+    spec: mujoco.MjSpec, parent: mujoco.MjsDefault, contact: TipContact = TipContact()
+) -> mujoco.MjsDefault:
     """Add the ``tip_collision`` default class (silicone contact parameters) under ``parent``."""
     tip = spec.add_default("tip_collision", parent)
     tip.geom.group = 3
@@ -115,8 +117,11 @@ def add_tip_collision_default(spec: mujoco.MjSpec, parent: mujoco.MjsDefault,
 def add_stock_tip(body: mujoco.MjsBody, finger: str, classes, inertial: Inertial) -> None:
     """The stock tip in the tip body ``body`` (its frame = tip frame): primitive visual, one capsule
     collision ``{finger}_tip_collision_0``, the tip site and the inertial."""
-    capsule = {"type": mujoco.mjtGeom.mjGEOM_CAPSULE, "size": [kin.STOCK_TIP_RADIUS, kin.STOCK_TIP_HALF, 0.0],
-               "pos": [0.0, 0.0, kin.STOCK_TIP_Z]}
+    capsule = {
+        "type": mujoco.mjtGeom.mjGEOM_CAPSULE,
+        "size": [kin.STOCK_TIP_RADIUS, kin.STOCK_TIP_HALF, 0.0],
+        "pos": [0.0, 0.0, kin.STOCK_TIP_Z],
+    }
     body.add_geom(classes["tip_visual"], name=f"{finger}_tip_visual", **capsule)
     body.add_geom(classes["tip_collision"], name=f"{finger}_tip_collision_0", **capsule)
     body.add_site(name=f"{finger}_tip_site", size=[0.002, 0.0, 0.0], group=4)
@@ -159,12 +164,17 @@ def builtin_spec(contact: TipContact = TipContact()) -> mujoco.MjSpec:
         spec.add_exclude(bodyname1=a, bodyname2=b)
     for finger in kin.HAND:
         for link in finger.links:
-            spec.add_actuator(classes[link.joint_class], name=link.joint.replace("j", "a"), target=link.joint,
-                              trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            spec.add_actuator(
+                classes[link.joint_class],
+                name=link.joint.replace("j", "a"),
+                target=link.joint,
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            )
     return spec
 
 
 def _add_boxes(body: mujoco.MjsBody, name: str, box: kin.Box, classes) -> None:
-    body.add_geom(classes["visual"], name=f"{name}_visual", type=mujoco.mjtGeom.mjGEOM_BOX,
-                  size=list(box.half), pos=list(box.pos))
+    body.add_geom(
+        classes["visual"], name=f"{name}_visual", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(box.half), pos=list(box.pos)
+    )
     body.add_geom(classes["collision"], name=f"{name}_collision", size=list(box.half), pos=list(box.pos))

@@ -5,6 +5,7 @@ A :class:`View` is a viewing direction and an image-up direction in that frame; 
 into a camera pose in the same frame that frames a set of points for a vertical field of view. The pose is set
 on a camera fixed to that body (:func:`set_camera`), so the camera moves with the body.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

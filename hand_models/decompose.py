@@ -9,6 +9,7 @@ ordered union surface (:func:`canonical_mesh`), so it does not depend on the pro
 count that computed it. Results are cached under :func:`cache_dir` keyed by sha256 of the mesh
 bytes, the parameters and the CoACD version.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -51,8 +52,9 @@ class CoacdParams:
         if not (0.01 <= self.threshold <= 1.0):
             raise HandModelError(f"coacd threshold = {self.threshold!r} is out of range; valid: 0.01 to 1")
         if self.max_convex_hull != -1 and not 1 <= self.max_convex_hull <= 10000:
-            raise HandModelError(f"coacd max_convex_hull = {self.max_convex_hull!r} is invalid; valid: -1 (no cap) or "
-                                 "1 to 10000")
+            raise HandModelError(
+                f"coacd max_convex_hull = {self.max_convex_hull!r} is invalid; valid: -1 (no cap) or 1 to 10000"
+            )
         if self.preprocess_mode not in ("off", "on", "auto"):
             raise HandModelError(f"coacd preprocess_mode = {self.preprocess_mode!r} is invalid; valid: off, on, auto")
         if not (0.0 <= self.convex_tol < 0.1):
@@ -64,8 +66,9 @@ class CoacdParams:
     @staticmethod
     def quick() -> "CoacdParams":
         """Cheap settings for tests and ``demo --quick``."""
-        return CoacdParams(threshold=0.05, max_convex_hull=8, resolution=500, mcts_nodes=10,
-                           mcts_iterations=30, mcts_max_depth=2)
+        return CoacdParams(
+            threshold=0.05, max_convex_hull=8, resolution=500, mcts_nodes=10, mcts_iterations=30, mcts_max_depth=2
+        )
 
 
 @dataclass(frozen=True)
@@ -103,15 +106,23 @@ def check_mesh(mesh: trimesh.Trimesh, what: str = "mesh") -> None:
     """Raise HandModelError unless ``mesh`` is a closed, finite solid with positive volume."""
     v = np.asarray(mesh.vertices)
     if len(mesh.faces) < 4 or not np.isfinite(v).all():
-        raise HandModelError(f"{what} is corrupt: {len(mesh.faces)} faces, finite vertices {np.isfinite(v).all()}; "
-                             "valid: a closed triangle mesh")
+        raise HandModelError(
+            f"{what} is corrupt: {len(mesh.faces)} faces, finite vertices {np.isfinite(v).all()}; "
+            "valid: a closed triangle mesh"
+        )
     if not mesh.is_watertight or not mesh.volume > 0:
-        raise HandModelError(f"{what} is not a closed solid (watertight {mesh.is_watertight}, volume "
-                             f"{float(mesh.volume) * 1e9:.3g} mm^3); valid: a closed, outward-facing triangle mesh")
+        raise HandModelError(
+            f"{what} is not a closed solid (watertight {mesh.is_watertight}, volume "
+            f"{float(mesh.volume) * 1e9:.3g} mm^3); valid: a closed, outward-facing triangle mesh"
+        )
 
 
-def decompose(mesh: trimesh.Trimesh, params: CoacdParams = CoacdParams(),
-              cache: str | os.PathLike | None = None, use_cache: bool = True) -> Decomposition:
+def decompose(
+    mesh: trimesh.Trimesh,
+    params: CoacdParams = CoacdParams(),
+    cache: str | os.PathLike | None = None,
+    use_cache: bool = True,
+) -> Decomposition:
     """Convex decomposition of the closed ``mesh`` (any frame/units; hulls come back in the same).
 
     Convex input -> its hull alone (report ``convex: true``); else CoACD with ``params``.
@@ -130,8 +141,13 @@ def decompose(mesh: trimesh.Trimesh, params: CoacdParams = CoacdParams(),
     hulls = [hull] if convex else _coacd(mesh, params)
     hulls = sorted(hulls, key=lambda h: tuple(np.round(h.center_mass, 7)))
     report = fidelity(mesh, hulls)
-    report.update(convex=bool(convex), method="single convex hull (the shape is convex)" if convex else "coacd",
-                  params=params.to_dict(), coacd_version=_coacd_version(), key=key)
+    report.update(
+        convex=bool(convex),
+        method="single convex hull (the shape is convex)" if convex else "coacd",
+        params=params.to_dict(),
+        coacd_version=_coacd_version(),
+        key=key,
+    )
     result = Decomposition(tuple(hulls), report)
     if use_cache:
         try:
@@ -181,10 +197,15 @@ def fidelity(mesh: trimesh.Trimesh, hulls: list[trimesh.Trimesh]) -> dict:
     _, da, _ = trimesh.proximity.closest_point(mesh, a)
     _, db, _ = trimesh.proximity.closest_point(surface, b)
     d = np.concatenate([da, db])
-    return {"n_hulls": len(hulls), "mesh_volume": float(mesh.volume), "union_volume": union_volume,
-            "hull_volume_sum": float(sum(h.volume for h in hulls)),
-            "volume_ratio": union_volume / float(mesh.volume),
-            "surface_distance_mean": float(d.mean()), "surface_distance_max": float(d.max())}
+    return {
+        "n_hulls": len(hulls),
+        "mesh_volume": float(mesh.volume),
+        "union_volume": union_volume,
+        "hull_volume_sum": float(sum(h.volume for h in hulls)),
+        "volume_ratio": union_volume / float(mesh.volume),
+        "surface_distance_mean": float(d.mean()),
+        "surface_distance_max": float(d.max()),
+    }
 
 
 def _sorted_points(points) -> np.ndarray:
@@ -214,10 +235,17 @@ def _coacd(mesh: trimesh.Trimesh, p: CoacdParams) -> list[trimesh.Trimesh]:
     import coacd
 
     coacd.set_log_level("error")
-    parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=int)),
-                            threshold=p.threshold, max_convex_hull=p.max_convex_hull,
-                            preprocess_mode=p.preprocess_mode, resolution=p.resolution, mcts_nodes=p.mcts_nodes,
-                            mcts_iterations=p.mcts_iterations, mcts_max_depth=p.mcts_max_depth, seed=p.seed)
+    parts = coacd.run_coacd(
+        coacd.Mesh(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=int)),
+        threshold=p.threshold,
+        max_convex_hull=p.max_convex_hull,
+        preprocess_mode=p.preprocess_mode,
+        resolution=p.resolution,
+        mcts_nodes=p.mcts_nodes,
+        mcts_iterations=p.mcts_iterations,
+        mcts_max_depth=p.mcts_max_depth,
+        seed=p.seed,
+    )
     hulls = []
     for v, f in parts:
         hulls.append(watertight_hull(np.asarray(v, dtype=float)))

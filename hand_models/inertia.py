@@ -1,4 +1,5 @@
 """Mass properties of a fingertip from its geometry and materials (tip frame, SI)."""
+
 from __future__ import annotations
 
 import functools

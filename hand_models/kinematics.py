@@ -9,6 +9,7 @@ Each link's inertia is a solid box of the link's collision box (mass from the UR
 mass at the box centre): the published inertia tensors sit at the joint origins and are not
 physically consistent, so they are not used.
 """
+
 from __future__ import annotations
 
 import math
@@ -27,7 +28,7 @@ TIP_BODIES = tuple(f"{f}_tip" for f in FINGERS)
 TIP_SITES = tuple(f"{f}_tip_site" for f in FINGERS)
 
 #: Palm pose in the world (Menagerie's palm quat "0 1 0 1": palm +x along world +z, i.e. palm up).
-WORLD_QUAT_PALM = (0.0, 0.5 ** 0.5, 0.0, 0.5 ** 0.5)  # (w, x, y, z): 180 deg about (x + z)/sqrt 2
+WORLD_QUAT_PALM = (0.0, 0.5**0.5, 0.0, 0.5**0.5)  # (w, x, y, z): 180 deg about (x + z)/sqrt 2
 
 
 @dataclass(frozen=True)
@@ -97,17 +98,25 @@ def rpy_to_quat(rpy: tuple[float, float, float]) -> tuple[float, float, float, f
     """URDF roll-pitch-yaw (rad; R = Rz(yaw) Ry(pitch) Rx(roll)) -> unit quaternion (w, x, y, z)."""
     r, p, y = (0.5 * a for a in rpy)
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    q = (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-         cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+    q = (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
     return q if q[0] >= 0 else tuple(-v for v in q)
 
 
 def quat_to_matrix(q) -> np.ndarray:
     """Unit quaternion (w, x, y, z) -> 3x3 rotation matrix."""
     w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 # ---------------------------------------------------------------- the table
@@ -120,16 +129,57 @@ def _zbox(half_z: float) -> Box:
 
 
 def _finger(name: str, base_pos: tuple[float, float, float], base_roll: float) -> Finger:
-    return Finger(name, (
-        Link(f"{name}_base", f"{name}j0", "base", base_pos, (base_roll, 0.0, 0.0), (0, 0, 1), (-0.47, 0.47),
-             0.0119, _zbox(0.0082)),
-        Link(f"{name}_proximal", f"{name}j1", "proximal", (0, 0, 0.0164), (0, 0, 0), (0, 1, 0), (-0.196, 1.61),
-             0.065, _zbox(0.027)),
-        Link(f"{name}_medial", f"{name}j2", "medial", (0, 0, 0.054), (0, 0, 0), (0, 1, 0), (-0.174, 1.709),
-             0.0355, _zbox(0.0192)),
-        Link(f"{name}_distal", f"{name}j3", "distal", (0, 0, 0.0384), (0, 0, 0), (0, 1, 0), (-0.227, 1.618),
-             0.0096, _zbox(0.00785)),  # to the 15.7 mm end face
-    ), FINGER_TIP_OFFSET, 0.0168)
+    return Finger(
+        name,
+        (
+            Link(
+                f"{name}_base",
+                f"{name}j0",
+                "base",
+                base_pos,
+                (base_roll, 0.0, 0.0),
+                (0, 0, 1),
+                (-0.47, 0.47),
+                0.0119,
+                _zbox(0.0082),
+            ),
+            Link(
+                f"{name}_proximal",
+                f"{name}j1",
+                "proximal",
+                (0, 0, 0.0164),
+                (0, 0, 0),
+                (0, 1, 0),
+                (-0.196, 1.61),
+                0.065,
+                _zbox(0.027),
+            ),
+            Link(
+                f"{name}_medial",
+                f"{name}j2",
+                "medial",
+                (0, 0, 0.054),
+                (0, 0, 0),
+                (0, 1, 0),
+                (-0.174, 1.709),
+                0.0355,
+                _zbox(0.0192),
+            ),
+            Link(
+                f"{name}_distal",
+                f"{name}j3",
+                "distal",
+                (0, 0, 0.0384),
+                (0, 0, 0),
+                (0, 1, 0),
+                (-0.227, 1.618),
+                0.0096,
+                _zbox(0.00785),
+            ),  # to the 15.7 mm end face
+        ),
+        FINGER_TIP_OFFSET,
+        0.0168,
+    )
 
 
 _SPLAY = 0.08726646255  # 5 deg: index/ring base roll
@@ -140,21 +190,67 @@ HAND: tuple[Finger, Finger, Finger, Finger] = (
     _finger("ff", (0.0, 0.0435, -0.001542), -_SPLAY),
     _finger("mf", (0.0, 0.0, 0.0007), 0.0),
     _finger("rf", (0.0, -0.0435, -0.001542), _SPLAY),
-    Finger("th", (
-        Link("th_base", "thj0", "thumb_base", (-0.0182, 0.019333, -0.045987), (0.0, -1.65806278845, -1.5707963259),
-             (-1, 0, 0), (0.263, 1.396), 0.0176, Box((0.0179, 0.017, 0.02275), (-0.0179, 0.009, 0.0145))),
-        Link("th_proximal", "thj1", "thumb_proximal", (-0.027, 0.005, 0.0399), (0, 0, 0), (0, 0, 1),
-             (-0.105, 1.163), 0.0119, _zbox(0.00885)),
-        Link("th_medial", "thj2", "thumb_medial", (0, 0, 0.0177), (0, 0, 0), (0, 1, 0), (-0.189, 1.644),
-             0.038, _zbox(0.0257)),
-        Link("th_distal", "thj3", "thumb_distal", (0, 0, 0.0514), (0, 0, 0), (0, 1, 0), (-0.162, 1.719),
-             0.0388, _zbox(0.01565)),  # to the 31.3 mm end face
-    ), THUMB_TIP_OFFSET, 0.0168),
+    Finger(
+        "th",
+        (
+            Link(
+                "th_base",
+                "thj0",
+                "thumb_base",
+                (-0.0182, 0.019333, -0.045987),
+                (0.0, -1.65806278845, -1.5707963259),
+                (-1, 0, 0),
+                (0.263, 1.396),
+                0.0176,
+                Box((0.0179, 0.017, 0.02275), (-0.0179, 0.009, 0.0145)),
+            ),
+            Link(
+                "th_proximal",
+                "thj1",
+                "thumb_proximal",
+                (-0.027, 0.005, 0.0399),
+                (0, 0, 0),
+                (0, 0, 1),
+                (-0.105, 1.163),
+                0.0119,
+                _zbox(0.00885),
+            ),
+            Link(
+                "th_medial",
+                "thj2",
+                "thumb_medial",
+                (0, 0, 0.0177),
+                (0, 0, 0),
+                (0, 1, 0),
+                (-0.189, 1.644),
+                0.038,
+                _zbox(0.0257),
+            ),
+            Link(
+                "th_distal",
+                "thj3",
+                "thumb_distal",
+                (0, 0, 0.0514),
+                (0, 0, 0),
+                (0, 1, 0),
+                (-0.162, 1.719),
+                0.0388,
+                _zbox(0.01565),
+            ),  # to the 31.3 mm end face
+        ),
+        THUMB_TIP_OFFSET,
+        0.0168,
+    ),
 )
 
 #: Link pairs whose contacts are excluded (parent-child contacts are filtered by MuJoCo already).
-CONTACT_EXCLUDES = (("palm", "ff_base"), ("palm", "mf_base"), ("palm", "rf_base"), ("palm", "th_base"),
-                    ("palm", "th_proximal"))
+CONTACT_EXCLUDES = (
+    ("palm", "ff_base"),
+    ("palm", "mf_base"),
+    ("palm", "rf_base"),
+    ("palm", "th_base"),
+    ("palm", "th_proximal"),
+)
 
 #: Position-actuator and joint gains (the paper's PD: P ~ 3 N m/rad, D ~ 0.1 N m s/rad), torque limit (N m).
 KP = 3.0

@@ -4,6 +4,7 @@ MuJoCo's defaults change between releases (``multiccd`` became the default in 3.
 was an opt-in enable flag), so every option that shapes contact is set here, once, and recorded (with
 the MuJoCo version) wherever results are stored. SI units: timestep in s.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
@@ -40,10 +41,15 @@ class SimOptions:
 
     def __post_init__(self) -> None:
         if not (1e-4 <= self.timestep <= 0.005):
-            raise HandModelError(f"timestep = {self.timestep} s; valid: 0.0001 to 0.005 s (larger is unstable "
-                                 "with the stiff silicone contacts)")
-        for name, value, valid in (("integrator", self.integrator, INTEGRATORS), ("cone", self.cone, CONES),
-                                   ("solver", self.solver, SOLVERS)):
+            raise HandModelError(
+                f"timestep = {self.timestep} s; valid: 0.0001 to 0.005 s (larger is unstable "
+                "with the stiff silicone contacts)"
+            )
+        for name, value, valid in (
+            ("integrator", self.integrator, INTEGRATORS),
+            ("cone", self.cone, CONES),
+            ("solver", self.solver, SOLVERS),
+        ):
             if value not in valid:
                 raise HandModelError(f"{name} = {value!r}; valid: {', '.join(valid)}")
         if not (1.0 <= self.impratio <= 1000.0):

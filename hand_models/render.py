@@ -11,6 +11,7 @@ MuJoCo picks its GL backend when it is first imported, from ``MUJOCO_GL``. When 
 :func:`render_png` renders in a child process with ``MUJOCO_GL=egl`` (Mesa's llvmpipe works without a display;
 ``MUJOCO_GL=osmesa`` needs ``libosmesa6``).
 """
+
 from __future__ import annotations
 
 import json
@@ -31,40 +32,61 @@ HAND_VIEW = View("hand", (1.0, -0.55, 0.3), (0.0, 0.0, 1.0), margin=1.15, fovy_d
 #: Close-ups of the index fingertip in its tip frame (x palmar, y lateral, z along the finger), and whether each
 #: is orthographic (a silhouette shows the face's profile).
 TIP_VIEWS = (
-    (View("tip_34", (1.0, -0.8, 0.55), (0.0, 0.0, 1.0), margin=1.15, fovy_deg=30.0, label="index tip, palmar 3/4"),
-     False),
-    (View("tip_face", (1.0, 0.0, 0.0), (0.0, 0.0, 1.0), margin=1.15, fovy_deg=30.0,
-          label="palmar face (teal: designed patch)"), False),
-    (View("tip_side", (0.0, -1.0, 0.0), (0.0, 0.0, 1.0), margin=1.2, label="profile along the finger (tip x-z)"),
-     True),
-    (View("tip_end", (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), margin=1.2, label="profile across the finger (tip x-y)"),
-     True),
+    (
+        View("tip_34", (1.0, -0.8, 0.55), (0.0, 0.0, 1.0), margin=1.15, fovy_deg=30.0, label="index tip, palmar 3/4"),
+        False,
+    ),
+    (
+        View(
+            "tip_face",
+            (1.0, 0.0, 0.0),
+            (0.0, 0.0, 1.0),
+            margin=1.15,
+            fovy_deg=30.0,
+            label="palmar face (teal: designed patch)",
+        ),
+        False,
+    ),
+    (View("tip_side", (0.0, -1.0, 0.0), (0.0, 0.0, 1.0), margin=1.2, label="profile along the finger (tip x-z)"), True),
+    (View("tip_end", (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), margin=1.2, label="profile across the finger (tip x-y)"), True),
 )
 CLOSEUP_FINGER = "ff"
 
 
-def render_png(mjcf: str | os.PathLike, path: str | os.PathLike, tip=None, height_px: int = 480,
-               look: RenderLook = RenderLook(antialias=4)) -> dict:
+def render_png(
+    mjcf: str | os.PathLike,
+    path: str | os.PathLike,
+    tip=None,
+    height_px: int = 480,
+    look: RenderLook = RenderLook(antialias=4),
+) -> dict:
     """Render the MJCF file ``mjcf`` to the PNG ``path`` (see the module docstring); ``tip``: the spliced
     :class:`fingertips.FingertipSpec` (tints its designed patch and names it in the caption). Returns
     ``{"path", "width_px", "height_px", "render_s"}``."""
     if not (120 <= int(height_px) <= 2160):
         raise HandModelError(f"height_px = {height_px}; valid: 120..2160 px")
     path = Path(path).resolve()
-    job = {"mjcf": str(Path(mjcf).resolve()), "path": str(path), "height_px": int(height_px),
-           "tip": tip.to_dict() if tip is not None else None,
-           "look": {k: getattr(look, k) for k in look.__dataclass_fields__}}
+    job = {
+        "mjcf": str(Path(mjcf).resolve()),
+        "path": str(path),
+        "height_px": int(height_px),
+        "tip": tip.to_dict() if tip is not None else None,
+        "look": {k: getattr(look, k) for k in look.__dataclass_fields__},
+    }
     if os.environ.get("MUJOCO_GL"):
         return _render(job)
     env = dict(os.environ, MUJOCO_GL="egl", PYOPENGL_PLATFORM="egl")
     root = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    proc = subprocess.run([sys.executable, "-m", "hand_models.render"], input=json.dumps(job), env=env,
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "hand_models.render"], input=json.dumps(job), env=env, capture_output=True, text=True
+    )
     if proc.returncode != 0 or not path.exists():
         msg = (proc.stderr.strip().splitlines() or ["unknown error"])[-1]
-        raise HandModelError(f"offscreen rendering failed (MUJOCO_GL=egl): {msg}; valid: a headless GL "
-                             "(apt-get install libegl1 libgl1 libosmesa6, or set MUJOCO_GL=osmesa)")
+        raise HandModelError(
+            f"offscreen rendering failed (MUJOCO_GL=egl): {msg}; valid: a headless GL "
+            "(apt-get install libegl1 libgl1 libosmesa6, or set MUJOCO_GL=osmesa)"
+        )
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
@@ -113,8 +135,14 @@ def _render(job: dict) -> dict:
     mujoco.mj_forward(model, data)
     palm = model.body("palm").id
     R_wh, p_wh = data.xmat[palm].reshape(3, 3), data.xpos[palm]
-    shown = [i for i in range(model.ngeom) if model.geom_group[i] <= 2 and model.geom_contype[i] == 0
-             and model.geom_conaffinity[i] == 0 and model.geom_type[i] != mujoco.mjtGeom.mjGEOM_PLANE]
+    shown = [
+        i
+        for i in range(model.ngeom)
+        if model.geom_group[i] <= 2
+        and model.geom_contype[i] == 0
+        and model.geom_conaffinity[i] == 0
+        and model.geom_type[i] != mujoco.mjtGeom.mjGEOM_PLANE
+    ]
     pts_h = (geom_corners(model, data, shown) - p_wh) @ R_wh
     aspect = 4 / 3
     pos, quat, _ = frame_camera(HAND_VIEW, pts_h, aspect)
@@ -144,8 +172,13 @@ def _render(job: dict) -> dict:
             fov = v.fovy_deg
             scale = th / (2.0 * dist * np.tan(np.radians(v.fovy_deg) / 2))
         cam_T = body_T_tip @ _pose(p, q)
-        cams.append((set_camera(model, model.camera(f"tc_{f}_tip_cam{k}").id, cam_T[:3, 3], mat2quat(cam_T[:3, :3]),
-                                fov), scale, v.label))
+        cams.append(
+            (
+                set_camera(model, model.camera(f"tc_{f}_tip_cam{k}").id, cam_T[:3, 3], mat2quat(cam_T[:3, :3]), fov),
+                scale,
+                v.label,
+            )
+        )
     mujoco.mj_camlight(model, data)
     full_opt, close_opt = mujoco.MjvOption(), mujoco.MjvOption()
     close_opt.geomgroup[:] = [0, 0, 1, 0, 0, 0]
@@ -159,12 +192,19 @@ def _render(job: dict) -> dict:
                 tiles.append((np.asarray(small.render()).copy(), scale, label))
     except Exception as exc:
         raise HandModelError(f"offscreen rendering failed (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): {exc}") from None
-    title = (f"{tip.name} (kx {tip.kx:g}, ky {tip.ky:g} 1/m)" if tip is not None and tip.kind != "stock"
-             else (tip.name if tip is not None else Path(job["mjcf"]).parent.name))
+    title = (
+        f"{tip.name} (kx {tip.kx:g}, ky {tip.ky:g} 1/m)"
+        if tip is not None and tip.kind != "stock"
+        else (tip.name if tip is not None else Path(job["mjcf"]).parent.name)
+    )
     img = _compose(hand_img, tiles, f"{title}: full hand, palm side", H)
     iio.imwrite(Path(job["path"]), img)
-    out = {"path": job["path"], "width_px": int(img.shape[1]), "height_px": int(img.shape[0]),
-           "render_s": round(time.perf_counter() - t0, 3)}
+    out = {
+        "path": job["path"],
+        "width_px": int(img.shape[1]),
+        "height_px": int(img.shape[0]),
+        "render_s": round(time.perf_counter() - t0, 3),
+    }
     return out
 
 
@@ -175,6 +215,7 @@ def _compose(hand: np.ndarray, tiles, caption: str, H: int) -> np.ndarray:
     def font(size):
         try:
             import matplotlib
+
             return ImageFont.truetype(str(matplotlib.get_data_path()) + "/fonts/ttf/DejaVuSans.ttf", size)
         except (ImportError, OSError):  # pragma: no cover
             return ImageFont.load_default()
@@ -196,8 +237,14 @@ def _compose(hand: np.ndarray, tiles, caption: str, H: int) -> np.ndarray:
             yb = y0 + th - 12
             dr.rectangle([x0 + 8, yb - 3, x0 + 12 + bar, yb + 3], fill=(255, 255, 255))
             dr.line([x0 + 10, yb, x0 + 10 + bar, yb], fill=(20, 20, 24), width=3)
-            dr.text((x0 + 16 + bar, yb - fs // 2 - 2), "10 mm", font=f, fill=(20, 20, 24), stroke_width=2,
-                    stroke_fill=(255, 255, 255))
+            dr.text(
+                (x0 + 16 + bar, yb - fs // 2 - 2),
+                "10 mm",
+                font=f,
+                fill=(20, 20, 24),
+                stroke_width=2,
+                stroke_fill=(255, 255, 255),
+            )
     return np.asarray(canvas)
 
 

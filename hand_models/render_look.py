@@ -8,6 +8,7 @@ for box links (mesh links, e.g. Menagerie's, keep their own materials) and the f
 behind the back of the hand; the designed contact patch of the fingertip (:func:`fingertips.patch.designed_patch`)
 tinted on each tip (:func:`patch_mesh`); cameras fixed to a body, posed later (:mod:`hand_models.camera`).
 """
+
 from __future__ import annotations
 
 import io
@@ -54,8 +55,12 @@ def visual(**kw) -> dict:
     return dict(contype=0, conaffinity=0, group=VISUAL_GROUP, **kw)
 
 
-def decorate_hand(spec: mujoco.MjSpec, tip: ft.FingertipSpec | None, look: RenderLook = RenderLook(),
-                  cameras: dict[str, int] | None = None) -> list[str]:
+def decorate_hand(
+    spec: mujoco.MjSpec,
+    tip: ft.FingertipSpec | None,
+    look: RenderLook = RenderLook(),
+    cameras: dict[str, int] | None = None,
+) -> list[str]:
     """Add the hand's visual additions to ``spec`` (in place): lights, materials, backdrop, patch overlays (when
     ``tip`` is given and ``look.patch``) and ``cameras`` {body name: count} named ``tc_<body>_cam<k>``. Returns
     the names of the patch overlay geoms."""
@@ -76,8 +81,15 @@ def lights(spec: mujoco.MjSpec, look: RenderLook) -> None:
     """A key light and a fill light fixed to the palm (F_h), a dim headlight and a uniform light-grey sky; every
     light the model already has is switched off; multisampling ``look.antialias``."""
     spec.visual.quality.offsamples = int(look.antialias)
-    spec.add_texture(name="tc_sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_FLAT,
-                     rgb1=list(SKY_RGB), rgb2=list(SKY_RGB), width=16, height=16)
+    spec.add_texture(
+        name="tc_sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_FLAT,
+        rgb1=list(SKY_RGB),
+        rgb2=list(SKY_RGB),
+        width=16,
+        height=16,
+    )
     for light in spec.lights:
         light.active = False
     spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
@@ -87,11 +99,27 @@ def lights(spec: mujoco.MjSpec, look: RenderLook) -> None:
     if palm is None:
         raise HandModelError("render copy: the hand model has no body 'palm'")
     # palm side (+x), toward the fingers (+z) and the thumb side (-y)
-    palm.add_light(name="tc_key", pos=[0.45, -0.25, 0.30], dir=[-0.45, 0.25, -0.30], diffuse=[0.65, 0.65, 0.62],
-                   specular=[0.2, 0.2, 0.2], castshadow=int(bool(look.shadows)), type=mujoco.mjtLightType.mjLIGHT_SPOT,
-                   attenuation=[1, 0, 0], cutoff=60, exponent=1)
-    palm.add_light(name="tc_fill", pos=[0.25, 0.35, -0.05], dir=[-0.25, -0.35, 0.05], diffuse=[0.30, 0.30, 0.32],
-                   specular=[0.0, 0.0, 0.0], castshadow=0, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    palm.add_light(
+        name="tc_key",
+        pos=[0.45, -0.25, 0.30],
+        dir=[-0.45, 0.25, -0.30],
+        diffuse=[0.65, 0.65, 0.62],
+        specular=[0.2, 0.2, 0.2],
+        castshadow=int(bool(look.shadows)),
+        type=mujoco.mjtLightType.mjLIGHT_SPOT,
+        attenuation=[1, 0, 0],
+        cutoff=60,
+        exponent=1,
+    )
+    palm.add_light(
+        name="tc_fill",
+        pos=[0.25, 0.35, -0.05],
+        dir=[-0.25, -0.35, 0.05],
+        diffuse=[0.30, 0.30, 0.32],
+        specular=[0.0, 0.0, 0.0],
+        castshadow=0,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    )
 
 
 def colours(spec: mujoco.MjSpec) -> None:
@@ -114,9 +142,15 @@ def backdrop(spec: mujoco.MjSpec) -> None:
     spec.add_material(name="tc_backdrop", rgba=[*BACKDROP_RGB, 1.0], reflectance=0.0, specular=0.0, shininess=0.0)
     half = 0.35
     # plane normal = local +z -> F_h +x
-    spec.body("palm").add_geom(name="tc_backdrop", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.01],
-                               pos=[BACKDROP_X, 0.0, 0.05], quat=[0.7071068, 0.0, 0.7071068, 0.0],
-                               material="tc_backdrop", **visual())
+    spec.body("palm").add_geom(
+        name="tc_backdrop",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[half, half, 0.01],
+        pos=[BACKDROP_X, 0.0, 0.05],
+        quat=[0.7071068, 0.0, 0.7071068, 0.0],
+        material="tc_backdrop",
+        **visual(),
+    )
 
 
 def patch_mesh(tip: ft.FingertipSpec, stl: bytes, lift: float = PATCH_LIFT) -> tuple[np.ndarray, np.ndarray]:
@@ -145,8 +179,12 @@ def patch_overlays(spec: mujoco.MjSpec, tip: ft.FingertipSpec) -> list[str]:
     if data is None:
         return []
     verts, faces = patch_mesh(tip, data)
-    spec.add_mesh(name="tc_patch", uservert=verts.astype(float).ravel().tolist(),
-                  userface=faces.astype(int).ravel().tolist(), inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL)
+    spec.add_mesh(
+        name="tc_patch",
+        uservert=verts.astype(float).ravel().tolist(),
+        userface=faces.astype(int).ravel().tolist(),
+        inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
+    )
     spec.add_material(name="tc_patch", rgba=list(PATCH_RGBA), specular=0.15, shininess=0.3)
     names = []
     for f in FINGERS:
@@ -154,8 +192,15 @@ def patch_overlays(spec: mujoco.MjSpec, tip: ft.FingertipSpec) -> list[str]:
         if vis is None:
             continue
         name = f"tc_{f}_patch"
-        vis.parent.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname="tc_patch", pos=list(vis.pos),
-                            quat=list(vis.quat), material="tc_patch", **visual())
+        vis.parent.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname="tc_patch",
+            pos=list(vis.pos),
+            quat=list(vis.quat),
+            material="tc_patch",
+            **visual(),
+        )
         names.append(name)
     return names
 

@@ -6,6 +6,7 @@ silicone contact parameters) and the site ``{f}_tip_site``, all placed in the Al
 (distal frame + 26.7 mm / thumb 42.3 mm along z) whatever the tip body's own frame is; the tip
 body gets the fingertip's mass and inertia as an explicit inertial.
 """
+
 from __future__ import annotations
 
 import re
@@ -59,9 +60,11 @@ def check_tip_bodies(spec: mujoco.MjSpec, where: str) -> None:
     """Raise HandModelError unless ``spec`` has the four Allegro tip bodies (Menagerie names)."""
     missing = [b for b in kin.TIP_BODIES if spec.body(b) is None]
     if missing:
-        raise HandModelError(f"base = {where} has no Allegro tip bodies {', '.join(missing)}; valid: an Allegro "
-                             "hand model with bodies ff_tip, mf_tip, rf_tip, th_tip (MJCF) or links "
-                             "link_3.0_tip, link_7.0_tip, link_11.0_tip, link_15.0_tip (URDF)")
+        raise HandModelError(
+            f"base = {where} has no Allegro tip bodies {', '.join(missing)}; valid: an Allegro "
+            "hand model with bodies ff_tip, mf_tip, rf_tip, th_tip (MJCF) or links "
+            "link_3.0_tip, link_7.0_tip, link_11.0_tip, link_15.0_tip (URDF)"
+        )
 
 
 def body_T_tip(model: mujoco.MjModel, finger: kin.Finger) -> np.ndarray:
@@ -80,8 +83,10 @@ def splice(spec: mujoco.MjSpec, tip: TipGeometry, contact: TipContact = TipConta
     model = spec.compile()
     for f in kin.HAND:
         if model.body(f.tip_body).parentid[0] != model.body(f.distal_body).id:
-            raise HandModelError(f"base = {where}: body {f.tip_body} is not a child of {f.distal_body}; "
-                                 "valid: Menagerie wonik_allegro body tree")
+            raise HandModelError(
+                f"base = {where}: body {f.tip_body} is not a child of {f.distal_body}; "
+                "valid: Menagerie wonik_allegro body tree"
+            )
     _ensure_classes(spec, contact)
     files = tip_mesh_files(tip)
     assets = dict(spec.assets)
@@ -97,11 +102,23 @@ def splice(spec: mujoco.MjSpec, tip: TipGeometry, contact: TipContact = TipConta
         for el in list(body.geoms) + list(body.sites):
             spec.delete(el)
         pos, quat = [float(v) for v in t[:3, 3]], _matrix_to_quat(t[:3, :3])
-        body.add_geom(vis_cls, name=f"{f.name}_tip_visual", type=mujoco.mjtGeom.mjGEOM_MESH,
-                      meshname=names[0][:-4], pos=pos, quat=quat)
+        body.add_geom(
+            vis_cls,
+            name=f"{f.name}_tip_visual",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=names[0][:-4],
+            pos=pos,
+            quat=quat,
+        )
         for i, n in enumerate(names[1:]):
-            body.add_geom(col_cls, name=f"{f.name}_tip_collision_{i}", type=mujoco.mjtGeom.mjGEOM_MESH,
-                          meshname=n[:-4], pos=pos, quat=quat)
+            body.add_geom(
+                col_cls,
+                name=f"{f.name}_tip_collision_{i}",
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=n[:-4],
+                pos=pos,
+                quat=quat,
+            )
         body.add_site(name=f"{f.name}_tip_site", pos=pos, quat=quat, size=[0.002, 0.0, 0.0], group=4)
         r = t[:3, :3]
         inertia = r @ np.asarray(tip.inertial.inertia) @ r.T
@@ -109,8 +126,14 @@ def splice(spec: mujoco.MjSpec, tip: TipGeometry, contact: TipContact = TipConta
         body.mass = float(tip.inertial.mass)
         body.ipos = [float(v) for v in t[:3, :3] @ np.asarray(tip.inertial.com) + t[:3, 3]]
         body.iquat = [1.0, 0.0, 0.0, 0.0]
-        body.fullinertia = [float(inertia[0, 0]), float(inertia[1, 1]), float(inertia[2, 2]),
-                            float(inertia[0, 1]), float(inertia[0, 2]), float(inertia[1, 2])]
+        body.fullinertia = [
+            float(inertia[0, 0]),
+            float(inertia[1, 1]),
+            float(inertia[2, 2]),
+            float(inertia[0, 1]),
+            float(inertia[0, 2]),
+            float(inertia[1, 2]),
+        ]
 
 
 def _ensure_classes(spec: mujoco.MjSpec, contact: TipContact) -> None:

@@ -5,6 +5,7 @@ All in the Allegro tip frame, metres. Heavy work is cached twice: the decomposit
 spec, the CoACD parameters and a hash of the ``fingertips`` sources and tool versions, so a
 rebuild neither decomposes nor rebuilds the fingertip solids.
 """
+
 from __future__ import annotations
 
 import functools
@@ -48,8 +49,9 @@ def outer_mesh(spec: ft.FingertipSpec) -> trimesh.Trimesh:
     return outer.convex_hull if spec.kind == "stock" else outer
 
 
-def tip_geometry(spec: ft.FingertipSpec, coacd: CoacdParams | None = None, cache=None,
-                 use_cache: bool = True) -> TipGeometry:
+def tip_geometry(
+    spec: ft.FingertipSpec, coacd: CoacdParams | None = None, cache=None, use_cache: bool = True
+) -> TipGeometry:
     """Build (or fetch from the caches) the :class:`TipGeometry` of ``spec`` with CoACD ``coacd`` settings;
     ``cache`` is the cache folder (see :func:`hand_models.decompose.cache_dir`)."""
     return _tip_geometry(spec, coacd or CoacdParams(), None if cache is None else str(cache), use_cache)
@@ -88,15 +90,18 @@ def _sources_hash() -> str:
 
 def tip_key(spec: ft.FingertipSpec, coacd: CoacdParams) -> str:
     """Cache key of a :class:`TipGeometry`: spec, CoACD parameters, sources and tool versions."""
-    return hashlib.sha256(json_bytes({"spec": spec.to_dict(), "coacd": coacd.to_dict(), "src": _sources_hash(),
-                                      "format": FORMAT})).hexdigest()
+    return hashlib.sha256(
+        json_bytes({"spec": spec.to_dict(), "coacd": coacd.to_dict(), "src": _sources_hash(), "format": FORMAT})
+    ).hexdigest()
 
 
 def _save(path: Path, tip: TipGeometry) -> None:
     meta = {"report": tip.decomposition.report, "inertial": tip.inertial.to_dict()}
-    arrays = {"meta": np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8),
-              "visual_v": np.asarray(tip.visual.vertices, dtype=np.float64),
-              "visual_f": np.asarray(tip.visual.faces, dtype=np.int64)}
+    arrays = {
+        "meta": np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8),
+        "visual_v": np.asarray(tip.visual.vertices, dtype=np.float64),
+        "visual_f": np.asarray(tip.visual.faces, dtype=np.int64),
+    }
     save_npz(path, arrays, tip.hulls)
 
 

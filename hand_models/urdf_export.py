@@ -6,6 +6,7 @@ STL files in their compiled mesh frame (so each geom's URDF origin is simply its
 boxes/spheres/cylinders as primitives, capsules as a cylinder plus two spheres. Collision geoms
 (contype or conaffinity set) become ``<collision name=geom name>``; the others ``<visual>``.
 """
+
 from __future__ import annotations
 
 import mujoco
@@ -41,7 +42,7 @@ def _origin(parent, pos, quat) -> None:
 def mjcf_to_urdf(model: mujoco.MjModel, mesh_prefix: str = "meshes/urdf") -> tuple[str, dict[str, bytes]]:
     """URDF text of ``model`` and the mesh files it references (relative name -> binary STL bytes, m)."""
     files: dict[str, bytes] = {}
-    root = etree.Element("robot", name=model.names[:model.names.index(b"\0")].decode() or "robot")
+    root = etree.Element("robot", name=model.names[: model.names.index(b"\0")].decode() or "robot")
     mat = etree.SubElement(root, "material", name="grey")
     etree.SubElement(mat, "color", rgba="0.5 0.5 0.5 1")
     for b in range(1, model.nbody):
@@ -54,19 +55,22 @@ def mjcf_to_urdf(model: mujoco.MjModel, mesh_prefix: str = "meshes/urdf") -> tup
             _origin(ine, model.body_ipos[b], model.body_iquat[b])
             etree.SubElement(ine, "mass", value=f"{model.body_mass[b]:.9g}")
             i = model.body_inertia[b]
-            etree.SubElement(ine, "inertia", ixx=f"{i[0]:.9g}", iyy=f"{i[1]:.9g}", izz=f"{i[2]:.9g}",
-                             ixy="0", ixz="0", iyz="0")
+            etree.SubElement(
+                ine, "inertia", ixx=f"{i[0]:.9g}", iyy=f"{i[1]:.9g}", izz=f"{i[2]:.9g}", ixy="0", ixz="0", iyz="0"
+            )
     for b in range(1, model.nbody):
         parent = int(model.body_parentid[b])
         if parent == 0:
             continue  # a root link
         name, nj = model.body(b).name, int(model.body_jntnum[b])
         if nj > 1 or (nj == 1 and model.jnt_type[model.body_jntadr[b]] != mujoco.mjtJoint.mjJNT_HINGE):
-            raise HandModelError(f"body {name!r} has {nj} joint(s) that are not one hinge; valid: hinge joints only "
-                                 "for URDF export")
+            raise HandModelError(
+                f"body {name!r} has {nj} joint(s) that are not one hinge; valid: hinge joints only for URDF export"
+            )
         j = int(model.body_jntadr[b])
-        joint = etree.SubElement(root, "joint", name=model.joint(j).name if nj else f"{name}_joint",
-                                 type="revolute" if nj else "fixed")
+        joint = etree.SubElement(
+            root, "joint", name=model.joint(j).name if nj else f"{name}_joint", type="revolute" if nj else "fixed"
+        )
         etree.SubElement(joint, "parent", link=model.body(parent).name)
         etree.SubElement(joint, "child", link=name)
         _origin(joint, model.body_pos[b], model.body_quat[b])
@@ -76,8 +80,9 @@ def mjcf_to_urdf(model: mujoco.MjModel, mesh_prefix: str = "meshes/urdf") -> tup
             etree.SubElement(joint, "axis", xyz=_f(model.jnt_axis[j]))
             lo, hi = model.jnt_range[j]
             effort = _effort(model, j)
-            etree.SubElement(joint, "limit", lower=f"{lo:.9g}", upper=f"{hi:.9g}", effort=f"{effort:.9g}",
-                             velocity="6.283")
+            etree.SubElement(
+                joint, "limit", lower=f"{lo:.9g}", upper=f"{hi:.9g}", effort=f"{effort:.9g}", velocity="6.283"
+            )
             etree.SubElement(joint, "dynamics", damping=f"{model.dof_damping[model.jnt_dofadr[j]]:.9g}")
     ext = etree.SubElement(root, "mujoco")
     etree.SubElement(ext, "compiler", balanceinertia="true", discardvisual="false", fusestatic="false")
@@ -110,7 +115,10 @@ def _geom(model: mujoco.MjModel, g: int, link, files: dict, prefix: str) -> None
         mujoco.mju_quat2Mat(r, quat)
         axis = r.reshape(3, 3)[:, 2] * size[1]
         shapes.append(("cylinder", {"radius": f"{size[0]:.9g}", "length": f"{2 * size[1]:.9g}"}, pos))
-        shapes += [("sphere", {"radius": f"{size[0]:.9g}"}, pos + axis), ("sphere", {"radius": f"{size[0]:.9g}"}, pos - axis)]
+        shapes += [
+            ("sphere", {"radius": f"{size[0]:.9g}"}, pos + axis),
+            ("sphere", {"radius": f"{size[0]:.9g}"}, pos - axis),
+        ]
     elif kind == _G.mjGEOM_MESH:
         m = int(model.geom_dataid[g])
         mname = model.mesh(m).name
@@ -118,7 +126,9 @@ def _geom(model: mujoco.MjModel, g: int, link, files: dict, prefix: str) -> None
         if rel not in files:
             v0, nv = model.mesh_vertadr[m], model.mesh_vertnum[m]
             f0, nf = model.mesh_faceadr[m], model.mesh_facenum[m]
-            mesh = trimesh.Trimesh(model.mesh_vert[v0:v0 + nv].astype(float), model.mesh_face[f0:f0 + nf], process=False)
+            mesh = trimesh.Trimesh(
+                model.mesh_vert[v0 : v0 + nv].astype(float), model.mesh_face[f0 : f0 + nf], process=False
+            )
             files[rel] = mesh_bytes(mesh, "stl", 1.0)
         shapes.append(("mesh", {"filename": rel}, pos))
     else:

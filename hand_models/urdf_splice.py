@@ -2,6 +2,7 @@
 fingertip's visual mesh, its hulls as separate ``<collision name="{f}_tip_collision_<i>">`` elements
 and its inertial, placed in the Allegro tip frame; everything else is kept as it is, except that
 mesh filenames are rewritten to the variant folder's relative copies."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -33,8 +34,9 @@ def _link_T(joint: etree._Element) -> np.ndarray:
     return t
 
 
-def splice_urdf(urdf_text: bytes, mesh_map: dict[str, str], visual: str, hulls: list[str], inertial,
-                source: str = "base") -> str:
+def splice_urdf(
+    urdf_text: bytes, mesh_map: dict[str, str], visual: str, hulls: list[str], inertial, source: str = "base"
+) -> str:
     """Return the URDF ``urdf_text`` with its tip links replaced (see the module docstring).
 
     ``mesh_map`` maps the base's mesh filenames to their new relative paths; ``visual``/``hulls``
@@ -71,9 +73,16 @@ def splice_urdf(urdf_text: bytes, mesh_map: dict[str, str], visual: str, hulls: 
         ine = etree.SubElement(link, "inertial")
         etree.SubElement(ine, "origin", xyz=" ".join(f"{v:.12g}" for v in com), rpy="0 0 0")
         etree.SubElement(ine, "mass", value=f"{inertial.mass:.12g}")
-        etree.SubElement(ine, "inertia", ixx=f"{inertia[0, 0]:.12g}", ixy=f"{inertia[0, 1]:.12g}",
-                         ixz=f"{inertia[0, 2]:.12g}", iyy=f"{inertia[1, 1]:.12g}", iyz=f"{inertia[1, 2]:.12g}",
-                         izz=f"{inertia[2, 2]:.12g}")
+        etree.SubElement(
+            ine,
+            "inertia",
+            ixx=f"{inertia[0, 0]:.12g}",
+            ixy=f"{inertia[0, 1]:.12g}",
+            ixz=f"{inertia[0, 2]:.12g}",
+            iyy=f"{inertia[1, 1]:.12g}",
+            iyz=f"{inertia[1, 2]:.12g}",
+            izz=f"{inertia[2, 2]:.12g}",
+        )
     if root.find("mujoco") is None:
         ext = etree.SubElement(root, "mujoco")
         etree.SubElement(ext, "compiler", balanceinertia="true", discardvisual="false", fusestatic="false")

@@ -1,5 +1,6 @@
 """Hand-model variants: a fingertip spliced into a base, in memory (:func:`variant_spec`) or as a
 self-contained folder (:func:`write_variant`: MJCF, URDF, meshes in metres, manifest.json)."""
+
 from __future__ import annotations
 
 import os
@@ -29,9 +30,13 @@ MESH_DIR = "meshes"
 KIND = "hand variant"
 
 
-def variant_spec(fingertip_spec: ft.FingertipSpec, base: str | os.PathLike = BUILTIN,
-                 coacd: CoacdParams | None = None, contact: TipContact | None = None,
-                 cache: str | os.PathLike | None = None) -> mujoco.MjSpec:
+def variant_spec(
+    fingertip_spec: ft.FingertipSpec,
+    base: str | os.PathLike = BUILTIN,
+    coacd: CoacdParams | None = None,
+    contact: TipContact | None = None,
+    cache: str | os.PathLike | None = None,
+) -> mujoco.MjSpec:
     """A fresh MjSpec of ``base`` with ``fingertip_spec`` spliced into its four tip bodies.
 
     Tip geoms/sites sit in the Allegro tip frame (m); the fingertip meshes are held in
@@ -45,7 +50,9 @@ def variant_spec(fingertip_spec: ft.FingertipSpec, base: str | os.PathLike = BUI
 
 def _variant(fingertip_spec, base, coacd, contact, cache) -> tuple[mujoco.MjSpec, BaseInfo, TipGeometry]:
     if not isinstance(fingertip_spec, ft.FingertipSpec):
-        raise HandModelError(f"fingertip_spec = {fingertip_spec!r} is not a FingertipSpec; valid: fingertips.preset(...)")
+        raise HandModelError(
+            f"fingertip_spec = {fingertip_spec!r} is not a FingertipSpec; valid: fingertips.preset(...)"
+        )
     contact = contact or TipContact()
     info = resolve_base(base)
     tip = tip_geometry(fingertip_spec, coacd, cache)
@@ -55,9 +62,16 @@ def _variant(fingertip_spec, base, coacd, contact, cache) -> tuple[mujoco.MjSpec
     return spec, info, tip
 
 
-def write_variant(fingertip_spec: ft.FingertipSpec, out_dir: str | os.PathLike, base: str | os.PathLike = BUILTIN,
-                  coacd: CoacdParams | None = None, contact: TipContact | None = None,
-                  cache: str | os.PathLike | None = None, render: bool = False, what: str = "--out") -> Path:
+def write_variant(
+    fingertip_spec: ft.FingertipSpec,
+    out_dir: str | os.PathLike,
+    base: str | os.PathLike = BUILTIN,
+    coacd: CoacdParams | None = None,
+    contact: TipContact | None = None,
+    cache: str | os.PathLike | None = None,
+    render: bool = False,
+    what: str = "--out",
+) -> Path:
     """Write the variant folder ``out_dir`` (replaced atomically, and only if it is an unchanged variant
     folder tipcast wrote; nothing half-written on error):
     ``hand.xml`` (MJCF), ``hand.urdf`` (builtin: xacro; URDF base: the user's URDF with new tips;
@@ -70,12 +84,27 @@ def write_variant(fingertip_spec: ft.FingertipSpec, out_dir: str | os.PathLike, 
     check_replaceable(out_dir, KIND, what)
     if cache is not None:
         check_out_dir(cache, "--cache-dir")
-    return _write(_variant(fingertip_spec, base, coacd, contact, cache), fingertip_spec, out_dir,
-                  coacd or CoacdParams(), contact, render, what)
+    return _write(
+        _variant(fingertip_spec, base, coacd, contact, cache),
+        fingertip_spec,
+        out_dir,
+        coacd or CoacdParams(),
+        contact,
+        render,
+        what,
+    )
 
 
-def _write(built, fingertip_spec, out_dir, coacd: CoacdParams, contact: TipContact, render: bool,
-           what: str = "--out", on_render=None) -> Path:
+def _write(
+    built,
+    fingertip_spec,
+    out_dir,
+    coacd: CoacdParams,
+    contact: TipContact,
+    render: bool,
+    what: str = "--out",
+    on_render=None,
+) -> Path:
     spec, info, tip = built
     out_dir = Path(out_dir)
     with atomic_dir(out_dir, kind=KIND, what=what) as tmp:
@@ -93,17 +122,26 @@ def _write(built, fingertip_spec, out_dir, coacd: CoacdParams, contact: TipConta
         urdf_note = None
         if info.kind == BUILTIN:
             from .urdf import builtin_urdf
-            (tmp / URDF_NAME).write_text(builtin_urdf(f"{MESH_DIR}/{names[0]}", [f"{MESH_DIR}/{n}" for n in names[1:]],
-                                                      tip.inertial))
+
+            (tmp / URDF_NAME).write_text(
+                builtin_urdf(f"{MESH_DIR}/{names[0]}", [f"{MESH_DIR}/{n}" for n in names[1:]], tip.inertial)
+            )
         elif info.kind == "urdf":
             from .urdf_splice import splice_urdf, unique_mesh_names
+
             rel = unique_mesh_names(info.urdf_meshes)
-            text = splice_urdf(Path(info.path).read_bytes(), {k: f"{MESH_DIR}/{v}" for k, v in rel.items()},
-                               f"{MESH_DIR}/{names[0]}", [f"{MESH_DIR}/{n}" for n in names[1:]], tip.inertial,
-                               source=info.path)
+            text = splice_urdf(
+                Path(info.path).read_bytes(),
+                {k: f"{MESH_DIR}/{v}" for k, v in rel.items()},
+                f"{MESH_DIR}/{names[0]}",
+                [f"{MESH_DIR}/{n}" for n in names[1:]],
+                tip.inertial,
+                source=info.path,
+            )
             (tmp / URDF_NAME).write_text(text)
         else:  # MJCF base: export the compiled variant
             from .urdf_export import mjcf_to_urdf
+
             text, files = mjcf_to_urdf(mujoco.MjModel.from_xml_path(str(tmp / MJCF_NAME)), f"{MESH_DIR}/urdf")
             for rel, data in files.items():
                 (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -113,6 +151,7 @@ def _write(built, fingertip_spec, out_dir, coacd: CoacdParams, contact: TipConta
         _check_written(tmp)
         if render:
             from .render import render_png
+
             info_png = render_png(tmp / MJCF_NAME, tmp / "hand.png", tip=fingertip_spec)
             if on_render:
                 on_render({**info_png, "path": str(out_dir / "hand.png")})
@@ -121,9 +160,18 @@ def _write(built, fingertip_spec, out_dir, coacd: CoacdParams, contact: TipConta
     return out_dir
 
 
-def write_variants(specs, out: str | os.PathLike, base: str | os.PathLike = BUILTIN, coacd: CoacdParams | None = None,
-                   contact: TipContact | None = None, cache: str | os.PathLike | None = None, render: bool = False,
-                   on_done=None, what: str = "--out", on_render=None) -> list[Path]:
+def write_variants(
+    specs,
+    out: str | os.PathLike,
+    base: str | os.PathLike = BUILTIN,
+    coacd: CoacdParams | None = None,
+    contact: TipContact | None = None,
+    cache: str | os.PathLike | None = None,
+    render: bool = False,
+    on_done=None,
+    what: str = "--out",
+    on_render=None,
+) -> list[Path]:
     """Write one variant folder ``out/<spec.name>/`` per fingertip spec (SI units, meshes in m). The output
     paths and the cache folder are checked, then every variant is built and checked in memory, so a bad
     path, base or fingertip stops before anything is written. ``on_render(info)`` after each ``hand.png``
@@ -189,8 +237,15 @@ def tool_versions() -> dict[str, str]:
     return versions("tipcast", "mujoco", "coacd", "manifold3d", "trimesh", "numpy", "xacro", "yourdfpy", "lxml")
 
 
-def _manifest(folder: Path, fspec: ft.FingertipSpec, info: BaseInfo, tip: TipGeometry, coacd: CoacdParams,
-              contact: TipContact, urdf_note) -> dict:
+def _manifest(
+    folder: Path,
+    fspec: ft.FingertipSpec,
+    info: BaseInfo,
+    tip: TipGeometry,
+    coacd: CoacdParams,
+    contact: TipContact,
+    urdf_note,
+) -> dict:
     from fingertips.common import sha256_file
 
     files = {p.relative_to(folder).as_posix(): sha256_file(p) for p in sorted(folder.rglob("*")) if p.is_file()}
@@ -199,8 +254,11 @@ def _manifest(folder: Path, fspec: ft.FingertipSpec, info: BaseInfo, tip: TipGeo
         "variant": fspec.name,
         "fingertip": fspec.to_dict(),
         "base": info.to_dict(),
-        "inputs": {"fingertip_spec_sha256": sha256_json(fspec.to_dict()), "base_sha256": info.sha256,
-                   "coacd_params_sha256": sha256_json(coacd.to_dict())},
+        "inputs": {
+            "fingertip_spec_sha256": sha256_json(fspec.to_dict()),
+            "base_sha256": info.sha256,
+            "coacd_params_sha256": sha256_json(coacd.to_dict()),
+        },
         "mjcf": MJCF_NAME,
         "urdf": URDF_NAME if (folder / URDF_NAME).exists() else None,
         "urdf_note": urdf_note,
@@ -208,11 +266,17 @@ def _manifest(folder: Path, fspec: ft.FingertipSpec, info: BaseInfo, tip: TipGeo
         "decomposition": report,
         "tip_inertial": tip.inertial.to_dict(),
         "sim_options": SimOptions().to_dict(),
-        "contact": {"friction": list(contact.friction), "condim": contact.condim, "solref": list(contact.solref),
-                    "solimp": list(contact.solimp)},
-        "names": {"tip_bodies": [f"{f}_tip" for f in ("ff", "mf", "rf", "th")],
-                  "tip_sites": [f"{f}_tip_site" for f in ("ff", "mf", "rf", "th")],
-                  "tip_collision_prefix": "{finger}_tip_collision_"},
+        "contact": {
+            "friction": list(contact.friction),
+            "condim": contact.condim,
+            "solref": list(contact.solref),
+            "solimp": list(contact.solimp),
+        },
+        "names": {
+            "tip_bodies": [f"{f}_tip" for f in ("ff", "mf", "rf", "th")],
+            "tip_sites": [f"{f}_tip_site" for f in ("ff", "mf", "rf", "th")],
+            "tip_collision_prefix": "{finger}_tip_collision_",
+        },
         "tools": tool_versions(),
         "units": "SI (m, kg, s, rad); meshes in m",
     }

@@ -14,5 +14,20 @@ from .make import make_mold
 from .params import BOLTS, BoltSpec, MoldParams, bolt, params_from_cli
 from .write import mold_specs, write_mold, write_molds
 
-__all__ = ["BOLTS", "BoltSpec", "MoldError", "MoldParams", "MoldSet", "PART_NAMES", "TrappedAirError", "bolt",
-           "build_mold", "make_mold", "mold_specs", "params_from_cli", "run_checks", "write_mold", "write_molds"]
+__all__ = [
+    "BOLTS",
+    "BoltSpec",
+    "MoldError",
+    "MoldParams",
+    "MoldSet",
+    "PART_NAMES",
+    "TrappedAirError",
+    "bolt",
+    "build_mold",
+    "make_mold",
+    "mold_specs",
+    "params_from_cli",
+    "run_checks",
+    "write_mold",
+    "write_molds",
+]

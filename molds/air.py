@@ -4,6 +4,7 @@ The void is voxelized from horizontal slices. Liquid fills from the bottom; air 
 height z escapes exactly when p connects, through void voxels at heights >= z, to an opening (the
 top void voxel under the sprue or a vent). Otherwise the rising liquid seals it off: a pocket.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -27,8 +28,13 @@ class AirResult:
         return self.trapped_voxels == 0
 
     def to_dict(self) -> dict:
-        return {"pitch": self.pitch, "void_voxels": self.void_voxels, "trapped_voxels": self.trapped_voxels,
-                "trapped_volume": self.trapped_voxels * self.pitch ** 3, "pockets": [list(p) for p in self.pockets]}
+        return {
+            "pitch": self.pitch,
+            "void_voxels": self.void_voxels,
+            "trapped_voxels": self.trapped_voxels,
+            "trapped_volume": self.trapped_voxels * self.pitch**3,
+            "pockets": [list(p) for p in self.pockets],
+        }
 
 
 def voxelize(solid: m3d.Manifold, pitch: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -5,6 +5,7 @@ pins that enter its heat-set insert holes; the cavity halves meet on the parting
 register to each other and to the base with pins, clamp with bolts along x and leave a sprue
 (pour funnel) and vents at the top of the cavity.
 """
+
 from __future__ import annotations
 
 import functools
@@ -47,12 +48,12 @@ class MoldSet:
     parting_x: float
     parting_range: tuple[float, float]
     parts: dict[str, m3d.Manifold]
-    cavity_shape: m3d.Manifold          # the (shrink-scaled) outer shape the halves are cut around
+    cavity_shape: m3d.Manifold  # the (shrink-scaled) outer shape the halves are cut around
     core_blank: m3d.Manifold
     channels: tuple[Channel, ...]
-    designed_empty: m3d.Manifold        # openings that stay empty by design (channels, holes, gaps)
-    channel_volume: float               # sprue + vents inside the block (m^3): silicone poured but cut off
-    designed_volume: float              # volume of designed_empty (m^3)
+    designed_empty: m3d.Manifold  # openings that stay empty by design (channels, holes, gaps)
+    channel_volume: float  # sprue + vents inside the block (m^3): silicone poured but cut off
+    designed_volume: float  # volume of designed_empty (m^3)
     checks: dict = field(default_factory=dict)
 
 
@@ -84,8 +85,9 @@ def build_base(layout: Layout) -> m3d.Manifold:
     z0 = L.mount_z
     slab = box([L.block_lo[0], L.block_lo[1], z0 - L.base_thickness], [L.block_hi[0], L.block_hi[1], z0])
     base_pins, _, _, _ = _cut_sockets(layout, 0.5 * (L.base_pin_x[0] + L.base_pin_x[1]))
-    core_pins = [cyl_z(x, y, z0 - L.base_thickness / 2, z0 + L.core_pin_height, L.core_pin_radius)
-                 for x, y in L.core_pins]
+    core_pins = [
+        cyl_z(x, y, z0 - L.base_thickness / 2, z0 + L.core_pin_height, L.core_pin_radius) for x, y in L.core_pins
+    ]
     return union([slab, *base_pins, *core_pins])
 
 
@@ -101,8 +103,9 @@ def _bolt_cuts(layout: Layout) -> tuple[list, list]:
     return holes, traps
 
 
-def _channels(layout: Layout, shape: m3d.Manifold, x_p: float,
-              extra: tuple[tuple[float, float], ...] = ()) -> list[Channel]:
+def _channels(
+    layout: Layout, shape: m3d.Manifold, x_p: float, extra: tuple[tuple[float, float], ...] = ()
+) -> list[Channel]:
     """Sprue at the top of the cavity on the parting plane, two vents at the ends of the top
     plateau, and one vent per extra (x, y) (pockets found by the trapped-air test)."""
     p, L = layout.params, layout
@@ -155,8 +158,9 @@ def cavity_shape(spec: ft.FingertipSpec, layout: Layout) -> m3d.Manifold:
     return outer.translate(list(-c)).scale([S, S, S]).translate(list(c))
 
 
-def build_mold(spec: ft.FingertipSpec, params: MoldParams | None = None,
-               extra_vents: tuple[tuple[float, float], ...] = ()) -> MoldSet:
+def build_mold(
+    spec: ft.FingertipSpec, params: MoldParams | None = None, extra_vents: tuple[tuple[float, float], ...] = ()
+) -> MoldSet:
     """Build the four parts of ``spec``'s mold (tip frame, m) without running the checks.
 
     Raises MoldError for the stock tip, a design that cannot be demolded with two halves, or a
@@ -172,8 +176,10 @@ def build_mold(spec: ft.FingertipSpec, params: MoldParams | None = None,
     L, p = layout, params
     margin = p.pin_diameter / 2 + p.clearance + p.min_wall
     if not L.base_pin_x[0] + margin <= x_p <= L.base_pin_x[1] - margin:
-        raise MoldError(f"parting plane x = {x_p * 1e3:.2f} mm falls on a base registration pin; valid: "
-                        f"{(L.base_pin_x[0] + margin) * 1e3:.2f} to {(L.base_pin_x[1] - margin) * 1e3:.2f} mm")
+        raise MoldError(
+            f"parting plane x = {x_p * 1e3:.2f} mm falls on a base registration pin; valid: "
+            f"{(L.base_pin_x[0] + margin) * 1e3:.2f} to {(L.base_pin_x[1] - margin) * 1e3:.2f} mm"
+        )
     chans = _channels(layout, shape, x_p, extra_vents)
     chan_solids = channel_solids(layout, chans)
     holes, traps = _bolt_cuts(layout)
@@ -187,7 +193,7 @@ def build_mold(spec: ft.FingertipSpec, params: MoldParams | None = None,
     blank = sol.outer - sol.skin
     core = sol.core
     halves_box = box(L.block_lo, L.block_hi)
-    in_cavity = (union(chan_solids) ^ halves_box) - shape   # sprue and vents above the cavity ceiling
+    in_cavity = (union(chan_solids) ^ halves_box) - shape  # sprue and vents above the cavity ceiling
     chan_vol = in_cavity.volume()
     x_sock_a = union(x_socks).trim_by_plane([1.0, 0.0, 0.0], x_p)
     features = (union([*holes, *traps, *base_socks, x_sock_a]) ^ halves_box) - union([*x_pins, *base_pins])
@@ -195,5 +201,17 @@ def build_mold(spec: ft.FingertipSpec, params: MoldParams | None = None,
     designed = union([in_cavity, features, core_gaps])  # disjoint pieces (lazy; for inspection)
     designed_vol = chan_vol + features.volume() + core_gaps.volume()
     parts = {"base": base, "core": core, "cavity_a": cavity_a, "cavity_b": cavity_b}
-    return MoldSet(spec, params, layout, x_p, x_range, parts, shape, blank, tuple(chans), designed, float(chan_vol),
-                   float(designed_vol))
+    return MoldSet(
+        spec,
+        params,
+        layout,
+        x_p,
+        x_range,
+        parts,
+        shape,
+        blank,
+        tuple(chans),
+        designed,
+        float(chan_vol),
+        float(designed_vol),
+    )

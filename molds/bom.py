@@ -1,4 +1,5 @@
 """Bill of materials (SI: m^3, kg) and the bench notes ``fabrication.md`` of a mold set."""
+
 from __future__ import annotations
 
 import math
@@ -9,9 +10,12 @@ from .params import BOLT_LENGTHS
 #: Heat-set insert thread by hole diameter (m): the usual brass inserts for printed parts.
 _INSERT_THREADS = ((0.0026, "M1.6"), (0.0036, "M2"), (0.0040, "M2.5"), (0.0048, "M3"), (0.0060, "M4"))
 
-PRINT_FACE = {"base": "its flat bottom (pins up)", "core": "its mount face (insert holes down)",
-              "cavity_a": "its palmar outer face (x max; cavity opening up, nut traps on the bed)",
-              "cavity_b": "its dorsal outer face (x min; cavity opening and pins up)"}
+PRINT_FACE = {
+    "base": "its flat bottom (pins up)",
+    "core": "its mount face (insert holes down)",
+    "cavity_a": "its palmar outer face (x max; cavity opening up, nut traps on the bed)",
+    "cavity_b": "its dorsal outer face (x min; cavity opening and pins up)",
+}
 
 
 def insert_thread(hole_diameter: float) -> str:
@@ -44,12 +48,23 @@ def bill_of_materials(ms: MoldSet) -> dict:
     pla = {name: float(part.volume()) * p.pla_density for name, part in ms.parts.items()}
     n_bolts = 2 * len(ms.layout.bolt_z)
     return {
-        "silicone": {"material": "Smooth-On Dragon Skin 30", "cast_volume": void, "sprue_and_vents_volume":
-                     ms.channel_volume, "density": spec.skin_density, "waste": p.waste, "total_mass": silicone,
-                     "part_a_mass": silicone / 2, "part_b_mass": silicone / 2},
+        "silicone": {
+            "material": "Smooth-On Dragon Skin 30",
+            "cast_volume": void,
+            "sprue_and_vents_volume": ms.channel_volume,
+            "density": spec.skin_density,
+            "waste": p.waste,
+            "total_mass": silicone,
+            "part_a_mass": silicone / 2,
+            "part_b_mass": silicone / 2,
+        },
         "pla": {"density": p.pla_density, "mass": pla, "total_mass": sum(pla.values())},
-        "inserts": {"count": spec.core.inserts.count, "thread": insert_thread(spec.core.inserts.hole_diameter),
-                    "hole_diameter": spec.core.inserts.hole_diameter, "hole_depth": spec.core.inserts.hole_depth},
+        "inserts": {
+            "count": spec.core.inserts.count,
+            "thread": insert_thread(spec.core.inserts.hole_diameter),
+            "hole_diameter": spec.core.inserts.hole_diameter,
+            "hole_depth": spec.core.inserts.hole_depth,
+        },
         "bolts": {"count": n_bolts, "size": p.bolt.name, "length": bolt_length(ms), "nuts": n_bolts},
     }
 
@@ -78,8 +93,15 @@ def fabrication_md(ms: MoldSet, bom: dict) -> str:
     for name in ("base", "core", "cavity_a", "cavity_b"):
         rec = checks["parts"][name] if checks else None
         size = " x ".join(f"{v * 1e3:.1f}" for v in (*rec["bed"]["footprint"], rec["bed"]["height"])) if rec else "-"
-        wall = (f"{rec['min_wall'] * 1e3:.2f} mm" if rec["min_wall"] < 2 * p.min_wall - 1e-12
-                else f">= {2 * p.min_wall * 1e3:.1f} mm") if rec else "-"
+        wall = (
+            (
+                f"{rec['min_wall'] * 1e3:.2f} mm"
+                if rec["min_wall"] < 2 * p.min_wall - 1e-12
+                else f">= {2 * p.min_wall * 1e3:.1f} mm"
+            )
+            if rec
+            else "-"
+        )
         lines.append(f"| `{name}.stl` | {_g(pla['mass'][name])} | {PRINT_FACE[name]} | {size} | {wall} |")
     lines += [
         "",
@@ -135,7 +157,9 @@ def fabrication_md(ms: MoldSet, bom: dict) -> str:
             f"{d['contact_patch_clearance'] * 1e3:.1f} mm dorsal of the contact patch",
         ]
         if a:
-            lines.append(f"- pour test: {a['void_voxels']} voxels of {a['pitch'] * 1e3:g} mm, "
-                         f"{a['trapped_voxels']} trapped; {len(ms.channels)} openings (1 sprue, "
-                         f"{len(ms.channels) - 1} vents)")
+            lines.append(
+                f"- pour test: {a['void_voxels']} voxels of {a['pitch'] * 1e3:g} mm, "
+                f"{a['trapped_voxels']} trapped; {len(ms.channels)} openings (1 sprue, "
+                f"{len(ms.channels) - 1} vents)"
+            )
     return "\n".join(lines) + "\n"

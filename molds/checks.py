@@ -9,6 +9,7 @@
   the parting line stays off the nominal contact patch;
 - pour: no trapped air in the pour orientation (voxel flood test from the sprue and vents).
 """
+
 from __future__ import annotations
 
 import manifold3d as m3d
@@ -22,7 +23,7 @@ from .assembly import PULL, MoldSet
 from .geometry import box
 from .parting import NORMAL_TOL, UNDERCUT_TOL, contact_patch_clearance, face_normal_check, undercut_areas
 
-OVERLAP_TOL = 1e-12      # m^3 (1e-3 mm^3)
+OVERLAP_TOL = 1e-12  # m^3 (1e-3 mm^3)
 VOID_REL_TOL = 0.005
 #: Two walls count as opposite (a thin wall) when their normals are more than 145 deg apart.
 OPPOSITE_COS = -0.82
@@ -73,8 +74,13 @@ def _mesh_checks(name: str, part: m3d.Manifold) -> dict:
         raise MoldError(f"{name} failed to build ({part.status()})")
     tm = to_trimesh(part)
     bodies = len(part.decompose())
-    rec = {"watertight": bool(tm.is_watertight), "winding_consistent": bool(tm.is_winding_consistent),
-           "bodies": bodies, "volume": float(part.volume()), "genus": int(part.genus())}
+    rec = {
+        "watertight": bool(tm.is_watertight),
+        "winding_consistent": bool(tm.is_winding_consistent),
+        "bodies": bodies,
+        "volume": float(part.volume()),
+        "genus": int(part.genus()),
+    }
     if not (rec["watertight"] and rec["winding_consistent"]):
         raise MoldError(f"{name} is not watertight (open or inconsistent edges)")
     if bodies != 1:
@@ -92,8 +98,10 @@ def bed_fit(name: str, part: m3d.Manifold, bed: tuple[float, float, float]) -> d
     bed_foot = sorted(bed[:2])
     if height > bed[2] or foot[0] > bed_foot[0] or foot[1] > bed_foot[1]:
         size = " x ".join(f"{v * 1e3:.1f}" for v in (*foot[::-1], height))
-        raise MoldError(f"bed = {' x '.join(f'{v * 1e3:g}' for v in bed)} mm is too small for {name} "
-                        f"({size} mm as printed); valid: a bed at least that size (--bed-mm)")
+        raise MoldError(
+            f"bed = {' x '.join(f'{v * 1e3:g}' for v in bed)} mm is too small for {name} "
+            f"({size} mm as printed); valid: a bed at least that size (--bed-mm)"
+        )
     return {"footprint": foot[::-1], "height": height, "up_axis": "xyz"[up]}
 
 
@@ -112,8 +120,10 @@ def run_checks(ms: MoldSet, air: bool = True) -> dict:
         rec["min_wall"] = t
         if t < p.min_wall:
             at = ", ".join(f"{v * 1e3:.2f}" for v in where)
-            raise MoldError(f"{name} of {ms.spec.name!r} has a {t * 1e3:.2f} mm wall at ({at}) mm; "
-                            f"valid: min wall {p.min_wall * 1e3:g} mm or more (--min-wall-mm, --wall-mm)")
+            raise MoldError(
+                f"{name} of {ms.spec.name!r} has a {t * 1e3:.2f} mm wall at ({at}) mm; "
+                f"valid: min wall {p.min_wall * 1e3:g} mm or more (--min-wall-mm, --wall-mm)"
+            )
         out["parts"][name] = rec
 
     # ---- assembly: overlaps (sum of volumes vs. union), fill, void
@@ -123,7 +133,7 @@ def run_checks(ms: MoldSet, air: bool = True) -> dict:
     out["overlaps"] = {"parts": overlap}
     if overlap > OVERLAP_TOL:
         names = list(ms.parts)
-        pairs = [(a, b, _vol(ms.parts[a] ^ ms.parts[b])) for i, a in enumerate(names) for b in names[i + 1:]]
+        pairs = [(a, b, _vol(ms.parts[a] ^ ms.parts[b])) for i, a in enumerate(names) for b in names[i + 1 :]]
         a, b, v = max(pairs, key=lambda t: t[2])
         raise MoldError(f"{a} and {b} of {ms.spec.name!r} overlap by {v * 1e9:.3f} mm^3; valid: 0")
     # The silicone void is the component of (block - parts) around the fingertip (with the sprue
@@ -140,18 +150,29 @@ def run_checks(ms: MoldSet, air: bool = True) -> dict:
     rel = v_void / expected - 1.0
     cb, sb = np.array(cavity.bounding_box()), np.array(sol_outer.bounding_box())
     around = bool(np.all(cb[:3] <= sb[:3] + 1e-6) and np.all(cb[3:5] >= sb[3:5] - 1e-6))
-    out["void"] = {"volume": v_void, "expected_skin_volume": expected, "relative_error": rel, "bodies": 1,
-                   "designed_openings": ms.designed_volume, "block_volume": _vol(full), "parts_volume": sum_parts,
-                   "sprue_and_vents": ms.channel_volume}
-    out["void"]["fill_residual"] = (out["void"]["block_volume"] - sum_parts - v_void - ms.designed_volume)
+    out["void"] = {
+        "volume": v_void,
+        "expected_skin_volume": expected,
+        "relative_error": rel,
+        "bodies": 1,
+        "designed_openings": ms.designed_volume,
+        "block_volume": _vol(full),
+        "parts_volume": sum_parts,
+        "sprue_and_vents": ms.channel_volume,
+    }
+    out["void"]["fill_residual"] = out["void"]["block_volume"] - sum_parts - v_void - ms.designed_volume
     if not around or abs(rel) > VOID_REL_TOL:
-        raise MoldError(f"silicone void of {ms.spec.name!r} is {v_void * 1e9:.1f} mm^3 but the skin is "
-                        f"{expected * 1e9:.1f} mm^3 ({rel * 100:+.2f} %); valid: one void within 0.5 %")
+        raise MoldError(
+            f"silicone void of {ms.spec.name!r} is {v_void * 1e9:.1f} mm^3 but the skin is "
+            f"{expected * 1e9:.1f} mm^3 ({rel * 100:+.2f} %); valid: one void within 0.5 %"
+        )
     # With the parts disjoint, block - parts - void - openings = 0 unless an opening is filled
     # (negative) or an undesigned gap is left (positive).
     if abs(out["void"]["fill_residual"]) > OVERLAP_TOL:
-        raise MoldError(f"parts, silicone and designed openings of {ms.spec.name!r} miss the block volume by "
-                        f"{out['void']['fill_residual'] * 1e9:+.3f} mm^3; valid: 0")
+        raise MoldError(
+            f"parts, silicone and designed openings of {ms.spec.name!r} miss the block volume by "
+            f"{out['void']['fill_residual'] * 1e9:+.3f} mm^3; valid: 0"
+        )
 
     # ---- demolding
     x_p = ms.parting_x
@@ -160,18 +181,27 @@ def run_checks(ms: MoldSet, air: bool = True) -> dict:
     for name in ("cavity_a", "cavity_b"):
         normals[name] = _cavity_normal_excess(ms, name)
         if normals[name] > NORMAL_TOL:
-            raise MoldError(f"{name} of {ms.spec.name!r} has an undercut: a cavity face leans {normals[name]:.3f} "
-                            f"against its pull direction; valid: <= {NORMAL_TOL}")
+            raise MoldError(
+                f"{name} of {ms.spec.name!r} has an undercut: a cavity face leans {normals[name]:.3f} "
+                f"against its pull direction; valid: <= {NORMAL_TOL}"
+            )
     if under > UNDERCUT_TOL:
         raise MoldError(f"parting plane of {ms.spec.name!r} leaves {under * 1e6:.3f} mm^2 of undercut; valid: 0")
     cverts = np.asarray(sol_outer.to_mesh().vert_properties, dtype=np.float64)[:, :3]
     patch = contact_patch_clearance(cverts, ms.spec.contact_point(), p.contact_patch_radius, x_p)
     if patch <= 0:
-        raise MoldError(f"the parting line of {ms.spec.name!r} crosses the contact patch (by {-patch * 1e3:.2f} mm); "
-                        f"valid: parting plane dorsal of the patch")
-    out["demold"] = {"parting_x": x_p, "undercut_free_range": list(ms.parting_range), "undercut_area": under,
-                     "max_normal_against_pull": normals, "contact_patch_clearance": patch,
-                     "pull": {k: list(v) for k, v in PULL.items()}}
+        raise MoldError(
+            f"the parting line of {ms.spec.name!r} crosses the contact patch (by {-patch * 1e3:.2f} mm); "
+            f"valid: parting plane dorsal of the patch"
+        )
+    out["demold"] = {
+        "parting_x": x_p,
+        "undercut_free_range": list(ms.parting_range),
+        "undercut_area": under,
+        "max_normal_against_pull": normals,
+        "contact_patch_clearance": patch,
+        "pull": {k: list(v) for k, v in PULL.items()},
+    }
 
     # ---- pour: trapped air
     if air:
@@ -179,9 +209,11 @@ def run_checks(ms: MoldSet, air: bool = True) -> dict:
         out["air"] = res.to_dict()
         if not res.ok:
             x, y, z = res.pockets[0]
-            raise TrappedAirError(f"air would be trapped in {ms.spec.name!r} ({res.trapped_voxels} voxels, highest "
-                                  f"at ({x * 1e3:.1f}, {y * 1e3:.1f}, {z * 1e3:.1f}) mm); valid: every pocket vented",
-                                  res.pockets)
+            raise TrappedAirError(
+                f"air would be trapped in {ms.spec.name!r} ({res.trapped_voxels} voxels, highest "
+                f"at ({x * 1e3:.1f}, {y * 1e3:.1f}, {z * 1e3:.1f}) mm); valid: every pocket vented",
+                res.pockets,
+            )
     ms.checks = out
     return out
 

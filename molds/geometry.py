@@ -1,4 +1,5 @@
 """Small manifold3d primitives for mold features (tip frame, m)."""
+
 from __future__ import annotations
 
 import math
@@ -65,4 +66,3 @@ def drop_slivers(solid: m3d.Manifold, min_volume: float = 1e-12) -> m3d.Manifold
     if len(pieces) <= 1:
         return solid
     return m3d.Manifold.compose([p for p in pieces if p.volume() > min_volume])
-

@@ -1,4 +1,5 @@
 """Build a mold set and run every check on it, adding vents where air would be trapped."""
+
 from __future__ import annotations
 
 import functools

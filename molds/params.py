@@ -3,6 +3,7 @@
 Every field that shapes the *shared* parts (base plate, core) lives here or in the fingertip's
 envelope/core fields; none of them depends on the curvatures (kx, ky).
 """
+
 from __future__ import annotations
 
 import math
@@ -18,7 +19,7 @@ class BoltSpec:
     name: str = "M3"
     diameter: float = 0.003
     hole_diameter: float = 0.0034
-    nut_width: float = 0.0055   # across flats
+    nut_width: float = 0.0055  # across flats
     nut_thickness: float = 0.0024
 
 
@@ -71,6 +72,7 @@ class MoldParams:
 
     def to_dict(self) -> dict:
         import dataclasses
+
         return dataclasses.asdict(self)
 
 
@@ -128,11 +130,25 @@ def parse_bed_mm(text: str) -> tuple[float, float, float]:
     return tuple(v * 1e-3 for v in vals)
 
 
-def params_from_cli(clearance_mm: float = 0.2, wall_mm: float = 3.0, min_wall_mm: float = 1.2,
-                    shrinkage: float = 0.0, bed_mm: str = "180", waste: float = 0.10, bolt_name: str = "M3") -> MoldParams:
+def params_from_cli(
+    clearance_mm: float = 0.2,
+    wall_mm: float = 3.0,
+    min_wall_mm: float = 1.2,
+    shrinkage: float = 0.0,
+    bed_mm: str = "180",
+    waste: float = 0.10,
+    bolt_name: str = "M3",
+) -> MoldParams:
     """MoldParams from CLI units (mm, fractions); MoldError names the flag's parameter on bad input."""
-    return MoldParams(clearance=clearance_mm * 1e-3, wall=wall_mm * 1e-3, min_wall=min_wall_mm * 1e-3,
-                      shrinkage=shrinkage, bed=parse_bed_mm(bed_mm), waste=waste, bolt=bolt(bolt_name))
+    return MoldParams(
+        clearance=clearance_mm * 1e-3,
+        wall=wall_mm * 1e-3,
+        min_wall=min_wall_mm * 1e-3,
+        shrinkage=shrinkage,
+        bed=parse_bed_mm(bed_mm),
+        waste=waste,
+        bolt=bolt(bolt_name),
+    )
 
 
 def bolt(name: str) -> BoltSpec:

@@ -6,6 +6,7 @@ exactly when every line parallel to x that meets the fingertip also crosses the 
 when the fingertip's cross-section at x_p equals its projection on the y-z plane (the widest
 section). The plane is put in the middle of the range of such x.
 """
+
 from __future__ import annotations
 
 import manifold3d as m3d
@@ -40,7 +41,8 @@ def choose_parting_x(name: str, outer: m3d.Manifold) -> tuple[float, tuple[float
         raise MoldError(
             f"design {name!r} cannot be demolded with two halves: every parting plane x = const leaves an "
             f"undercut of at least {best * 1e6:.2f} mm^2 (projected); valid: a shape whose widest section "
-            f"spans its y-z outline (flatten kx/ky or reduce tip_fillet/edge_fillet)")
+            f"spans its y-z outline (flatten kx/ky or reduce tip_fillet/edge_fillet)"
+        )
     # Longest run of undercut-free planes; its middle is the parting plane.
     idx = np.flatnonzero(ok)
     runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)

@@ -1,4 +1,5 @@
 """Exploded-view picture of a mold set (matplotlib Agg, headless)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,14 +9,19 @@ import numpy as np
 from .assembly import MoldSet
 
 #: Explode offsets (m, tip frame) of each part along its release direction.
-EXPLODE = {"base": (0.0, 0.0, -0.022), "core": (0.0, 0.0, 0.0), "cavity_a": (0.035, 0.0, 0.0),
-           "cavity_b": (-0.035, 0.0, 0.0)}
+EXPLODE = {
+    "base": (0.0, 0.0, -0.022),
+    "core": (0.0, 0.0, 0.0),
+    "cavity_a": (0.035, 0.0, 0.0),
+    "cavity_b": (-0.035, 0.0, 0.0),
+}
 COLORS = {"base": "#8c8c8c", "core": "#d98c3f", "cavity_a": "#4f81bd", "cavity_b": "#9bbb59"}
 
 
 def exploded_view(ms: MoldSet, path: str | Path, dpi: int = 110) -> None:
     """Write a PNG of the parts pulled apart along their release directions (mm axes)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -52,8 +58,11 @@ def exploded_view(ms: MoldSet, path: str | Path, dpi: int = 110) -> None:
         ax.set_zlabel("z up (mm)", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.set_title(title, fontsize=9)
-    fig.suptitle(f"mold for '{ms.spec.name}' (kx {ms.spec.kx:g}, ky {ms.spec.ky:g} 1/m): exploded view, "
-                 f"parts pulled along their release directions", fontsize=10)
+    fig.suptitle(
+        f"mold for '{ms.spec.name}' (kx {ms.spec.kx:g}, ky {ms.spec.ky:g} 1/m): exploded view, "
+        f"parts pulled along their release directions",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     plt.close(fig)

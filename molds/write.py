@@ -3,6 +3,7 @@
 Every mold of a request is built and checked before anything is written, and each design's
 folder is written atomically, so a refused design leaves no file behind.
 """
+
 from __future__ import annotations
 
 import platform
@@ -37,13 +38,22 @@ def mold_record(ms: MoldSet, bom: dict, files: dict[str, str]) -> dict:
         "spec": ms.spec.to_dict(),
         "params": ms.params.to_dict(),
         "shared_fields": shared_fields(ms.spec),
-        "frames": {"geometry": "Allegro tip frame (m); casting orientation: mount face down, +z up",
-                   "mesh_files": "mm, assembly position"},
-        "layout": {"block_lo": L.block_lo, "block_hi": L.block_hi, "base_thickness": L.base_thickness,
-                   "bolt_y": L.bolt_y, "bolt_z": L.bolt_z, "core_pins": L.core_pins},
+        "frames": {
+            "geometry": "Allegro tip frame (m); casting orientation: mount face down, +z up",
+            "mesh_files": "mm, assembly position",
+        },
+        "layout": {
+            "block_lo": L.block_lo,
+            "block_hi": L.block_hi,
+            "base_thickness": L.base_thickness,
+            "bolt_y": L.bolt_y,
+            "bolt_z": L.bolt_z,
+            "core_pins": L.core_pins,
+        },
         "parting_plane": {"normal": [1.0, 0.0, 0.0], "x": ms.parting_x, "undercut_free_range": ms.parting_range},
-        "channels": [{"kind": c.kind, "x": c.x, "y": c.y, "z_start": c.z_start, "radius": c.radius}
-                     for c in ms.channels],
+        "channels": [
+            {"kind": c.kind, "x": c.x, "y": c.y, "z_start": c.z_start, "radius": c.radius} for c in ms.channels
+        ],
         "volumes": {name: float(part.volume()) for name, part in ms.parts.items()},
         "checks": ms.checks,
         "bill_of_materials": bom,
@@ -76,14 +86,21 @@ def mold_specs(specs: Iterable[ft.FingertipSpec]) -> tuple[list[ft.FingertipSpec
     notes = [f"{s.name}: the Allegro's own stock tip is not cast; no mold" for s in specs if s.kind != "cast"]
     if not cast:
         names = ", ".join(s.name for s in specs) or "none"
-        raise MoldError(f"preset = {names} has no mold (the stock tip is not cast); valid: "
-                        f"{', '.join(ft.CAST_PRESETS)} or --kx/--ky")
+        raise MoldError(
+            f"preset = {names} has no mold (the stock tip is not cast); valid: "
+            f"{', '.join(ft.CAST_PRESETS)} or --kx/--ky"
+        )
     return cast, notes
 
 
-def write_molds(specs: Iterable[ft.FingertipSpec], out: str | Path, params: MoldParams | None = None,
-                on_done: Callable[[str], None] | None = None, picture: bool = True,
-                what: str = "--out") -> tuple[list[dict], list[str]]:
+def write_molds(
+    specs: Iterable[ft.FingertipSpec],
+    out: str | Path,
+    params: MoldParams | None = None,
+    on_done: Callable[[str], None] | None = None,
+    picture: bool = True,
+    what: str = "--out",
+) -> tuple[list[dict], list[str]]:
     """Check the output paths, build and check the molds of ``specs`` (stock skipped with a note), then
     write each into ``out/<name>/``. Returns (records, notes). Nothing is written if any design is refused."""
     cast, notes = mold_specs(specs)

@@ -1,6 +1,7 @@
 """Shared test fixtures. ``../shared`` (beside the repository) holds the upstream Allegro models; the tests that
 splice into them always run: where the folder is in none of the places :func:`_shared_root` looks, they fail and
 say how to point at it (``TIPCAST_SHARED``)."""
+
 from __future__ import annotations
 
 import os
@@ -24,8 +25,9 @@ def _shared_root() -> Path:
         return Path(os.environ["TIPCAST_SHARED"])
     candidates = [REPO.parent / "shared"]
     try:
-        origin = subprocess.run(["git", "-C", str(REPO), "config", "--get", "remote.origin.url"],
-                                capture_output=True, text=True, timeout=10).stdout.strip()
+        origin = subprocess.run(
+            ["git", "-C", str(REPO), "config", "--get", "remote.origin.url"], capture_output=True, text=True, timeout=10
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         origin = ""
     if origin and Path(origin).is_dir():
@@ -41,8 +43,10 @@ def shared_allegro() -> Path:
     """Path to ``shared/allegro``; fails (never skips) where it is missing."""
     path = SHARED / "allegro"
     if not path.is_dir():
-        pytest.fail(f"{path} is missing: the upstream Allegro models are needed; set TIPCAST_SHARED to the folder "
-                    "that holds allegro/")
+        pytest.fail(
+            f"{path} is missing: the upstream Allegro models are needed; set TIPCAST_SHARED to the folder "
+            "that holds allegro/"
+        )
     return path
 
 

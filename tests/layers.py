@@ -100,7 +100,7 @@ def edges_of(module: str, source: str, known, is_package: bool = False, where: s
                 if alias.name.split(".")[0] in TOPS:
                     out.append(Edge(module, alias.name, (), at, text))
         elif isinstance(node, ast.ImportFrom):
-            base = package[:len(package) - node.level + 1] if node.level else []
+            base = package[: len(package) - node.level + 1] if node.level else []
             target = ".".join(base + ([node.module] if node.module else []))
             if target.split(".")[0] not in TOPS:
                 continue
@@ -121,6 +121,7 @@ def all_edges() -> list[Edge]:
     files = module_files()
     out = []
     for name, path in files.items():
-        out += edges_of(name, path.read_text(encoding="utf-8"), files, path.name == "__init__.py",
-                        str(path.relative_to(REPO)))
+        out += edges_of(
+            name, path.read_text(encoding="utf-8"), files, path.name == "__init__.py", str(path.relative_to(REPO))
+        )
     return out

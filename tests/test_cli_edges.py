@@ -8,6 +8,7 @@ Most cases run ``cli.main`` in-process (the same entry point and exit-code contr
 :func:`test_as_a_user_would_in_subprocesses` runs a representative subset as ``python -m cli`` and
 :func:`test_ctrl_c_prints_aborted_and_resume_loses_nothing` sends a real SIGINT to a running grid.
 """
+
 from __future__ import annotations
 
 import json
@@ -26,8 +27,21 @@ import trimesh
 
 from tests.conftest import REPO, run_cli
 
-EV = ["--fingertips", "stock", "--objects", "cylinder", "--tilts", "0", "--episodes", "2", "--cap-s", "1",
-      "--workers", "1", "--no-grasp-cache"]
+EV = [
+    "--fingertips",
+    "stock",
+    "--objects",
+    "cylinder",
+    "--tilts",
+    "0",
+    "--episodes",
+    "2",
+    "--cap-s",
+    "1",
+    "--workers",
+    "1",
+    "--no-grasp-cache",
+]
 LONG_NAME = "x" * 300
 
 
@@ -52,8 +66,13 @@ def _mlp_arrays(**change):
     from eval.sim.interface import PolicySpec
 
     spec = PolicySpec(name="t")
-    arrays = {"spec": np.array(json.dumps(spec.to_dict())), "W0": np.zeros((spec.n_obs, 16)), "b0": np.zeros(16),
-              "activation": np.array("tanh"), "output_activation": np.array("none")}
+    arrays = {
+        "spec": np.array(json.dumps(spec.to_dict())),
+        "W0": np.zeros((spec.n_obs, 16)),
+        "b0": np.zeros(16),
+        "activation": np.array("tanh"),
+        "output_activation": np.array("none"),
+    }
     arrays.update(change)
     return {k: v for k, v in arrays.items() if v is not None}
 
@@ -63,10 +82,12 @@ def _onnx_model(path: Path, weight: np.ndarray) -> None:
     from onnx import TensorProto, helper, numpy_helper
 
     graph = helper.make_graph(
-        [helper.make_node("MatMul", ["obs", "W"], ["act"])], "t",
+        [helper.make_node("MatMul", ["obs", "W"], ["act"])],
+        "t",
         [helper.make_tensor_value_info("obs", TensorProto.FLOAT, [1, weight.shape[0]])],
         [helper.make_tensor_value_info("act", TensorProto.FLOAT, [1, 16])],
-        [numpy_helper.from_array(weight.astype(np.float32), "W")])
+        [numpy_helper.from_array(weight.astype(np.float32), "W")],
+    )
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)])
     model.ir_version = 8
     onnx.save(model, str(path))
@@ -100,8 +121,13 @@ def inputs(tmp_path_factory) -> Path:
                 z.writestr(name, src.read(name) if name != "W0.npy" else b"\x93NUMPY garbage")
         buf.unlink()
     (d / "truncated.npz").write_bytes((d / "nan.npz").read_bytes()[:200])
-    for name, text in (("truncated", '{"name": "t", "hist'), ("empty", ""), ("list", "[1, 2]"),
-                       ("history", '{"name": "t", "history": "abc"}'), ("latin1", '{"name": "\xe9"}')):
+    for name, text in (
+        ("truncated", '{"name": "t", "hist'),
+        ("empty", ""),
+        ("list", "[1, 2]"),
+        ("history", '{"name": "t", "history": "abc"}'),
+        ("latin1", '{"name": "\xe9"}'),
+    ):
         _onnx_model(d / f"side_{name}.onnx", np.zeros((32, 16)))
         (d / f"side_{name}.json").write_bytes(text.encode("latin-1"))
     _onnx_model(d / "nan.onnx", np.full((32, 16), np.nan))
@@ -158,8 +184,11 @@ _BAD_OUT = {
     "name-too-long": "{NEW}/" + LONG_NAME,
     "path-too-long": "{NEW}/" + "/".join(["y" * 200] * 25),
 }
-CASES = [(f"{cmd}-out-{bad}", [*args, value], needle)
-         for cmd, (args, needle) in _OUT_CMDS.items() for bad, value in _BAD_OUT.items()]
+CASES = [
+    (f"{cmd}-out-{bad}", [*args, value], needle)
+    for cmd, (args, needle) in _OUT_CMDS.items()
+    for bad, value in _BAD_OUT.items()
+]
 CASES += [
     # cache folders
     ("hand-cache-file", ["hand", "--preset", "aligned", "--out", "{NEW}", "--cache-dir", "{FILE}"], "--cache-dir"),
@@ -168,52 +197,87 @@ CASES += [
     ("eval-cache-file", ["eval", "--fingertips", "stock", "--out", "{NEW}", "--cache-dir", "{FILE}"], "--cache-dir"),
     ("eval-cache-long", ["eval", "--out", "{NEW}", "--cache-dir", "{NEW}/" + LONG_NAME], "--cache-dir"),
     # --name is one safe path component (data loss: '.' wrote into OUT and deleted the rest)
-    *[(f"{cmd}-name-{label}", [cmd, "--kx", "10", "--ky", "0", "--name", name, "--out", "{OUT}"], "--name")
-      for cmd in ("fingertip", "mold", "hand")
-      for label, name in (("dot", "."), ("dotdot", ".."), ("300-chars", LONG_NAME), ("tab", "a\tb"),
-                          ("slash", "a/b"), ("hidden", ".x"), ("dash", "-rf"), ("space", "a b"))],
+    *[
+        (f"{cmd}-name-{label}", [cmd, "--kx", "10", "--ky", "0", "--name", name, "--out", "{OUT}"], "--name")
+        for cmd in ("fingertip", "mold", "hand")
+        for label, name in (
+            ("dot", "."),
+            ("dotdot", ".."),
+            ("300-chars", LONG_NAME),
+            ("tab", "a\tb"),
+            ("slash", "a/b"),
+            ("hidden", ".x"),
+            ("dash", "-rf"),
+            ("space", "a b"),
+        )
+    ],
     ("demo-user-stage-folder", ["demo", "--quick", "{OUT}"], "hands"),
     ("name-with-preset", ["fingertip", "--preset", "aligned", "--name", "mine", "--out", "{NEW}"], "--name"),
     # numbers in the flag's own unit; stock ignores nothing silently
     ("stock-width-nan", ["fingertip", "--preset", "stock", "--width-mm", "nan", "--out", "{NEW}"], "--width-mm = nan"),
-    ("stock-skin-neg", ["fingertip", "--preset", "stock", "--skin-min-mm", "-5", "--out", "{NEW}"],
-     "--skin-min-mm = -5 mm"),
+    (
+        "stock-skin-neg",
+        ["fingertip", "--preset", "stock", "--skin-min-mm", "-5", "--out", "{NEW}"],
+        "--skin-min-mm = -5 mm",
+    ),
     ("stock-width-valid", ["fingertip", "--preset", "stock", "--width-mm", "30", "--out", "{NEW}"], "--width-mm"),
     ("width-nan-in-mm", ["mold", "--preset", "aligned", "--width-mm", "nan", "--out", "{NEW}"], "8 to 80 mm"),
     ("width-inf", ["fingertip", "--preset", "aligned", "--width-mm", "inf", "--out", "{NEW}"], "--width-mm = inf"),
     ("kx-nan", ["fingertip", "--kx", "nan", "--ky", "0", "--out", "{NEW}"], "--kx = nan"),
     ("bed-empty-item", ["mold", "--preset", "aligned", "--bed-mm", "180,,", "--out", "{NEW}"], "bed_mm"),
     ("clearance-nan", ["mold", "--preset", "aligned", "--clearance-mm", "nan", "--out", "{NEW}"], "clearance"),
-    ("max-hulls-huge", ["hand", "--kx", "-10", "--ky", "0", "--max-hulls", "10" * 12, "--out", "{NEW}"],
-     "max_convex_hull"),
+    (
+        "max-hulls-huge",
+        ["hand", "--kx", "-10", "--ky", "0", "--max-hulls", "10" * 12, "--out", "{NEW}"],
+        "max_convex_hull",
+    ),
     ("friction-nan", ["hand", "--preset", "aligned", "--friction", "nan", "--out", "{NEW}"], "friction"),
-    ("base-long", ["hand", "--preset", "aligned", "--base", "{NEW}/" + LONG_NAME + ".xml", "--out", "{NEW}"],
-     "base"),
+    ("base-long", ["hand", "--preset", "aligned", "--base", "{NEW}/" + LONG_NAME + ".xml", "--out", "{NEW}"], "base"),
     ("base-folder", ["hand", "--preset", "aligned", "--base", "{BOX}", "--out", "{NEW}"], "base"),
-    *[(f"task-axis-{v}", ["eval", *EV, "--task-axis", v, "--out", "{NEW}"], "--task-axis")
-      for v in ("nan,0,0", "inf,0,0", "1e400,0,0", "0,0,0", "1,0", "1,,0", "1e308,1e308,0", "1e-200,0,0")],
+    *[
+        (f"task-axis-{v}", ["eval", *EV, "--task-axis", v, "--out", "{NEW}"], "--task-axis")
+        for v in ("nan,0,0", "inf,0,0", "1e400,0,0", "0,0,0", "1,0", "1,,0", "1e308,1e308,0", "1e-200,0,0")
+    ],
     ("seed-negative", ["eval", *EV, "--seed", "-1", "--out", "{NEW}"], "--seed = -1"),
     ("seed-2-32", ["eval", *EV, "--seed", "4294967296", "--out", "{NEW}"], "--seed = 4294967296"),
     ("fingertips-empty-item", ["eval", "--fingertips", "stock,,aligned", "--out", "{NEW}"], "--fingertips"),
     ("tilts-trailing-comma", ["eval", "--tilts", "0,", "--out", "{NEW}"], "--tilts"),
     ("objects-empty-item", ["eval", "--objects", "cylinder,,ball", "--out", "{NEW}"], "--objects"),
     ("objects-empty", ["eval", "--objects", "", "--out", "{NEW}"], "--objects"),
-    ("object-size-in-mm", ["eval", *EV[2:], "--objects", "cylinder:-5x130:17", "--out", "{NEW}"],
-     "size = -5x130 mm"),
+    ("object-size-in-mm", ["eval", *EV[2:], "--objects", "cylinder:-5x130:17", "--out", "{NEW}"], "size = -5x130 mm"),
     ("object-mass-in-g", ["eval", *EV[2:], "--objects", "sphere:50:nan", "--out", "{NEW}"], "mass = nan g"),
     ("workers-0", ["eval", *EV[:-3], "--workers", "0", "--out", "{NEW}"], "workers = 0"),
     ("executor-bad", ["eval", *EV, "--executor", "dask", "--out", "{NEW}"], "executor"),
     ("tilt-nan", ["eval", "--tilts", "nan", "--out", "{NEW}"], "tilt = nan"),
     # mesh objects: refused before the journal header is written
-    *[(f"mesh-{n}", ["eval", *EV[:2], *EV[4:], "--objects", f"mesh:{{IN}}/{n}.stl:20", "--out", "{NEW}"], "mesh file")
-      for n in ("garbage", "empty", "text", "ascii", "can_mm", "missing")],
+    *[
+        (f"mesh-{n}", ["eval", *EV[:2], *EV[4:], "--objects", f"mesh:{{IN}}/{n}.stl:20", "--out", "{NEW}"], "mesh file")
+        for n in ("garbage", "empty", "text", "ascii", "can_mm", "missing")
+    ],
     ("mesh-folder", ["eval", *EV[:2], *EV[4:], "--objects", "mesh:{IN}:20", "--out", "{NEW}"], "object"),
     # corrupt policy files: refused before the journal header is written
-    *[(f"policy-{n}", ["eval", *EV, "--policy", f"{{IN}}/{n}", "--out", "{NEW}"], "polic")
-      for n in ("spec_not_json.npz", "spec_list.npz", "spec_history.npz", "object_array.npz", "missing_bias.npz",
-                "gap.npz", "one_d.npz", "nan.npz", "broken_member.npz", "truncated.npz", "side_truncated.onnx",
-                "side_empty.onnx", "side_list.onnx", "side_history.onnx", "side_latin1.onnx", "nan.onnx",
-                "missing.npz")],
+    *[
+        (f"policy-{n}", ["eval", *EV, "--policy", f"{{IN}}/{n}", "--out", "{NEW}"], "polic")
+        for n in (
+            "spec_not_json.npz",
+            "spec_list.npz",
+            "spec_history.npz",
+            "object_array.npz",
+            "missing_bias.npz",
+            "gap.npz",
+            "one_d.npz",
+            "nan.npz",
+            "broken_member.npz",
+            "truncated.npz",
+            "side_truncated.onnx",
+            "side_empty.onnx",
+            "side_list.onnx",
+            "side_history.onnx",
+            "side_latin1.onnx",
+            "nan.onnx",
+            "missing.npz",
+        )
+    ],
     ("policy-long", ["eval", *EV, "--policy", "{NEW}/" + LONG_NAME + ".npz", "--out", "{NEW}"], "policy"),
 ]
 
@@ -228,8 +292,12 @@ def test_bad_input_is_one_line_exit_2_and_changes_nothing(box, inputs, capsys, a
 
 def test_named_files_in_errors(box, inputs, capsys):
     """Errors about a file name that file (1-D weight, NaN weights, the sidecar)."""
-    for name, words in (("one_d.npz", ["one_d.npz", "W0"]), ("nan.npz", ["nan.npz", "NaN"]),
-                        ("side_history.onnx", ["side_history.json", "history"]), ("nan.onnx", ["nan.onnx", "NaN"])):
+    for name, words in (
+        ("one_d.npz", ["one_d.npz", "W0"]),
+        ("nan.npz", ["nan.npz", "NaN"]),
+        ("side_history.onnx", ["side_history.json", "history"]),
+        ("nan.onnx", ["nan.onnx", "NaN"]),
+    ):
         code, _, err = run_cli(["eval", *EV, "--policy", inputs / name, "--out", box / "new"], capsys)
         assert code == 2 and all(w in err for w in words), err
 
@@ -362,8 +430,15 @@ def test_corrupt_journal_under_resume_and_report(small_run, tmp_path, capsys):
 # ---------------------------------------------------------------- as a user would: subprocesses
 def _cli(*args, **kw):
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([sys.executable, "-m", "cli", *map(str, args)], cwd=REPO, env=env, capture_output=True,
-                          text=True, timeout=120, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "cli", *map(str, args)],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        **kw,
+    )
 
 
 @pytest.mark.slow
@@ -393,16 +468,41 @@ def test_ctrl_c_prints_aborted_and_resume_loses_nothing(tmp_path):
     --resume then finishes the grid with every episode exactly once."""
     out = tmp_path / "run"
     n = 16
-    args = ["eval", "--fingertips", "stock", "--objects", "cylinder", "--tilts", "0", "--episodes", str(n),
-            "--cap-s", "3", "--workers", "2", "--no-grasp-cache", "--out", out]
+    args = [
+        "eval",
+        "--fingertips",
+        "stock",
+        "--objects",
+        "cylinder",
+        "--tilts",
+        "0",
+        "--episodes",
+        str(n),
+        "--cap-s",
+        "3",
+        "--workers",
+        "2",
+        "--no-grasp-cache",
+        "--out",
+        out,
+    ]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     # a terminal's child gets Python's default SIGINT handler; a test run started in the background (`cmd &`)
     # has SIGINT ignored, and the CLI rightly keeps an ignored SIGINT ignored, so the child installs the default
     # itself before running the CLI as `python -m cli` would (no preexec_fn: unsafe next to JAX's threads)
-    boot = ("import runpy, signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "runpy.run_module('cli', run_name='__main__', alter_sys=True)")
-    proc = subprocess.Popen([sys.executable, "-c", boot, *map(str, args)], cwd=REPO, env=env, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    boot = (
+        "import runpy, signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        "runpy.run_module('cli', run_name='__main__', alter_sys=True)"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", boot, *map(str, args)],
+        cwd=REPO,
+        env=env,
+        text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
     journal = out / "journal.jsonl"
     deadline = time.time() + 90
     while time.time() < deadline and not (journal.exists() and journal.read_bytes().count(b'"type":"episode"') >= 2):
@@ -418,6 +518,7 @@ def test_ctrl_c_prints_aborted_and_resume_loses_nothing(tmp_path):
     assert res.returncode == 0, res.stderr
     assert f"{n - len(keys)} episodes run, {len(keys)} already in the journal" in res.stdout
     from eval.experiment.journal import read_journal
+
     lines = journal.read_bytes().splitlines()
     assert len(lines) == n + 1 and len(read_journal(out)[1]) == n
 

@@ -15,8 +15,9 @@ def violations(edges: list[Edge]) -> list[str]:
     for e in edges:
         mine, theirs = room_of(e.importer), room_of(e.target)
         if mine is None or theirs is None:
-            out.append(f"{e.where}: {e.text}  ({e.importer if mine is None else e.target} is in no room of "
-                       "tests/layers.py)")
+            out.append(
+                f"{e.where}: {e.text}  ({e.importer if mine is None else e.target} is in no room of tests/layers.py)"
+            )
             continue
         if not allowed(mine, theirs):
             how = "a sibling on its layer" if _layer(mine) == _layer(theirs) else "a higher layer"
@@ -89,14 +90,17 @@ def test_every_module_is_in_a_room_and_every_room_exists():
     assert not [r for r in ROOMS if not any(m == r or m.startswith(r + ".") for m in files)]
 
 
-@pytest.mark.parametrize("module,source,words", [
-    ("eval.sim.scene", "from eval.report import tables", "eval.sim imports eval.report: a higher layer"),
-    ("eval.sim.scene", "def f():\n    from ..experiment import journal", "eval.sim imports eval.experiment"),
-    ("eval.sweep.run", "from ..rl.env import RotationEnv", "eval.sweep imports eval.rl: a sibling"),
-    ("eval.render.video", "from ..experiment.worker import _build_state", "private _build_state"),
-    ("fingertips.common.paths", "import fingertips.spec", "fingertips.common imports fingertips"),
-    ("eval.sim.scene", "import newpackage_x", None),  # not tipcast's: not checked
-])
+@pytest.mark.parametrize(
+    "module,source,words",
+    [
+        ("eval.sim.scene", "from eval.report import tables", "eval.sim imports eval.report: a higher layer"),
+        ("eval.sim.scene", "def f():\n    from ..experiment import journal", "eval.sim imports eval.experiment"),
+        ("eval.sweep.run", "from ..rl.env import RotationEnv", "eval.sweep imports eval.rl: a sibling"),
+        ("eval.render.video", "from ..experiment.worker import _build_state", "private _build_state"),
+        ("fingertips.common.paths", "import fingertips.spec", "fingertips.common imports fingertips"),
+        ("eval.sim.scene", "import newpackage_x", None),  # not tipcast's: not checked
+    ],
+)
 def test_the_checker_names_a_bad_import(module, source, words):
     known = set(module_files())
     bad = violations(edges_of(module, source, known))
@@ -108,6 +112,7 @@ def test_the_checker_names_a_bad_import(module, source, words):
 
 def test_the_checker_finds_a_cycle():
     known = {"eval.experiment.a", "eval.experiment.b"}
-    edges = edges_of("eval.experiment.a", "from .b import x", known) + \
-        edges_of("eval.experiment.b", "def f():\n    from .a import y", known)
+    edges = edges_of("eval.experiment.a", "from .b import x", known) + edges_of(
+        "eval.experiment.b", "def f():\n    from .a import y", known
+    )
     assert cycles(edges) == [["eval.experiment.a", "eval.experiment.b"]]

@@ -51,8 +51,7 @@ class Executor:
             for result in self._open_pool().imap_unordered(job_fn, jobs, chunksize=1):
                 handle(result)
 
-    def map(self, job_fn: Callable[[Any], Any], jobs: Iterable,
-            on_result: Callable[[Any], None] | None = None) -> list:
+    def map(self, job_fn: Callable[[Any], Any], jobs: Iterable, on_result: Callable[[Any], None] | None = None) -> list:
         """Run every job; returns the results in job order (``on_result(result)`` per finished job, in
         completion order, e.g. a progress bar)."""
         jobs = list(jobs)
@@ -99,8 +98,14 @@ class Executor:
         self.close()
 
 
-def run_jobs(jobs: Iterable, job_fn: Callable[[Any], Any], workers: int = 1, executor: str = "process",
-             address: str | None = None, on_result: Callable[[Any], None] | None = None) -> None:
+def run_jobs(
+    jobs: Iterable,
+    job_fn: Callable[[Any], Any],
+    workers: int = 1,
+    executor: str = "process",
+    address: str | None = None,
+    on_result: Callable[[Any], None] | None = None,
+) -> None:
     """One batch on a fresh :class:`Executor` (closed afterwards); ``on_result(result)`` in completion order."""
     with Executor(executor, workers, address) as ex:
         ex.run(job_fn, jobs, on_result)

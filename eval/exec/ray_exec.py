@@ -21,8 +21,10 @@ def require_ray():
     try:
         import ray
     except Exception as exc:  # noqa: BLE001 - ImportError, or a broken installation
-        raise EvalError(f"--executor = 'ray' needs Ray ({type(exc).__name__}: {str(exc)[:80]}); valid: process, "
-                        "or ray after pip install 'tipcast[ray]'".replace("\n", " ")) from None
+        raise EvalError(
+            f"--executor = 'ray' needs Ray ({type(exc).__name__}: {str(exc)[:80]}); valid: process, "
+            "or ray after pip install 'tipcast[ray]'".replace("\n", " ")
+        ) from None
     return ray
 
 
@@ -44,9 +46,11 @@ class RaySession:
             try:
                 ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **kw)
             except (ConnectionError, RuntimeError, ValueError) as exc:
-                raise EvalError(f"--address = {address!r}: cannot connect to Ray ({' '.join(str(exc).split())[:120]}); "
-                                "valid: the address of a running Ray cluster (ray start --head), or none for a "
-                                "local runtime") from None
+                raise EvalError(
+                    f"--address = {address!r}: cannot connect to Ray ({' '.join(str(exc).split())[:120]}); "
+                    "valid: the address of a running Ray cluster (ray start --head), or none for a "
+                    "local runtime"
+                ) from None
             self._started = True
         return self
 
@@ -78,6 +82,7 @@ class RaySession:
     def close(self) -> None:
         if self._started:
             import ray
+
             ray.shutdown()
             self._started = False
         self._remotes = {}

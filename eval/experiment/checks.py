@@ -11,8 +11,9 @@ from .journal import JOURNAL_NAME, check_journal_path
 from .spec import GridSpec, _is_int
 
 
-def check_run(grid: GridSpec, out_dir, workers: int = 1, executor: str = "process",
-              save_trajectories: bool = False) -> Path:
+def check_run(
+    grid: GridSpec, out_dir, workers: int = 1, executor: str = "process", save_trajectories: bool = False
+) -> Path:
     """Check everything :func:`eval.experiment.driver.run_grid` needs before it writes anything (raises
     EvalError / PathError): the executor (Ray importable for ``"ray"``), the worker count, ``out_dir`` (a folder
     or creatable, its journal a regular file if present, ``trajectories/`` a folder if present) and the
@@ -30,9 +31,13 @@ def check_run(grid: GridSpec, out_dir, workers: int = 1, executor: str = "proces
         raise EvalError(f"--out: {traj} is not a folder; valid: a folder for the trajectories (move it away)")
     if grid.grasp_cache:
         from ..sim.grasp_cache import default_cache_dir
-        check_out_dir(grid.cache_dir if grid.cache_dir else default_cache_dir(),
-                      "--cache-dir" if grid.cache_dir else "grasp cache folder ($TIPCAST_CACHE/grasps)")
+
+        check_out_dir(
+            grid.cache_dir if grid.cache_dir else default_cache_dir(),
+            "--cache-dir" if grid.cache_dir else "grasp cache folder ($TIPCAST_CACHE/grasps)",
+        )
     if executor == "ray":
         from ..exec import require_ray
+
         require_ray()
     return out_dir

@@ -35,11 +35,20 @@ class GridRun:
     cache_lines: list[str] = field(default_factory=list)
 
 
-def run_grid(grid: GridSpec, out_dir, resume: bool = False, workers: int = 1, executor: str = "process",
-             on_episode: Callable[[dict], None] | None = None, on_cache: Callable[[str], None] | None = None,
-             save_trajectories: bool = False, limit: int | None = None,
-             on_start: Callable[[int, int], None] | None = None, pool: Executor | None = None,
-             on_phase: Callable[[str, float], None] | None = None) -> GridRun:
+def run_grid(
+    grid: GridSpec,
+    out_dir,
+    resume: bool = False,
+    workers: int = 1,
+    executor: str = "process",
+    on_episode: Callable[[dict], None] | None = None,
+    on_cache: Callable[[str], None] | None = None,
+    save_trajectories: bool = False,
+    limit: int | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    pool: Executor | None = None,
+    on_phase: Callable[[str, float], None] | None = None,
+) -> GridRun:
     """Run every pending episode of ``grid`` and journal it in ``out_dir``.
 
     ``workers``: processes (1 = in this process). ``on_episode(record)`` after each journaled episode
@@ -48,16 +57,35 @@ def run_grid(grid: GridSpec, out_dir, resume: bool = False, workers: int = 1, ex
     ``pool``: an open :class:`eval.exec.Executor` to run on (else one is opened for this call);
     ``on_phase(name, seconds)``: wall time of the grasp-cache and episode phases.
     Every input and path is checked (:func:`.checks.check_run`) before the journal is touched."""
-    return run_grids([(grid, out_dir)], resume=resume, workers=workers, executor=executor, on_episode=on_episode,
-                     on_cache=on_cache, save_trajectories=save_trajectories, limit=limit, on_start=on_start,
-                     pool=pool, on_phase=on_phase)[0]
+    return run_grids(
+        [(grid, out_dir)],
+        resume=resume,
+        workers=workers,
+        executor=executor,
+        on_episode=on_episode,
+        on_cache=on_cache,
+        save_trajectories=save_trajectories,
+        limit=limit,
+        on_start=on_start,
+        pool=pool,
+        on_phase=on_phase,
+    )[0]
 
 
-def run_grids(runs, resume: bool = False, workers: int = 1, executor: str = "process",
-              on_episode: Callable[[dict], None] | None = None, on_cache: Callable[[str], None] | None = None,
-              save_trajectories: bool = False, limit: int | None = None,
-              on_start: Callable[[int, int], None] | None = None, upto: int | None = None,
-              pool: Executor | None = None, on_phase: Callable[[str, float], None] | None = None) -> list[GridRun]:
+def run_grids(
+    runs,
+    resume: bool = False,
+    workers: int = 1,
+    executor: str = "process",
+    on_episode: Callable[[dict], None] | None = None,
+    on_cache: Callable[[str], None] | None = None,
+    save_trajectories: bool = False,
+    limit: int | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    upto: int | None = None,
+    pool: Executor | None = None,
+    on_phase: Callable[[str, float], None] | None = None,
+) -> list[GridRun]:
     """:func:`run_grid` for several grids at once, each ``(grid, out_dir)`` with its own journal, through one
     executor (a sweep runs one grid per fingertip). Fingertip names must differ between the grids (each
     finished episode goes to the journal of its fingertip). ``upto``: run only the episodes with index
@@ -71,6 +99,7 @@ def run_grids(runs, resume: bool = False, workers: int = 1, executor: str = "pro
             if owner.setdefault(s.name, k) != k:
                 raise EvalError(f"fingertip {s.name!r} is in two of the grids run together; valid: distinct names")
     from ..policies import load_policy
+
     for g, _o in runs:
         load_policy(g.policy, direction=g.episode.direction)  # refuse a mismatched policy before any episode
     for g, out_dir in runs:  # every journal checked before any is touched
@@ -86,7 +115,7 @@ def run_grids(runs, resume: bool = False, workers: int = 1, executor: str = "pro
             run = GridRun(out_dir, len(tasks), 0, len(tasks) - len([t for t in tasks if t.key not in journal.done]))
             results.append(run)
             if limit is not None:
-                pending = pending[:max(0, limit - len(jobs_eps))]
+                pending = pending[: max(0, limit - len(jobs_eps))]
             traj_dir = str(out_dir / "trajectories") if save_trajectories else None
             cells = []
             for t in pending:
@@ -114,7 +143,10 @@ def run_grids(runs, resume: bool = False, workers: int = 1, executor: str = "pro
 
         with contextlib.ExitStack() as own:
             runner = pool if pool is not None else own.enter_context(Executor(executor, workers))
-            phases = (("caches", warm_job, warm_batches, cache_done), ("episodes", episode_job, [jobs_eps], episode_done))
+            phases = (
+                ("caches", warm_job, warm_batches, cache_done),
+                ("episodes", episode_job, [jobs_eps], episode_done),
+            )
             for phase, job_fn, batches, handle in phases:
                 t0 = time.perf_counter()
                 for jobs in batches:

@@ -40,9 +40,13 @@ def twins_last(grids, jobs_warm: list) -> list[list]:
     seen, first, twins = set(), [], []
     for job in jobs_warm:
         cfg, tip, obj = job
-        ident = (json.dumps(geometry_spec(specs[tip]).to_dict(), sort_keys=True), obj, hands.get(tip),
-                 cfg["cache_dir"], sha256_json({k: v for k, v in cfg["config"].items()
-                                                if k not in ("fingertips", "hands")}))
+        ident = (
+            json.dumps(geometry_spec(specs[tip]).to_dict(), sort_keys=True),
+            obj,
+            hands.get(tip),
+            cfg["cache_dir"],
+            sha256_json({k: v for k, v in cfg["config"].items() if k not in ("fingertips", "hands")}),
+        )
         (twins if ident in seen else first).append(job)
         seen.add(ident)
     return [first, twins]

@@ -8,6 +8,7 @@ complete line is checked (UTF-8 JSON object of the right type and fields, see :f
 :func:`check_episode`): a damaged journal is refused with one line naming the file and the line number,
 before ``--resume`` appends to it or ``report`` reads it.
 """
+
 from __future__ import annotations
 
 import json
@@ -22,8 +23,15 @@ from .keys import episode_key
 JOURNAL_NAME = "journal.jsonl"
 
 #: Summary fields the reports read, with their JSON types (numbers may be NaN, as the runner writes them).
-SUMMARY_FIELDS = {"rot_turns": "number", "duration": "number", "termination": "string", "success": "bool",
-                  "ttft": "number or null", "drift": "number", "q_mean": "number"}
+SUMMARY_FIELDS = {
+    "rot_turns": "number",
+    "duration": "number",
+    "termination": "string",
+    "success": "bool",
+    "ttft": "number or null",
+    "drift": "number",
+    "q_mean": "number",
+}
 
 
 def _line(obj) -> bytes:
@@ -40,11 +48,14 @@ def resumable(out_dir, config_hash: str, resume: bool) -> dict[str, dict]:
         return {}
     header, episodes = read_journal(path)
     if not resume:
-        raise EvalError(f"{path} already holds {len(episodes)} episode(s); pass --resume to continue "
-                        f"it or choose another --out")
+        raise EvalError(
+            f"{path} already holds {len(episodes)} episode(s); pass --resume to continue it or choose another --out"
+        )
     if header is None or header.get("config_hash") != config_hash:
-        raise EvalError(f"{path} was written for a different grid configuration; "
-                        f"resume needs the same options (or choose another --out)")
+        raise EvalError(
+            f"{path} was written for a different grid configuration; "
+            f"resume needs the same options (or choose another --out)"
+        )
     return {e["key"]: e for e in episodes}
 
 
@@ -96,8 +107,10 @@ def check_journal_path(path) -> None:
     if os.path.lexists(path):
         mode = os.lstat(path).st_mode
         if not stat.S_ISREG(mode):
-            raise EvalError(f"{path} is not a regular file; valid: the journal.jsonl tipcast eval writes "
-                            "(move it away or choose another --out)")
+            raise EvalError(
+                f"{path} is not a regular file; valid: the journal.jsonl tipcast eval writes "
+                "(move it away or choose another --out)"
+            )
 
 
 def _number(v) -> bool:
@@ -117,8 +130,11 @@ def check_header(rec: dict) -> str | None:
         return "the header has no 'config' object"
     for key in ("fingertips", "objects"):
         items = cfg.get(key)
-        if not isinstance(items, list) or not items or not all(isinstance(x, dict) and isinstance(x.get("name"), str)
-                                                               for x in items):
+        if (
+            not isinstance(items, list)
+            or not items
+            or not all(isinstance(x, dict) and isinstance(x.get("name"), str) for x in items)
+        ):
             return f"the header's config.{key} is not a list of named entries"
     tilts = cfg.get("tilts")
     if not isinstance(tilts, list) or not tilts or not all(_finite(t) for t in tilts):
@@ -151,8 +167,12 @@ def check_episode(rec: dict) -> str | None:
         return "the episode has no 'summary' object"
     for key, kind in SUMMARY_FIELDS.items():
         v = s.get(key)
-        ok = {"number": _number(v), "string": isinstance(v, str), "bool": isinstance(v, bool),
-              "number or null": v is None or _number(v)}[kind]
+        ok = {
+            "number": _number(v),
+            "string": isinstance(v, str),
+            "bool": isinstance(v, bool),
+            "number or null": v is None or _number(v),
+        }[kind]
         if not ok:
             return f"the episode's summary.{key} = {json.dumps(v)[:40]} is not a {kind}"
     if not _finite(s["duration"]) or s["duration"] < 0:
@@ -188,8 +208,10 @@ def read_journal(path) -> tuple[dict | None, list[dict]]:
                     else:
                         problem = f"a record of type {json.dumps(rec.get('type'))[:30]}; valid: header, episode"
                 if problem is not None:
-                    raise EvalError(f"journal {path} line {n} is damaged: {problem}; valid: the journal tipcast eval "
-                                    "writes (repair or remove the line, or choose another --out)")
+                    raise EvalError(
+                        f"journal {path} line {n} is damaged: {problem}; valid: the journal tipcast eval "
+                        "writes (repair or remove the line, or choose another --out)"
+                    )
                 if rec["type"] == "episode":
                     eps[rec["key"]] = rec
     except OSError as exc:

@@ -1,5 +1,6 @@
 """Parsers of the evaluation's comma-separated CLI-style options (lists, tilts in degrees, axes in the hand
 frame). Each raises EvalError naming its flag, the value and the valid form; nothing is dropped silently."""
+
 from __future__ import annotations
 
 import math
@@ -14,8 +15,10 @@ def parse_list(text: str, what: str) -> list[str]:
     if not any(items):
         raise EvalError(f"--{what} = {str(text)!r} is empty; valid: comma-separated items like a,b")
     if not all(items):
-        raise EvalError(f"--{what} = {str(text)!r} has an empty item; valid: comma-separated items like a,b "
-                        "(no empty item, no trailing comma)")
+        raise EvalError(
+            f"--{what} = {str(text)!r} has an empty item; valid: comma-separated items like a,b "
+            "(no empty item, no trailing comma)"
+        )
     return items
 
 
@@ -41,6 +44,7 @@ def parse_axis(text: str, what: str = "--task-axis") -> tuple[float, float, floa
     if len(axis) != 3 or not all(math.isfinite(v) for v in axis) or not any(axis):
         raise EvalError(f"{what} = {text!r}; valid: {valid}")
     if not 0.0 < sum(v * v for v in axis) < math.inf:
-        raise EvalError(f"{what} = {text!r} cannot be normalised (its squared length over- or underflows); "
-                        f"valid: {valid}")
+        raise EvalError(
+            f"{what} = {text!r} cannot be normalised (its squared length over- or underflows); valid: {valid}"
+        )
     return axis

@@ -57,8 +57,11 @@ class GridSpec:
         for t in self.tilts:
             if not (-360.0 <= t <= 360.0):
                 raise EvalError(f"tilt = {t} deg; valid: [-360, 360]")
-        for group, names in (("fingertip", [s.name for s in self.fingertips]), ("object", [o.name for o in self.objects]),
-                             ("tilt", [f"{t:g}" for t in self.tilts])):
+        for group, names in (
+            ("fingertip", [s.name for s in self.fingertips]),
+            ("object", [o.name for o in self.objects]),
+            ("tilt", [f"{t:g}" for t in self.tilts]),
+        ):
             if len(set(names)) != len(names):
                 raise EvalError(f"duplicate {group} in the grid: {', '.join(names)}")
         tips = {s.name for s in self.fingertips}
@@ -77,20 +80,35 @@ class GridSpec:
         policy file's digest (a re-tuned builtin or another ONNX file is another run)."""
         from ..policies import policy_digest
 
-        return {"fingertips": [s.to_dict() for s in self.fingertips], "objects": [o.to_dict() for o in self.objects],
-                "tilts": list(self.tilts), "episodes": self.episodes, "seed": self.seed, "policy": self.policy,
-                "policy_sha256": policy_digest(self.policy),
-                "episode": self.episode.to_dict(), "physics": self.physics.to_dict(),
-                "grasp_cache": self.grasp_cache, "cache_candidates": self.cache_candidates,
-                "cache_seed": self.cache_seed, "seeding": SEEDING, **({"hands": [h.to_dict() for h in self.hands]} if self.hands else {})}
+        return {
+            "fingertips": [s.to_dict() for s in self.fingertips],
+            "objects": [o.to_dict() for o in self.objects],
+            "tilts": list(self.tilts),
+            "episodes": self.episodes,
+            "seed": self.seed,
+            "policy": self.policy,
+            "policy_sha256": policy_digest(self.policy),
+            "episode": self.episode.to_dict(),
+            "physics": self.physics.to_dict(),
+            "grasp_cache": self.grasp_cache,
+            "cache_candidates": self.cache_candidates,
+            "cache_seed": self.cache_seed,
+            "seeding": SEEDING,
+            **({"hands": [h.to_dict() for h in self.hands]} if self.hands else {}),
+        }
 
     def config_hash(self) -> str:
         return sha256_json(self.config())
 
     def tasks(self) -> list["EpisodeTask"]:
         """All episodes, in table order (fingertip, object, tilt, index)."""
-        return [self.task(s.name, o.name, t, i)
-                for s in self.fingertips for o in self.objects for t in self.tilts for i in range(self.episodes)]
+        return [
+            self.task(s.name, o.name, t, i)
+            for s in self.fingertips
+            for o in self.objects
+            for t in self.tilts
+            for i in range(self.episodes)
+        ]
 
     def task(self, tip: str, obj: str, tilt: float, index: int) -> "EpisodeTask":
         """Episode ``index`` of cell (``tip``, ``obj``, ``tilt`` in deg), with its seed (:mod:`.seeding`)."""
@@ -121,7 +139,15 @@ def grid_from_config(cfg: dict, cache_dir: str | None = None) -> GridSpec:
     return GridSpec(
         fingertips=tuple(ft.FingertipSpec.from_dict(d) for d in cfg["fingertips"]),
         objects=tuple(ObjectSpec(**{**o, "size": tuple(o["size"])}) for o in cfg["objects"]),
-        tilts=tuple(cfg["tilts"]), episodes=cfg["episodes"], seed=cfg["seed"], policy=cfg["policy"],
-        episode=ep, physics=PhysicsSpec(**ph), grasp_cache=cfg["grasp_cache"],
-        cache_candidates=cfg["cache_candidates"], cache_dir=cache_dir, cache_seed=cfg.get("cache_seed", 0),
-        hands=tuple(HandRef.from_dict(h) for h in cfg.get("hands", [])))
+        tilts=tuple(cfg["tilts"]),
+        episodes=cfg["episodes"],
+        seed=cfg["seed"],
+        policy=cfg["policy"],
+        episode=ep,
+        physics=PhysicsSpec(**ph),
+        grasp_cache=cfg["grasp_cache"],
+        cache_candidates=cfg["cache_candidates"],
+        cache_dir=cache_dir,
+        cache_seed=cfg.get("cache_seed", 0),
+        hands=tuple(HandRef.from_dict(h) for h in cfg.get("hands", [])),
+    )

@@ -3,6 +3,7 @@
 Episodes of two fingertips start from different grasp caches (each tip's own), so they are not paired:
 differences use the unpaired bootstrap of the difference of means and a two-sided permutation test.
 """
+
 from __future__ import annotations
 
 import math
@@ -53,5 +54,5 @@ def permutation_p(a, b, n_perm: int = 2000, seed: int = 0) -> float:
     hits = 0
     for _ in range(n_perm):
         p = rng.permutation(pooled)
-        hits += abs(p[:len(a)].mean() - p[len(a):].mean()) >= obs - 1e-12
+        hits += abs(p[: len(a)].mean() - p[len(a) :].mean()) >= obs - 1e-12
     return float((hits + 1) / (n_perm + 1))

@@ -46,9 +46,17 @@ def _build_state(cfg: dict) -> GridState:
 
     grid = grid_from_config(cfg["config"], cfg.get("cache_dir"))
     policy = load_policy(grid.policy, direction=grid.episode.direction)
-    cells = Cells({s.name: s for s in grid.fingertips}, {o.name: o for o in grid.objects}, grid.physics,
-                  grid.tilts, grid.episode.task_axis_h, grid.cache_candidates, grid.cache_seed, grid.cache_dir,
-                  {h.tip: h for h in grid.hands})
+    cells = Cells(
+        {s.name: s for s in grid.fingertips},
+        {o.name: o for o in grid.objects},
+        grid.physics,
+        grid.tilts,
+        grid.episode.task_axis_h,
+        grid.cache_candidates,
+        grid.cache_seed,
+        grid.cache_dir,
+        {h.tip: h for h in grid.hands},
+    )
     return GridState(grid, policy, cells)
 
 
@@ -71,8 +79,17 @@ def run_episode_task(cfg: dict, task: EpisodeTask, renderer=None) -> tuple[dict,
     grid = state.grid
     scene = state.cells.scene(task.tip, task.obj, task.tilt)
     grasps, source = cell_grasps(state, task.tip, task.obj, task.tilt)
-    base = {"key": task.key, "tip": task.tip, "object": task.obj, "tilt": task.tilt, "index": task.index,
-            "seed": task.seed, "grasp_source": source, "n_grasps": len(grasps), "policy": state.policy.spec.name}
+    base = {
+        "key": task.key,
+        "tip": task.tip,
+        "object": task.obj,
+        "tilt": task.tilt,
+        "index": task.index,
+        "seed": task.seed,
+        "grasp_source": source,
+        "n_grasps": len(grasps),
+        "policy": state.policy.spec.name,
+    }
     if not grasps:
         return {**base, "grasp_index": None, "summary": no_grasp_summary()}, None
     # grasps are dealt without replacement within a cell (a permutation seeded by the cell, not the worker)
@@ -96,9 +113,21 @@ def run_task(cfg: dict, task: EpisodeTask, traj_dir: str | None = None) -> dict:
 
 def no_grasp_summary() -> dict:
     """The summary of an episode that could not start: no grasp of its cell is stable at every checked tilt."""
-    return {"rot_turns": 0.0, "duration": 0.0, "termination": "no_grasp", "success": False, "ttft": None,
-            "drift": 0.0, "off_axis": 0.0, "q_mean": 0.0, "migration": [0.0] * 4, "contact_fraction": [0.0] * 4,
-            "landing": None, "bad_actions": 0, "randomization": None}
+    return {
+        "rot_turns": 0.0,
+        "duration": 0.0,
+        "termination": "no_grasp",
+        "success": False,
+        "ttft": None,
+        "drift": 0.0,
+        "off_axis": 0.0,
+        "q_mean": 0.0,
+        "migration": [0.0] * 4,
+        "contact_fraction": [0.0] * 4,
+        "landing": None,
+        "bad_actions": 0,
+        "randomization": None,
+    }
 
 
 def warm_task(cfg: dict, tip: str, obj: str) -> str:

@@ -8,6 +8,7 @@
 
 Every loaded policy is shape-checked (:func:`eval.sim.interface.check_policy`) before it is returned.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -39,6 +40,7 @@ REGISTRY["builtin"] = _builtin
 
 def _shown(ref: str) -> str:
     from fingertips.common import shown
+
     return shown(ref)
 
 
@@ -57,6 +59,7 @@ def load_policy(ref: str, direction: int = 1):
         factory = REGISTRY[ref]
         try:
             import inspect
+
             takes = "direction" in inspect.signature(factory).parameters
         except (TypeError, ValueError):
             takes = False
@@ -65,22 +68,27 @@ def load_policy(ref: str, direction: int = 1):
         path = Path(ref)
         suffix = path.suffix.lower()
         if suffix not in (".onnx", ".npz"):
-            raise EvalError(f"policy = {_shown(ref)} is neither a registered name ({', '.join(sorted(REGISTRY))}) "
-                            f"nor a .onnx / .npz file")
+            raise EvalError(
+                f"policy = {_shown(ref)} is neither a registered name ({', '.join(sorted(REGISTRY))}) "
+                f"nor a .onnx / .npz file"
+            )
         if not os.path.lexists(path):
             raise EvalError(f"policy file {_shown(ref)} does not exist")
         if not os.path.isfile(path):
             raise EvalError(f"policy file {_shown(ref)} is not a regular file; valid: a .onnx or .npz file")
         if suffix == ".npz":
             from .mlp import mlp_from_arrays, read_npz
+
             arrays, where = read_npz(path)
             if "residual_base" in arrays:  # a learned residual on a base gait (eval.policies.residual)
                 from .residual import residual_from_arrays
+
                 policy = residual_from_arrays(arrays, where)
             else:
                 policy = mlp_from_arrays(arrays, where)
         else:
             from .onnx_policy import load_onnx
+
             policy = load_onnx(path)
     check_policy(policy)
     return policy

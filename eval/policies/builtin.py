@@ -3,6 +3,7 @@
 The gait (:mod:`eval.policies.pad_gait`) was tuned on the stock fingertip only (``tipcast policy tune --seed 0``,
 :mod:`eval.policies.tuning`) and is one code path for every fingertip and object.
 """
+
 from __future__ import annotations
 
 import json

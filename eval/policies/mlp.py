@@ -4,6 +4,7 @@ File layout: ``spec`` (JSON string of :class:`eval.sim.interface.PolicySpec` fie
 (W_i shape (in, out): y = x @ W_i + b_i), ``activation`` ("elu" | "relu" | "tanh"; hidden layers),
 ``output_activation`` ("none" | "tanh"), optional ``obs_mean`` / ``obs_std`` (input normalisation).
 """
+
 from __future__ import annotations
 
 import json
@@ -27,15 +28,24 @@ def spec_from_dict(d, where: str = "policy spec") -> PolicySpec:
     """PolicySpec from its ``to_dict`` form (lists become tuples); EvalError naming ``where`` (the file the
     spec came from) when it is not a JSON object with fields of the right types."""
     if not isinstance(d, dict):
-        raise EvalError(f"{where}: the policy spec is a JSON {type(d).__name__}, not an object; valid: the fields "
-                        "of eval.sim.interface.PolicySpec")
+        raise EvalError(
+            f"{where}: the policy spec is a JSON {type(d).__name__}, not an object; valid: the fields "
+            "of eval.sim.interface.PolicySpec"
+        )
     d = dict(d)
-    types = {"name": (str,), "control_hz": (int, float), "history": (int,), "action_mode": (str,),
-             "action_scale": (int, float)}
+    types = {
+        "name": (str,),
+        "control_hz": (int, float),
+        "history": (int,),
+        "action_mode": (str,),
+        "action_scale": (int, float),
+    }
     for key, kinds in types.items():
         if key in d and (not isinstance(d[key], kinds) or isinstance(d[key], bool)):
-            raise EvalError(f"{where}: policy spec field {key} = {json.dumps(d[key])[:40]} is not a "
-                            f"{'string' if kinds == (str,) else 'integer' if kinds == (int,) else 'number'}")
+            raise EvalError(
+                f"{where}: policy spec field {key} = {json.dumps(d[key])[:40]} is not a "
+                f"{'string' if kinds == (str,) else 'integer' if kinds == (int,) else 'number'}"
+            )
     for key in ("control_hz", "action_scale"):
         if key in d and not np.isfinite(d[key]):
             raise EvalError(f"{where}: policy spec field {key} = {d[key]} is not finite")
@@ -55,8 +65,9 @@ def spec_from_dict(d, where: str = "policy spec") -> PolicySpec:
 class MlpPolicy:
     """A feed-forward numpy MLP; deterministic, no state besides the observation history kept by the runner."""
 
-    def __init__(self, spec: PolicySpec, weights, biases, activation="elu", output_activation="none",
-                 obs_mean=None, obs_std=None):
+    def __init__(
+        self, spec: PolicySpec, weights, biases, activation="elu", output_activation="none", obs_mean=None, obs_std=None
+    ):
         if activation not in _ACT or output_activation not in _ACT:
             raise EvalError(f"MLP activation = {activation!r}/{output_activation!r}; valid: {', '.join(_ACT)}")
         self.spec = spec
@@ -90,8 +101,11 @@ class MlpPolicy:
 
 def save_mlp(path, policy: MlpPolicy) -> None:
     """Write ``policy`` to ``path`` (.npz) in the layout above."""
-    arrays = {"spec": np.array(json.dumps(policy.spec.to_dict(), sort_keys=True)),
-              "activation": np.array(policy.activation), "output_activation": np.array(policy.output_activation)}
+    arrays = {
+        "spec": np.array(json.dumps(policy.spec.to_dict(), sort_keys=True)),
+        "activation": np.array(policy.activation),
+        "output_activation": np.array(policy.output_activation),
+    }
     for i, (w, b) in enumerate(zip(policy.weights, policy.biases)):
         arrays[f"W{i}"], arrays[f"b{i}"] = w, b
     if policy.obs_mean is not None:
@@ -117,12 +131,12 @@ def _string(arrays: dict, key: str, where: str, default: str | None = None) -> s
 def _numeric(arrays: dict, key: str, where: str, ndim: int) -> np.ndarray:
     a = arrays[key]
     if a.dtype.kind not in "fiu" or a.ndim != ndim:
-        raise EvalError(f"{where}: {key} has dtype {a.dtype} and shape {a.shape}; valid: a {ndim}-D array of "
-                        "numbers")
+        raise EvalError(f"{where}: {key} has dtype {a.dtype} and shape {a.shape}; valid: a {ndim}-D array of numbers")
     a = a.astype(float)
     if not np.isfinite(a).all():
-        raise EvalError(f"{where}: {key} holds {int((~np.isfinite(a)).sum())} NaN or infinite value(s); valid: "
-                        "finite weights")
+        raise EvalError(
+            f"{where}: {key} holds {int((~np.isfinite(a)).sum())} NaN or infinite value(s); valid: finite weights"
+        )
     return a
 
 
@@ -159,12 +173,14 @@ def mlp_from_arrays(arrays: dict, where: str) -> MlpPolicy:
     b_idx = sorted(int(m.group(1)) for k in arrays if (m := re.fullmatch(r"b(\d+)", k)))
     n = len(w_idx)
     if w_idx != list(range(n)):
-        raise EvalError(f"{where}: layers W{', W'.join(map(str, w_idx))} are not numbered 0..{n - 1}; valid: "
-                        "W0, b0, W1, b1, ...")
+        raise EvalError(
+            f"{where}: layers W{', W'.join(map(str, w_idx))} are not numbered 0..{n - 1}; valid: W0, b0, W1, b1, ..."
+        )
     if b_idx != list(range(n)):
         missing = sorted(set(range(n)) - set(b_idx)) or sorted(set(b_idx) - set(range(n)))
-        raise EvalError(f"{where}: bias b{missing[0]} does not match the weights W0..W{n - 1}; valid: one b<i> "
-                        "per W<i>")
+        raise EvalError(
+            f"{where}: bias b{missing[0]} does not match the weights W0..W{n - 1}; valid: one b<i> per W<i>"
+        )
     ws = [_numeric(arrays, f"W{i}", where, 2) for i in range(n)]
     bs = [_numeric(arrays, f"b{i}", where, 1) for i in range(n)]
     mean = std = None
@@ -173,10 +189,19 @@ def mlp_from_arrays(arrays: dict, where: str) -> MlpPolicy:
     if "obs_mean" in arrays:
         mean, std = _numeric(arrays, "obs_mean", where, 1), _numeric(arrays, "obs_std", where, 1)
         if mean.shape != (ws[0].shape[0],) or std.shape != mean.shape or not (std > 0).all():
-            raise EvalError(f"{where}: obs_mean {mean.shape} / obs_std {std.shape} do not fit the input size "
-                            f"{ws[0].shape[0]} (std must be > 0)")
+            raise EvalError(
+                f"{where}: obs_mean {mean.shape} / obs_std {std.shape} do not fit the input size "
+                f"{ws[0].shape[0]} (std must be > 0)"
+            )
     try:
-        return MlpPolicy(spec, ws, bs, _string(arrays, "activation", where, "elu"),
-                         _string(arrays, "output_activation", where, "none"), mean, std)
+        return MlpPolicy(
+            spec,
+            ws,
+            bs,
+            _string(arrays, "activation", where, "elu"),
+            _string(arrays, "output_activation", where, "none"),
+            mean,
+            std,
+        )
     except EvalError as exc:
         raise EvalError(f"{where}: {exc}") from None

@@ -4,6 +4,7 @@ The PolicySpec comes from the model's metadata property ``tipcast_policy_spec`` 
 ``<model>.json``. The network takes one float32 input of shape (1, n_obs) or (1, history, frame_dim)
 (batch dims may be symbolic) and returns (1, 16).
 """
+
 from __future__ import annotations
 
 import json
@@ -29,7 +30,9 @@ class OnnxPolicy:
         try:
             self.session = ort.InferenceSession(str(path), sess_options=opts, providers=["CPUExecutionProvider"])
         except Exception as exc:  # noqa: BLE001
-            raise EvalError(f"policy file {str(path)!r} is not a loadable ONNX model: {exc}".replace("\n", " ")) from None
+            raise EvalError(
+                f"policy file {str(path)!r} is not a loadable ONNX model: {exc}".replace("\n", " ")
+            ) from None
         if spec is None:
             meta = self.session.get_modelmeta().custom_metadata_map
             if "tipcast_policy_spec" in meta:
@@ -38,8 +41,9 @@ class OnnxPolicy:
             else:
                 side = path.with_suffix(".json")
                 if not os.path.isfile(side):
-                    raise EvalError(f"policy file {str(path)!r} has no 'tipcast_policy_spec' metadata and no "
-                                    f"sidecar {side.name}")
+                    raise EvalError(
+                        f"policy file {str(path)!r} has no 'tipcast_policy_spec' metadata and no sidecar {side.name}"
+                    )
                 where = f"policy sidecar {str(side)!r}"
                 try:
                     text = side.read_bytes().decode("utf-8")
@@ -61,8 +65,10 @@ class OnnxPolicy:
             self.input_dim = shape[1]
             self._reshape = (1, shape[1])
         else:
-            raise EvalError(f"policy {spec.name!r}: ONNX input shape {inputs[0].shape} is not (batch, n_obs) "
-                            f"or (batch, history, frame_dim)")
+            raise EvalError(
+                f"policy {spec.name!r}: ONNX input shape {inputs[0].shape} is not (batch, n_obs) "
+                f"or (batch, history, frame_dim)"
+            )
         oshape = outputs[0].shape
         self.output_dim = oshape[-1] if isinstance(oshape[-1], int) else None
 
@@ -78,8 +84,9 @@ def _json(text: str, where: str):
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
-        raise EvalError(f"{where} is not JSON ({exc.msg} at line {exc.lineno}); valid: the JSON of a "
-                        "PolicySpec") from None
+        raise EvalError(
+            f"{where} is not JSON ({exc.msg} at line {exc.lineno}); valid: the JSON of a PolicySpec"
+        ) from None
 
 
 def _check_weights(path: Path) -> None:
@@ -89,13 +96,16 @@ def _check_weights(path: Path) -> None:
 
     try:
         model = onnx.load(str(path), load_external_data=False)
-        tensors = list(model.graph.initializer) + [a.t for n in model.graph.node for a in n.attribute
-                                                   if a.type == onnx.AttributeProto.TENSOR]
+        tensors = list(model.graph.initializer) + [
+            a.t for n in model.graph.node for a in n.attribute if a.type == onnx.AttributeProto.TENSOR
+        ]
         for t in tensors:
             arr = numpy_helper.to_array(t)
             if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
-                raise EvalError(f"policy file {str(path)!r}: weight {t.name or '(constant)'!r} holds "
-                                f"{int((~np.isfinite(arr)).sum())} NaN or infinite value(s); valid: finite weights")
+                raise EvalError(
+                    f"policy file {str(path)!r}: weight {t.name or '(constant)'!r} holds "
+                    f"{int((~np.isfinite(arr)).sum())} NaN or infinite value(s); valid: finite weights"
+                )
     except EvalError:
         raise
     except Exception:  # noqa: BLE001 - external data, exotic dtypes: the session loaded them, keep going

@@ -14,6 +14,7 @@ joints through the damped pseudo-inverse of J_k, around g, clipped to the joint 
 in over ``ramp_s`` s. It never reads the object's pose, the contacts, its observation's content or which
 fingertip is mounted, and has no object classifier and no object-specific gait.
 """
+
 from __future__ import annotations
 
 import functools
@@ -61,8 +62,13 @@ class PadGait:
             raise EvalError("pad gait amplitudes must be within 0.05 m")
 
     def to_dict(self) -> dict:
-        return {"frequency_hz": self.frequency_hz, "phase_rad": list(self.phase), "a_t_m": list(self.a_t),
-                "a_r_m": list(self.a_r), "d_r_m": list(self.d_r)}
+        return {
+            "frequency_hz": self.frequency_hz,
+            "phase_rad": list(self.phase),
+            "a_t_m": list(self.a_t),
+            "a_r_m": list(self.a_r),
+            "d_r_m": list(self.d_r),
+        }
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "PadGait":
@@ -70,8 +76,10 @@ class PadGait:
             t = lambda k: tuple(float(v) for v in d[k])  # noqa: E731
             return cls(float(d["frequency_hz"]), t("phase_rad"), t("a_t_m"), t("a_r_m"), t("d_r_m"))
         except (KeyError, TypeError, ValueError) as exc:
-            raise EvalError(f"pad gait is incomplete or not numeric ({exc.__class__.__name__}: {exc}); valid: "
-                            "frequency_hz, phase_rad, a_t_m, a_r_m, d_r_m (4 each)") from None
+            raise EvalError(
+                f"pad gait is incomplete or not numeric ({exc.__class__.__name__}: {exc}); valid: "
+                "frequency_hz, phase_rad, a_t_m, a_r_m, d_r_m (4 each)"
+            ) from None
 
 
 @functools.lru_cache(maxsize=1)
@@ -101,7 +109,7 @@ def pad_frames(q: np.ndarray, task_axis_h: Sequence[float], direction: int = 1):
         r = d.site_xmat[s].reshape(3, 3)
         point = d.site_xpos[s] + r @ PAD_TIP
         mujoco.mj_jac(m, d, J, None, point, m.site_bodyid[s])
-        Jk = R_hw @ J[:, m.jnt_dofadr[jids[4 * k:4 * k + 4]]]
+        Jk = R_hw @ J[:, m.jnt_dofadr[jids[4 * k : 4 * k + 4]]]
         n = R_hw @ r[:, 0]
         t = np.cross(n, a)
         t = direction * t / max(np.linalg.norm(t), 1e-9)
@@ -114,8 +122,15 @@ class PadGaitPolicy:
     at ``control_hz`` (20 Hz). ``gaits`` {direction: PadGait}; ``task_axis_h``: the axis (F_h) the gait turns
     the object about; ``direction`` +1 (right-handed about it) or -1."""
 
-    def __init__(self, gaits: Mapping[int, PadGait], task_axis_h=TASK_AXIS_H, control_hz: float = 20.0,
-                 ramp_s: float = 1.0, direction: int = 1, meta: Optional[dict] = None):
+    def __init__(
+        self,
+        gaits: Mapping[int, PadGait],
+        task_axis_h=TASK_AXIS_H,
+        control_hz: float = 20.0,
+        ramp_s: float = 1.0,
+        direction: int = 1,
+        meta: Optional[dict] = None,
+    ):
         from ..sim.interface import PolicySpec
 
         if direction not in (1, -1):
@@ -131,8 +146,13 @@ class PadGaitPolicy:
         self.ramp_s = float(ramp_s)
         self.direction = direction
         self.meta = dict(meta or {})
-        self.spec = PolicySpec(name="builtin" if direction > 0 else "builtin (reverse)", control_hz=self.control_hz,
-                               obs_fields=("joint_pos", "step"), action_mode="absolute", joint_order=JOINT_NAMES)
+        self.spec = PolicySpec(
+            name="builtin" if direction > 0 else "builtin (reverse)",
+            control_hz=self.control_hz,
+            obs_fields=("joint_pos", "step"),
+            action_mode="absolute",
+            joint_order=JOINT_NAMES,
+        )
         self._step = 0
         self._g = np.zeros(16)
         self._n = self._t = np.zeros((4, 3))
@@ -166,19 +186,34 @@ class PadGaitPolicy:
         self._step += 1
         ramp = min(1.0, t / self.ramp_s) if self.ramp_s > 0 else 1.0
         psi = 2.0 * math.pi * g.frequency_hz * t + np.asarray(g.phase)
-        sweep = (np.asarray(g.a_t) * np.sin(psi))[:, None] * self._t + (np.asarray(g.a_r) * np.cos(psi))[:, None] * self._n
+        sweep = (np.asarray(g.a_t) * np.sin(psi))[:, None] * self._t + (np.asarray(g.a_r) * np.cos(psi))[
+            :, None
+        ] * self._n
         dp = ramp * sweep + np.asarray(g.d_r)[:, None] * self._n  # (4, 3) pad displacements (m, F_h)
         dq = np.einsum("kij,kj->ki", self._pinv, dp).reshape(16)  # through each finger's damped pseudo-inverse
         return np.clip(self._g + dq, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
 
 
-def policy_dict(gaits: Mapping[int, PadGait], provenance: dict, task_axis_h=TASK_AXIS_H,
-                control_hz: float = 20.0, ramp_s: float = 1.0) -> dict:
+def policy_dict(
+    gaits: Mapping[int, PadGait],
+    provenance: dict,
+    task_axis_h=TASK_AXIS_H,
+    control_hz: float = 20.0,
+    ramp_s: float = 1.0,
+) -> dict:
     """The JSON-ready policy file content."""
-    return {"format": FORMAT, "version": FORMAT_VERSION, "control_hz": control_hz, "ramp_s": ramp_s,
-            "joint_order": list(JOINT_NAMES), "fingers": list(FINGERS), "task_axis_h": list(task_axis_h),
-            "pad_point_tip_m": PAD_TIP.tolist(), "gaits": {f"{k:+d}": g.to_dict() for k, g in sorted(gaits.items())},
-            "provenance": provenance}
+    return {
+        "format": FORMAT,
+        "version": FORMAT_VERSION,
+        "control_hz": control_hz,
+        "ramp_s": ramp_s,
+        "joint_order": list(JOINT_NAMES),
+        "fingers": list(FINGERS),
+        "task_axis_h": list(task_axis_h),
+        "pad_point_tip_m": PAD_TIP.tolist(),
+        "gaits": {f"{k:+d}": g.to_dict() for k, g in sorted(gaits.items())},
+        "provenance": provenance,
+    }
 
 
 def policy_from_dict(d, where: str, direction: int = 1) -> PadGaitPolicy:
@@ -191,8 +226,14 @@ def policy_from_dict(d, where: str, direction: int = 1) -> PadGaitPolicy:
         if list(d["joint_order"]) != list(JOINT_NAMES):
             raise EvalError(f"joint order differs from {', '.join(JOINT_NAMES)}")
         gaits = {int(k): PadGait.from_dict(v) for k, v in dict(d["gaits"]).items()}
-        return PadGaitPolicy(gaits, tuple(float(v) for v in d["task_axis_h"]), float(d["control_hz"]),
-                             float(d["ramp_s"]), direction, meta=d.get("provenance"))
+        return PadGaitPolicy(
+            gaits,
+            tuple(float(v) for v in d["task_axis_h"]),
+            float(d["control_hz"]),
+            float(d["ramp_s"]),
+            direction,
+            meta=d.get("provenance"),
+        )
     except EvalError as exc:
         raise EvalError(f"policy file {where}: {exc}") from None
     except (KeyError, TypeError, ValueError) as exc:

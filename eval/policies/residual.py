@@ -11,6 +11,7 @@ File (.npz, the MLP layout of :mod:`eval.policies.mlp`) plus ``residual_base`` (
 is re-tuned), ``residual_scale`` (rad) and ``residual_direction`` (+1 / -1, the gait the residual was trained
 on). ``tipcast policy train --residual builtin`` writes such files.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,10 +30,18 @@ def composite_spec(base_spec: PolicySpec, name: str = "residual") -> PolicySpec:
     """The composite's spec: absolute targets at the base's rate, observation = RESIDUAL_OBS + base fields.
     Refuses a base that is not absolute-mode, stacks history or uses another joint order (EvalError)."""
     if base_spec.action_mode != "absolute" or base_spec.history != 1 or tuple(base_spec.joint_order) != JOINT_NAMES:
-        raise EvalError(f"residual base {base_spec.name!r}: needs absolute targets, history 1 and the standard joint "
-                        f"order (has {base_spec.action_mode}, history {base_spec.history})")
-    return PolicySpec(name=name, control_hz=base_spec.control_hz, obs_fields=RESIDUAL_OBS + tuple(base_spec.obs_fields),
-                      history=1, action_mode="absolute", joint_order=JOINT_NAMES)
+        raise EvalError(
+            f"residual base {base_spec.name!r}: needs absolute targets, history 1 and the standard joint "
+            f"order (has {base_spec.action_mode}, history {base_spec.history})"
+        )
+    return PolicySpec(
+        name=name,
+        control_hz=base_spec.control_hz,
+        obs_fields=RESIDUAL_OBS + tuple(base_spec.obs_fields),
+        history=1,
+        action_mode="absolute",
+        joint_order=JOINT_NAMES,
+    )
 
 
 def compose(base_targets, action, scale: float) -> np.ndarray:
@@ -63,15 +72,25 @@ def load_base(ref: str, direction: int = 1) -> tuple:
 class ResidualPolicy:
     """Base policy + scaled residual MLP (the eval Policy interface; see the module doc)."""
 
-    def __init__(self, base, residual, scale: float, base_name: str = "builtin", base_text: str = "",
-                 direction: int = 1, name: str = "residual"):
+    def __init__(
+        self,
+        base,
+        residual,
+        scale: float,
+        base_name: str = "builtin",
+        base_text: str = "",
+        direction: int = 1,
+        name: str = "residual",
+    ):
         self.base, self.residual, self.scale = base, residual, float(scale)
         self.base_name, self.base_text, self.direction = base_name, base_text, int(direction)
         self.spec = composite_spec(base.spec, name)
         rin = getattr(residual, "input_dim", N_RESIDUAL_OBS)
         if int(rin) != N_RESIDUAL_OBS or getattr(residual, "output_dim", 16) != 16:
-            raise EvalError(f"residual network takes {rin} inputs; valid: {N_RESIDUAL_OBS} (normalised joints and "
-                            "previous targets) and 16 outputs")
+            raise EvalError(
+                f"residual network takes {rin} inputs; valid: {N_RESIDUAL_OBS} (normalised joints and "
+                "previous targets) and 16 outputs"
+            )
 
     def reset(self, seed: int, q_grasp: np.ndarray) -> None:
         self.base.reset(seed, q_grasp)
@@ -94,8 +113,10 @@ def residual_from_arrays(arrays: dict, where: str) -> ResidualPolicy:
         scale = float(arrays["residual_scale"])
         direction = int(arrays.get("residual_direction", np.array(1)))
     except (KeyError, TypeError, ValueError) as exc:
-        raise EvalError(f"{where}: residual policy lacks or has a malformed {exc} (residual_base, "
-                        "residual_base_json, residual_scale)") from None
+        raise EvalError(
+            f"{where}: residual policy lacks or has a malformed {exc} (residual_base, "
+            "residual_base_json, residual_scale)"
+        ) from None
     if not (np.isfinite(scale) and 0.0 < scale <= 3.0) or direction not in (1, -1):
         raise EvalError(f"{where}: residual_scale = {scale} / residual_direction = {direction}; valid: (0, 3] rad, +-1")
     try:
@@ -105,5 +126,12 @@ def residual_from_arrays(arrays: dict, where: str) -> ResidualPolicy:
     return ResidualPolicy(base, mlp, scale, base_name, text, direction, name=f"{mlp.spec.name}")
 
 
-__all__ = ["N_RESIDUAL_OBS", "RESIDUAL_OBS", "ResidualPolicy", "composite_spec", "compose",
-           "load_base", "residual_from_arrays"]
+__all__ = [
+    "N_RESIDUAL_OBS",
+    "RESIDUAL_OBS",
+    "ResidualPolicy",
+    "composite_spec",
+    "compose",
+    "load_base",
+    "residual_from_arrays",
+]

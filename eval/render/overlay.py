@@ -3,6 +3,7 @@
 Everything is drawn with one bundled font (matplotlib's DejaVu Sans), so frames are identical on every machine
 with the same package versions. Images are uint8 RGB arrays (height, width, 3).
 """
+
 from __future__ import annotations
 
 import functools
@@ -15,8 +16,13 @@ from .palette import CONTACT_FORCE_RGBA, CONTACT_POINT_RGBA, PATCH_RGBA
 PANEL_RGBA = (255, 255, 255)
 PANEL_ALPHA = 200  # of 255
 TEXT_RGB = (20, 20, 24)
-END_RGB = {"timeout": (30, 110, 40), "fell": (170, 30, 30), "displaced": (170, 90, 10), "unstable": (120, 30, 140),
-           "no_grasp": (90, 90, 90)}
+END_RGB = {
+    "timeout": (30, 110, 40),
+    "fell": (170, 30, 30),
+    "displaced": (170, 90, 10),
+    "unstable": (120, 30, 140),
+    "no_grasp": (90, 90, 90),
+}
 
 
 @dataclass(frozen=True)
@@ -91,11 +97,16 @@ class Overlay:
         for k, label in enumerate(caption.views):
             if label:
                 tw = f.getlength(label)
-                dr.text((k * vw + vw - tw - pad, self.y0), label, font=f, fill=TEXT_RGB + (255,), stroke_width=2,
-                        stroke_fill=(255, 255, 255, 255))
+                dr.text(
+                    (k * vw + vw - tw - pad, self.y0),
+                    label,
+                    font=f,
+                    fill=TEXT_RGB + (255,),
+                    stroke_width=2,
+                    stroke_fill=(255, 255, 255, 255),
+                )
         for k, g in enumerate(caption.gravity_px):
-            _gravity(dr, g, (k * vw + vw - 2.2 * fs - pad, self.y0 + (3.6 if caption.views else 2.0) * fs),
-                     1.4 * fs, f)
+            _gravity(dr, g, (k * vw + vw - 2.2 * fs - pad, self.y0 + (3.6 if caption.views else 2.0) * fs), 1.4 * fs, f)
         if caption.legend:
             items = _legend_items(caption.force_scale)
             lw = sum(fs + pad + f.getlength(s) + 3 * pad for _, s in items)
@@ -121,12 +132,13 @@ class Overlay:
 
         arr = np.array(image[..., :3], dtype=np.uint8, copy=True)
         if arr.shape[:2] != (self.height, self.width):
-            raise ValueError(f"frame is {arr.shape[1]} x {arr.shape[0]} px; the overlay was made for "
-                             f"{self.width} x {self.height} px")
+            raise ValueError(
+                f"frame is {arr.shape[1]} x {arr.shape[0]} px; the overlay was made for {self.width} x {self.height} px"
+            )
         flat = arr.reshape(-1, 3)
         flat[self._where] = (flat[self._where] * self._keep + self._add).astype(np.uint8)
         fs, pad, y0 = self.fs, self.pad, self.y0
-        box = arr[y0:y0 + self.box_h, :self.box_w]
+        box = arr[y0 : y0 + self.box_h, : self.box_w]
         box[:] = (box * self._box_shade + self._box_add).astype(np.uint8)
         small = Image.fromarray(box)
         dr = ImageDraw.Draw(small)
@@ -134,7 +146,7 @@ class Overlay:
         lines = (f"t  {info.t:6.2f} s", f"turns  {info.turns:+6.2f}", f"q  {q}")
         for i, s in enumerate(lines):
             dr.text((pad, pad + i * (fs + pad)), s, font=self.f, fill=TEXT_RGB)
-        arr[y0:y0 + self.box_h, :self.box_w] = np.asarray(small)
+        arr[y0 : y0 + self.box_h, : self.box_w] = np.asarray(small)
         if info.ended:
             img = Image.fromarray(arr)
             dr = ImageDraw.Draw(img)
@@ -142,8 +154,10 @@ class Overlay:
             vw, fb = self.view_width, self.fb
             tw = fb.getlength(msg)
             yb = self.height // 2 - fs
-            dr.rectangle([(vw - tw) / 2 - 2 * pad, yb - pad, (vw + tw) / 2 + 2 * pad, yb + fs + 2 * pad],
-                         fill=END_RGB.get(info.ended, (60, 60, 60)))
+            dr.rectangle(
+                [(vw - tw) / 2 - 2 * pad, yb - pad, (vw + tw) / 2 + 2 * pad, yb + fs + 2 * pad],
+                fill=END_RGB.get(info.ended, (60, 60, 60)),
+            )
             dr.text(((vw - tw) / 2, yb), msg, font=fb, fill=(255, 255, 255))
             arr = np.asarray(img)
         return arr
@@ -165,8 +179,11 @@ def _fit(text: str, f, width: float) -> str:
 
 def _gravity(dr, g, centre, radius, f) -> None:
     cx, cy = centre
-    dr.ellipse([cx - radius, cy - radius, cx + radius, cy + radius], fill=PANEL_RGBA + (PANEL_ALPHA,),
-               outline=(90, 90, 90, 255))
+    dr.ellipse(
+        [cx - radius, cy - radius, cx + radius, cy + radius],
+        fill=PANEL_RGBA + (PANEL_ALPHA,),
+        outline=(90, 90, 90, 255),
+    )
     gx, gy = g
     n = max(1e-9, (gx * gx + gy * gy) ** 0.5)
     ex, ey = cx + 0.75 * radius * gx / max(n, 1.0), cy + 0.75 * radius * gy / max(n, 1.0)
@@ -175,16 +192,25 @@ def _gravity(dr, g, centre, radius, f) -> None:
     if n > 0.15:  # arrow head (gravity not along the line of sight)
         ux, uy = gx / n, gy / n
         hl = 0.35 * radius
-        dr.polygon([(ex, ey), (ex - hl * ux + 0.5 * hl * uy, ey - hl * uy - 0.5 * hl * ux),
-                    (ex - hl * ux - 0.5 * hl * uy, ey - hl * uy + 0.5 * hl * ux)], fill=(40, 40, 40, 255))
+        dr.polygon(
+            [
+                (ex, ey),
+                (ex - hl * ux + 0.5 * hl * uy, ey - hl * uy - 0.5 * hl * ux),
+                (ex - hl * ux - 0.5 * hl * uy, ey - hl * uy + 0.5 * hl * ux),
+            ],
+            fill=(40, 40, 40, 255),
+        )
     else:
         dr.ellipse([cx - 3, cy - 3, cx + 3, cy + 3], fill=(40, 40, 40, 255))
     dr.text((cx + radius * 0.45, cy - radius * 1.05), "g", font=f, fill=(40, 40, 40, 255))
 
 
 def _legend_items(force_scale: str, short: bool = False) -> list[tuple[tuple[int, int, int], str]]:
-    return [(_rgb(PATCH_RGBA), "patch" if short else "designed patch"), (_rgb(CONTACT_POINT_RGBA), "contact"),
-            (_rgb(CONTACT_FORCE_RGBA), "force" + (f" ({force_scale})" if force_scale else ""))]
+    return [
+        (_rgb(PATCH_RGBA), "patch" if short else "designed patch"),
+        (_rgb(CONTACT_POINT_RGBA), "contact"),
+        (_rgb(CONTACT_FORCE_RGBA), "force" + (f" ({force_scale})" if force_scale else "")),
+    ]
 
 
 def split_views(frame: np.ndarray, n_views: int) -> np.ndarray:
@@ -194,8 +220,14 @@ def split_views(frame: np.ndarray, n_views: int) -> np.ndarray:
     return np.concatenate(np.split(frame, n_views, axis=1), axis=0)
 
 
-def strip(frames: list[np.ndarray], labels: list[str] | None = None, gap_px: int = 4, title: str | None = None,
-          note: str | None = None, background=(255, 255, 255)) -> np.ndarray:
+def strip(
+    frames: list[np.ndarray],
+    labels: list[str] | None = None,
+    gap_px: int = 4,
+    title: str | None = None,
+    note: str | None = None,
+    background=(255, 255, 255),
+) -> np.ndarray:
     """Frames side by side (all the same size) with ``gap_px`` white columns, an optional label under each
     frame, an optional title row above and a ``note`` (e.g. the legend) after the title: one row of a
     time-lapse figure."""
@@ -248,7 +280,7 @@ def stack(rows: list[np.ndarray], gap_px: int = 6, background=(255, 255, 255)) -
     out = np.full((h, w, 3), background, np.uint8)
     y = 0
     for r in rows:
-        out[y:y + r.shape[0], :r.shape[1]] = r[..., :3]
+        out[y : y + r.shape[0], : r.shape[1]] = r[..., :3]
         y += r.shape[0] + gap_px
     return out
 

@@ -8,6 +8,7 @@ one RGB image (uint8, height x (views * width) x 3). It never writes to the phys
 model's *visual* contact scales (``model.vis``, read by nothing but the visualiser) while it draws and restores
 them afterwards. Needs a GL context: the process must be started with ``MUJOCO_GL`` set (``egl`` headless).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -53,8 +54,14 @@ class FrameSettings:
 def _contact_look(model: mujoco.MjModel, force_m_per_n: float):
     """Temporarily give ``model``'s visualiser the tipcast contact colours and sizes (restored on exit)."""
     vis = model.vis
-    saved = (vis.map.force, vis.scale.forcewidth, vis.scale.contactwidth, vis.scale.contactheight,
-             vis.rgba.contactpoint.copy(), vis.rgba.contactforce.copy())
+    saved = (
+        vis.map.force,
+        vis.scale.forcewidth,
+        vis.scale.contactwidth,
+        vis.scale.contactheight,
+        vis.rgba.contactpoint.copy(),
+        vis.rgba.contactforce.copy(),
+    )
     try:
         vis.map.force = force_m_per_n * model.stat.meanmass  # arrow length = |f| * map.force / meanmass
         size = model.stat.meansize
@@ -81,8 +88,10 @@ class FrameRenderer:
         try:
             self._renderer = mujoco.Renderer(m, settings.height_px, settings.width_px)
         except Exception as exc:
-            raise EvalError(f"offscreen rendering is not available: {exc}; valid: a headless GL (MUJOCO_GL=egl, or "
-                            "osmesa after apt-get install libosmesa6)") from None
+            raise EvalError(
+                f"offscreen rendering is not available: {exc}; valid: a headless GL (MUJOCO_GL=egl, or "
+                "osmesa after apt-get install libosmesa6)"
+            ) from None
         self._cams: list[mujoco.MjvCamera] = []
         self._opt = mujoco.MjvOption()
         self._contact_opt = mujoco.MjvOption()
@@ -142,7 +151,8 @@ class FrameRenderer:
             r.update_scene(rd, cam, self._opt)
             if self.settings.contacts:
                 with _contact_look(model, self.settings.force_m_per_n):
-                    mujoco.mjv_addGeoms(model, data, self._contact_opt, self._pert, mujoco.mjtCatBit.mjCAT_DECOR,
-                                        r.scene)
+                    mujoco.mjv_addGeoms(
+                        model, data, self._contact_opt, self._pert, mujoco.mjtCatBit.mjCAT_DECOR, r.scene
+                    )
             images.append(np.asarray(r.render()))
         return np.concatenate(images, axis=1) if len(images) > 1 else images[0].copy()

@@ -12,6 +12,7 @@ that its rotation is visible (:func:`object_pieces`).
 Contacts and contact forces are not recomputed here: :mod:`eval.render.render_frames` draws them from the physics
 model's own data with MuJoCo's visualisation flags. Frames: F_h (the ``palm`` body), metres.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -51,15 +52,21 @@ class RenderScene:
     def sync(self, phys_data: mujoco.MjData) -> mujoco.MjData:
         """Copy the physics state's positions into the render data and compute its kinematics."""
         d = self.data
-        d.qpos[:] = phys_data.qpos[:self.nq]
+        d.qpos[:] = phys_data.qpos[: self.nq]
         d.time = phys_data.time
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_camlight(self.model, d)
         return d
 
 
-def render_model(tip: "str | ft.FingertipSpec", obj: ObjectSpec, tilt_deg: float, physics=None,
-                 look: SceneLook = SceneLook(), hand: mujoco.MjSpec | None = None) -> RenderScene:
+def render_model(
+    tip: "str | ft.FingertipSpec",
+    obj: ObjectSpec,
+    tilt_deg: float,
+    physics=None,
+    look: SceneLook = SceneLook(),
+    hand: mujoco.MjSpec | None = None,
+) -> RenderScene:
     """The render copy of the scene :meth:`eval.sim.scene.Scene.create` builds for (tip, obj, tilt, physics);
     ``hand``: the hand MjSpec to use instead of :func:`eval.sim.hands.hand_spec` (a copy is taken)."""
     from ..sim.hands import fingertip_spec, hand_spec
@@ -80,11 +87,19 @@ def render_model(tip: "str | ft.FingertipSpec", obj: ObjectSpec, tilt_deg: float
 
 def check_layout(phys: mujoco.MjModel, render: mujoco.MjModel) -> None:
     """Raise EvalError unless ``render`` has the joints, bodies and ``qpos`` layout of ``phys``."""
-    ok = (phys.nq == render.nq and phys.nv == render.nv and phys.nbody == render.nbody
-          and phys.njnt == render.njnt and np.array_equal(phys.jnt_qposadr, render.jnt_qposadr))
+    ok = (
+        phys.nq == render.nq
+        and phys.nv == render.nv
+        and phys.nbody == render.nbody
+        and phys.njnt == render.njnt
+        and np.array_equal(phys.jnt_qposadr, render.jnt_qposadr)
+    )
     if ok:
-        ok = all(mujoco.mj_id2name(phys, mujoco.mjtObj.mjOBJ_JOINT, i) ==
-                 mujoco.mj_id2name(render, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(phys.njnt))
+        ok = all(
+            mujoco.mj_id2name(phys, mujoco.mjtObj.mjOBJ_JOINT, i)
+            == mujoco.mj_id2name(render, mujoco.mjtObj.mjOBJ_JOINT, i)
+            for i in range(phys.njnt)
+        )
     if not ok:
         raise EvalError("render model does not mirror the physics model (joints or qpos layout differ)")
 
@@ -107,14 +122,29 @@ def markings(spec: mujoco.MjSpec, obj: ObjectSpec) -> None:
         mat = f"tc_object_{piece.colour}"
         if piece.box is not None:
             pos, half = piece.box
-            body.add_geom(name=f"tc_object_piece_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half),
-                          pos=list(pos), material=mat, **visual())
+            body.add_geom(
+                name=f"tc_object_piece_{k}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=list(half),
+                pos=list(pos),
+                material=mat,
+                **visual(),
+            )
         else:
             verts, faces = piece.mesh
-            spec.add_mesh(name=f"tc_object_piece_{k}", uservert=verts.ravel().tolist(),
-                          userface=faces.ravel().tolist(), inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL)
-            body.add_geom(name=f"tc_object_piece_{k}", type=mujoco.mjtGeom.mjGEOM_MESH,
-                          meshname=f"tc_object_piece_{k}", material=mat, **visual())
+            spec.add_mesh(
+                name=f"tc_object_piece_{k}",
+                uservert=verts.ravel().tolist(),
+                userface=faces.ravel().tolist(),
+                inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
+            )
+            body.add_geom(
+                name=f"tc_object_piece_{k}",
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=f"tc_object_piece_{k}",
+                material=mat,
+                **visual(),
+            )
 
 
 @dataclass(frozen=True)
@@ -131,15 +161,22 @@ def object_pieces(obj: ObjectSpec, segments: int = 12) -> list[Piece] | None:
     """The painted pieces that together make ``obj``'s primitive (None for mesh objects)."""
     if obj.shape == "box":
         hx, hy, hz = obj.size
-        return [Piece((i + j) % 2, box=((sx * hx / 2, sy * hy / 2, 0.0), (hx / 2, hy / 2, hz)))
-                for i, sx in enumerate((1, -1)) for j, sy in enumerate((1, -1))]
+        return [
+            Piece((i + j) % 2, box=((sx * hx / 2, sy * hy / 2, 0.0), (hx / 2, hy / 2, hz)))
+            for i, sx in enumerate((1, -1))
+            for j, sy in enumerate((1, -1))
+        ]
     if obj.shape == "cylinder":
         r, h = obj.size[0], obj.size[1]
         return [Piece(q % 2, mesh=_wedge(r, h, q * np.pi / 2, (q + 1) * np.pi / 2, segments)) for q in range(4)]
     if obj.shape == "sphere":
         r = obj.size[0]
-        return [Piece((int(sx > 0) + int(sy > 0) + int(sz > 0)) % 2, mesh=_octant(r, (sx, sy, sz), segments))
-                for sx in (1, -1) for sy in (1, -1) for sz in (1, -1)]
+        return [
+            Piece((int(sx > 0) + int(sy > 0) + int(sz > 0)) % 2, mesh=_octant(r, (sx, sy, sz), segments))
+            for sx in (1, -1)
+            for sy in (1, -1)
+            for sz in (1, -1)
+        ]
     return None
 
 

@@ -5,6 +5,7 @@ object and the four fingertips at the first frame of an episode (:func:`hand_mod
 on a camera fixed to the palm body of the render copy (:mod:`eval.render.render_scene`), so the picture is the same at
 every palm tilt; gravity is drawn as an arrow in the overlay instead.
 """
+
 from __future__ import annotations
 
 import mujoco
@@ -34,8 +35,9 @@ def parse_views(text: str) -> tuple[View, ...]:
     return tuple(VIEWS[n] for n in names)
 
 
-def object_points_h(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, R_hw: np.ndarray,
-                    p_wh: np.ndarray) -> np.ndarray:
+def object_points_h(
+    model: mujoco.MjModel, data: mujoco.MjData, geom_id: int, R_hw: np.ndarray, p_wh: np.ndarray
+) -> np.ndarray:
     """The 8 corners (8, 3) in F_h of geom ``geom_id``'s axis-aligned box in its own frame (m)."""
     t = model.geom_type[geom_id]
     s = model.geom_size[geom_id]

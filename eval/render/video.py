@@ -16,6 +16,7 @@ Which episodes: for each fingertip, the episode of the cell that starts from gra
 grasp set (the grid deals grasps by a permutation per cell; :func:`episode_for_grasp`), so the fingertips are
 compared from the same slot of their grasp caches; or an explicit episode index.
 """
+
 from __future__ import annotations
 
 import json
@@ -60,13 +61,19 @@ class VideoSettings:
         k = control_hz / self.fps
         if abs(k - round(k)) > 1e-6 or round(k) < 1:
             ok = ", ".join(f"{control_hz / n:g}" for n in range(1, 6))
-            raise EvalError(f"--fps = {self.fps:g}; valid: the control rate {control_hz:g} Hz divided by a whole "
-                            f"number ({ok}, ...)")
+            raise EvalError(
+                f"--fps = {self.fps:g}; valid: the control rate {control_hz:g} Hz divided by a whole number ({ok}, ...)"
+            )
         return int(round(k))
 
     def to_dict(self) -> dict:
-        return {"frames": {**asdict(self.frames), "views": list(self.frames.views)}, "fps": self.fps,
-                "strip_frames": self.strip_frames, "hold_end_s": self.hold_end_s, "look": asdict(self.look)}
+        return {
+            "frames": {**asdict(self.frames), "views": list(self.frames.views)},
+            "fps": self.fps,
+            "strip_frames": self.strip_frames,
+            "hold_end_s": self.hold_end_s,
+            "look": asdict(self.look),
+        }
 
     @classmethod
     def from_dict(cls, d: dict) -> "VideoSettings":
@@ -90,11 +97,15 @@ class VideoResult:
         fr = r["settings"]["frames"]
         where = "" if r.get("in_journal", True) else ", a replay beyond the journal's episodes"
         if r.get("matches_journal") is False:
-            where += (", DIFFERS from the journal's record of this episode (its grasp cache was rebuilt differently:"
-                      " render with the run's --cache-dir)")
-        return (f"video: {self.mp4} ({r['key']}, grasp {r['grasp_index']}{where}, {r['n_frames']} frames "
-                f"{fr['width_px'] * len(fr['views'])}x{fr['height_px']} px, rendered in {r['render_s']:.1f} s = "
-                f"{r['ms_per_frame']:.0f} ms/frame; strip {self.strip.name})")
+            where += (
+                ", DIFFERS from the journal's record of this episode (its grasp cache was rebuilt differently:"
+                " render with the run's --cache-dir)"
+            )
+        return (
+            f"video: {self.mp4} ({r['key']}, grasp {r['grasp_index']}{where}, {r['n_frames']} frames "
+            f"{fr['width_px'] * len(fr['views'])}x{fr['height_px']} px, rendered in {r['render_s']:.1f} s = "
+            f"{r['ms_per_frame']:.0f} ms/frame; strip {self.strip.name})"
+        )
 
 
 def episode_for_grasp(grid, tip: str, obj: str, tilt: float, grasp: int, n_grasps: int) -> int:
@@ -103,8 +114,7 @@ def episode_for_grasp(grid, tip: str, obj: str, tilt: float, grasp: int, n_grasp
     from ..experiment.seeding import grasp_order
 
     if not (0 <= grasp < n_grasps):
-        raise EvalError(f"--video-grasp = {grasp}; valid: 0..{n_grasps - 1} ({tip}/{obj} has {n_grasps} stable "
-                        "grasps)")
+        raise EvalError(f"--video-grasp = {grasp}; valid: 0..{n_grasps - 1} ({tip}/{obj} has {n_grasps} stable grasps)")
     perm = grasp_order(grid.seed, obj, tilt, n_grasps)
     return int(np.flatnonzero(perm == grasp)[0])
 
@@ -116,8 +126,14 @@ def stem(tip: str, obj: str, tilt: float, index: int) -> str:
     return key_stem(episode_key(tip, obj, tilt, index))
 
 
-def render_videos(grid, requests: list[dict], out_dir, settings: VideoSettings = VideoSettings(),
-                  gl: str | None = None, journal: dict | None = None) -> list["VideoResult | str"]:
+def render_videos(
+    grid,
+    requests: list[dict],
+    out_dir,
+    settings: VideoSettings = VideoSettings(),
+    gl: str | None = None,
+    journal: dict | None = None,
+) -> list["VideoResult | str"]:
     """Render every request ``{"tip", "obj", "tilt", and "index" or "grasp"}`` of ``grid`` into ``out_dir``
     in one child process (``MUJOCO_GL`` = ``gl``, else the environment's, else ``egl``). Returns per request a
     :class:`VideoResult`, or a one-line note (``video: ...``) when that episode cannot be rendered (e.g. its
@@ -130,17 +146,26 @@ def render_videos(grid, requests: list[dict], out_dir, settings: VideoSettings =
     out_dir.mkdir(parents=True, exist_ok=True)
     from ..experiment.worker import job_config
 
-    job = {**job_config(grid), "requests": requests, "out_dir": str(out_dir), "settings": settings.to_dict(),
-           "journal": {k: v for k, v in (journal or {}).items()
-                       if any(k.startswith(f"{r['tip']}|{r['obj']}|{float(r['tilt']):g}|") for r in requests)}}
+    job = {
+        **job_config(grid),
+        "requests": requests,
+        "out_dir": str(out_dir),
+        "settings": settings.to_dict(),
+        "journal": {
+            k: v
+            for k, v in (journal or {}).items()
+            if any(k.startswith(f"{r['tip']}|{r['obj']}|{float(r['tilt']):g}|") for r in requests)
+        },
+    }
     backend = gl or os.environ.get("MUJOCO_GL") or "egl"
     env = {**os.environ, "MUJOCO_GL": backend}
     if backend == "egl":
         env.setdefault("PYOPENGL_PLATFORM", "egl")
     root = str(Path(__file__).resolve().parents[2])
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
-    proc = subprocess.run([sys.executable, "-m", "eval.render.video"], input=json.dumps(job), text=True, env=env,
-                          capture_output=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "eval.render.video"], input=json.dumps(job), text=True, env=env, capture_output=True
+    )
     results = []
     for line in proc.stdout.splitlines():
         if line.startswith("{"):
@@ -152,13 +177,23 @@ def render_videos(grid, requests: list[dict], out_dir, settings: VideoSettings =
             results.append(VideoResult(out_dir / f"{s}.mp4", out_dir / f"{s}.png", out_dir / f"{s}.json", rec))
     if proc.returncode != 0 or len(results) != len(requests):
         msg = (proc.stderr.strip().splitlines() or ["unknown error"])[-1]
-        raise EvalError(f"video rendering failed (MUJOCO_GL={backend}): {msg}; valid: a headless GL "
-                        f"(egl, or osmesa after apt-get install libosmesa6)")
+        raise EvalError(
+            f"video rendering failed (MUJOCO_GL={backend}): {msg}; valid: a headless GL "
+            f"(egl, or osmesa after apt-get install libosmesa6)"
+        )
     return results
 
 
-def render_episode_video(grid, tip: str, obj: str, tilt: float, index: int | None, out_dir,
-                         settings: VideoSettings = VideoSettings(), grasp: int | None = None) -> VideoResult:
+def render_episode_video(
+    grid,
+    tip: str,
+    obj: str,
+    tilt: float,
+    index: int | None,
+    out_dir,
+    settings: VideoSettings = VideoSettings(),
+    grasp: int | None = None,
+) -> VideoResult:
     """Render one episode (by ``index``, or the one starting from grasp index ``grasp``); see the module."""
     req = {"tip": tip, "obj": obj, "tilt": float(tilt)}
     req.update({"grasp": int(grasp if grasp is not None else 0)} if index is None else {"index": int(index)})
@@ -216,9 +251,16 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     name = stem(tip, obj, tilt, task.index)
     mp4 = out_dir / f"{name}.mp4"
     tmp_mp4 = mp4.with_name(name + ".tmp.mp4")
-    writer = imageio.get_writer(tmp_mp4, fps=fps, codec="libx264", quality=8, macro_block_size=8,
-                                pixelformat="yuv420p", ffmpeg_log_level="error",
-                                output_params=["-preset", "faster"])
+    writer = imageio.get_writer(
+        tmp_mp4,
+        fps=fps,
+        codec="libx264",
+        quality=8,
+        macro_block_size=8,
+        pixelformat="yuv420p",
+        ffmpeg_log_level="error",
+        output_params=["-preset", "faster"],
+    )
     caption = {}
     kept: dict[int, np.ndarray] = {}
     times: list[float] = []
@@ -233,8 +275,13 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
         raw = img = frames(model, data)
         if "c" not in caption:
             views = tuple(v.label for v in frames.views) if len(frames.views) > 1 else ()
-            cap = Caption(f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (grasp {grasp_index})",
-                          frames.gravity_px(), views, True, settings.frames.force_label)
+            cap = Caption(
+                f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (grasp {grasp_index})",
+                frames.gravity_px(),
+                views,
+                True,
+                settings.frames.force_label,
+            )
             caption["c"] = Overlay(cap, img.shape[1], img.shape[0], settings.frames.width_px)
         info = FrameInfo(float(t[k]), float(turns[k]), float(quality[k]), termination if k == n - 1 else None)
         img = caption["c"](img, info)
@@ -262,33 +309,56 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     render_s = time.perf_counter() - t0
     if rendered["summary"] != plain["summary"]:
         tmp_mp4.unlink(missing_ok=True)
-        raise EvalError(f"{task.key}: the rendered run's summary differs from the plain run's (rendering must not "
-                        "change the episode); please report this")
+        raise EvalError(
+            f"{task.key}: the rendered run's summary differs from the plain run's (rendering must not "
+            "change the episode); please report this"
+        )
     os.replace(tmp_mp4, mp4)
     png = out_dir / f"{name}.png"
     labels = [f"t {t[k]:.1f} s · {turns[k]:+.2f} turns" for k in strip_steps]
-    title = f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (grasp {grasp_index}): {termination}, " \
-            f"{plain['summary']['rot_turns']:+.2f} turns in {plain['summary']['duration']:.1f} s"
+    title = (
+        f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (grasp {grasp_index}): {termination}, "
+        f"{plain['summary']['rot_turns']:+.2f} turns in {plain['summary']['duration']:.1f} s"
+    )
     nv = len(settings.frames.views)
-    small = [Overlay(Caption("", (g,), (), False), settings.frames.width_px, settings.frames.height_px)
-             for g in frames.gravity_px()]
+    small = [
+        Overlay(Caption("", (g,), (), False), settings.frames.width_px, settings.frames.height_px)
+        for g in frames.gravity_px()
+    ]
     tiles = []
     for k in strip_steps:
         raw, info = kept[k]
         tiles.append(np.concatenate([ov(v, info) for ov, v in zip(small, np.split(raw, nv, axis=1))], axis=0))
     img = strip(tiles, labels, title=title, note=legend_note(settings.frames.force_label))
     import imageio.v3 as iio
+
     _write_atomic(png, lambda p: iio.imwrite(p, img))
     n_drawn = len(wanted)
-    record = {"version": SIDECAR_VERSION, "stem": name, "key": task.key, "tip": tip, "object": obj, "tilt": tilt,
-              "index": task.index, "seed": task.seed, "grasp_index": grasp_index,
-              "in_journal": task.index < grid.episodes, "summary": plain["summary"],
-              "matches_journal": (plain["summary"] == journal[task.key]) if task.key in (journal or {}) else None,
-              "settings": settings.to_dict(), "fps": fps, "dt": dt, "n_frames": len(times),
-              "frame_times": [round(x, 6) for x in times], "strip_steps": strip_steps,
-              "metrics_unchanged": True, "physics_s": round(physics_s, 3), "render_s": round(render_s, 3),
-              "ms_per_frame": round(1e3 * counter["draw_s"] / max(n_drawn, 1), 2),
-              "gl": os.environ.get("MUJOCO_GL", "")}
+    record = {
+        "version": SIDECAR_VERSION,
+        "stem": name,
+        "key": task.key,
+        "tip": tip,
+        "object": obj,
+        "tilt": tilt,
+        "index": task.index,
+        "seed": task.seed,
+        "grasp_index": grasp_index,
+        "in_journal": task.index < grid.episodes,
+        "summary": plain["summary"],
+        "matches_journal": (plain["summary"] == journal[task.key]) if task.key in (journal or {}) else None,
+        "settings": settings.to_dict(),
+        "fps": fps,
+        "dt": dt,
+        "n_frames": len(times),
+        "frame_times": [round(x, 6) for x in times],
+        "strip_steps": strip_steps,
+        "metrics_unchanged": True,
+        "physics_s": round(physics_s, 3),
+        "render_s": round(render_s, 3),
+        "ms_per_frame": round(1e3 * counter["draw_s"] / max(n_drawn, 1), 2),
+        "gl": os.environ.get("MUJOCO_GL", ""),
+    }
     side = out_dir / f"{name}.json"
     _write_atomic(side, lambda p: p.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n"))
     return record
@@ -306,8 +376,19 @@ def _main(job: dict) -> None:
         except EvalError as exc:
             print(json.dumps({"error": " ".join(str(exc).splitlines())}), flush=True)
             continue
-        keys = ("stem", "key", "grasp_index", "in_journal", "matches_journal", "n_frames", "render_s", "physics_s",
-                "ms_per_frame", "settings", "summary")
+        keys = (
+            "stem",
+            "key",
+            "grasp_index",
+            "in_journal",
+            "matches_journal",
+            "n_frames",
+            "render_s",
+            "physics_s",
+            "ms_per_frame",
+            "settings",
+            "summary",
+        )
         print(json.dumps({k: rec[k] for k in keys}), flush=True)
 
 

@@ -3,6 +3,7 @@ landing and PNG plots. Everything is computed from ``journal.jsonl`` alone and o
 are reproducible. Modules: :mod:`.table` (rendering), :mod:`.results` (the journal as read), :mod:`.tables`
 (metric tables), :mod:`.plots`.
 """
+
 from __future__ import annotations
 
 import csv
@@ -12,20 +13,28 @@ from pathlib import Path
 from ..errors import EvalError
 from .results import Results
 from .table import Table
-from .tables import (compare_table, differs_table, extra_table, landing_table, swap_table,  # noqa: F401
-                     tilt_table)
+from .tables import (
+    compare_table,
+    differs_table,
+    extra_table,
+    landing_table,
+    swap_table,  # noqa: F401
+    tilt_table,
+)
 
 #: Default reference fingertip of the comparison tables.
 REFERENCE = "stock"
 #: Kind of the report folder (ownership marker, see :mod:`fingertips.common`).
 REPORT_KIND = "eval report"
 
-NOTES = ("Rot = mean cumulative turns about the task axis (positive = the commanded direction); Std = their "
-         "sample standard deviation (n - 1); Best = max |turns|; TTT = mean duration (s, capped); TTFT = mean time "
-         "to the first full turn in the task direction (s, over the episodes that made one); SR = held >= 10 s "
-         "and >= 0.15 turns. Landing = fraction of fingertip-object contact time on each region of the fingertip "
-         "(designed patch, distal end, sides, back). Comparisons are unpaired: every fingertip starts from its "
-         "own grasp cache, and the tips also differ in mass (table `differs`).")
+NOTES = (
+    "Rot = mean cumulative turns about the task axis (positive = the commanded direction); Std = their "
+    "sample standard deviation (n - 1); Best = max |turns|; TTT = mean duration (s, capped); TTFT = mean time "
+    "to the first full turn in the task direction (s, over the episodes that made one); SR = held >= 10 s "
+    "and >= 0.15 turns. Landing = fraction of fingertip-object contact time on each region of the fingertip "
+    "(designed patch, distal end, sides, back). Comparisons are unpaired: every fingertip starts from its "
+    "own grasp cache, and the tips also differ in mass (table `differs`)."
+)
 
 
 def tables(out_dir, reference: str = REFERENCE) -> list[Table]:
@@ -40,11 +49,21 @@ def tables(out_dir, reference: str = REFERENCE) -> list[Table]:
         out.append(cmp)
     for o, t in res.cells():
         sel = {"obj": o, "tilt": t}
-        out.append(swap_table(res, sel, name=f"swap_{o}_{t:g}",
-                              title=f"Fingertip swap under a fixed policy: {o}, palm tilt {t:g}°"))
-        out.append(landing_table(res, name=f"landing_{o}_{t:g}", title=f"Contact landing: {o}, palm tilt {t:g}°", **sel))
-        c = compare_table(res, reference, name=f"compare_{o}_{t:g}",
-                          title=f"Each fingertip minus {reference}: {o}, palm tilt {t:g}°", **sel)
+        out.append(
+            swap_table(
+                res, sel, name=f"swap_{o}_{t:g}", title=f"Fingertip swap under a fixed policy: {o}, palm tilt {t:g}°"
+            )
+        )
+        out.append(
+            landing_table(res, name=f"landing_{o}_{t:g}", title=f"Contact landing: {o}, palm tilt {t:g}°", **sel)
+        )
+        c = compare_table(
+            res,
+            reference,
+            name=f"compare_{o}_{t:g}",
+            title=f"Each fingertip minus {reference}: {o}, palm tilt {t:g}°",
+            **sel,
+        )
         if c is not None:
             out.append(c)
     return out
@@ -54,15 +73,45 @@ def episodes_csv(res: Results) -> str:
     """One row per episode: key, cell, seed, the headline metrics and the patch fraction."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["key", "fingertip", "object", "tilt", "index", "seed", "rot_turns", "duration", "termination",
-                "success", "ttft", "drift", "q_mean", "patch_fraction"])
+    w.writerow(
+        [
+            "key",
+            "fingertip",
+            "object",
+            "tilt",
+            "index",
+            "seed",
+            "rot_turns",
+            "duration",
+            "termination",
+            "success",
+            "ttft",
+            "drift",
+            "q_mean",
+            "patch_fraction",
+        ]
+    )
     for e in res.episodes:
         s = e["summary"]
         land = (s.get("landing") or {}).get("patch_fraction")
-        w.writerow([e["key"], e["tip"], e["object"], f"{float(e['tilt']):g}", e["index"], e["seed"],
-                    f"{s['rot_turns']:.6g}", f"{s['duration']:.6g}", s["termination"], int(s["success"]),
-                    "" if s.get("ttft") is None else f"{s['ttft']:.6g}", f"{s.get('drift', 0.0):.6g}",
-                    f"{s.get('q_mean', 0.0):.6g}", "" if land is None else f"{land:.6g}"])
+        w.writerow(
+            [
+                e["key"],
+                e["tip"],
+                e["object"],
+                f"{float(e['tilt']):g}",
+                e["index"],
+                e["seed"],
+                f"{s['rot_turns']:.6g}",
+                f"{s['duration']:.6g}",
+                s["termination"],
+                int(s["success"]),
+                "" if s.get("ttft") is None else f"{s['ttft']:.6g}",
+                f"{s.get('drift', 0.0):.6g}",
+                f"{s.get('q_mean', 0.0):.6g}",
+                "" if land is None else f"{land:.6g}",
+            ]
+        )
     return buf.getvalue()
 
 
@@ -79,9 +128,13 @@ def write_report(out_dir, with_plots: bool = True, reference: str = REFERENCE, s
     cfg = res.config
     with atomic_dir(out_dir / "report", kind=REPORT_KIND, what="OUT") as tmp:
         policies = ", ".join(sorted({str(e.get("policy", cfg["policy"])) for e in res.episodes}))
-        md = ["# tipcast evaluation report", "",
-              f"Policy `{cfg['policy']}` ({policies}); {len(res.episodes)} episodes; cap {res.cap:g} s; "
-              f"seed {cfg.get('seed', 0)}. {NOTES}", ""]
+        md = [
+            "# tipcast evaluation report",
+            "",
+            f"Policy `{cfg['policy']}` ({policies}); {len(res.episodes)} episodes; cap {res.cap:g} s; "
+            f"seed {cfg.get('seed', 0)}. {NOTES}",
+            "",
+        ]
         for t in tabs:
             (tmp / f"{t.name}.md").write_text(t.markdown())
             (tmp / f"{t.name}.csv").write_text(t.csv())
@@ -90,10 +143,18 @@ def write_report(out_dir, with_plots: bool = True, reference: str = REFERENCE, s
         (tmp / "episodes.csv").write_text(episodes_csv(res))
         if with_plots:
             from .plots import write_plots
+
             write_plots(res, tmp)
-            md += ["![SR and Rot per fingertip](sr_rot.png)", "", "![SR and Rot per tilt](per_tilt.png)", "",
-                   "![Contact landing per fingertip](landing.png)", ""]
+            md += [
+                "![SR and Rot per fingertip](sr_rot.png)",
+                "",
+                "![SR and Rot per tilt](per_tilt.png)",
+                "",
+                "![Contact landing per fingertip](landing.png)",
+                "",
+            ]
         from .strips import write_strips
+
         strips = write_strips(out_dir, tmp, strip_frames)
         if strips:
             md += ["## Time-lapse strips of the rendered episodes", ""]

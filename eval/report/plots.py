@@ -5,6 +5,7 @@
 - ``landing.png``: contact density drawn on each fingertip (tip frame, mm): a palmar view (y-z, looking at
   the contact face) and a side view (x-z), with the fingertip's outline and its designed patch.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -96,8 +97,10 @@ def landing(res: Results, dest: Path) -> Path:
     fig, axes = plt.subplots(2, max(1, len(tips)), figsize=(2.3 * max(1, len(tips)), 5.2), squeeze=False)
     for j, tp in enumerate(tips):
         spec = specs[tp]
-        pts = np.array([s[1:] for e in res.select(tip=tp) for s in ((e["summary"].get("landing") or {})
-                                                                     .get("samples") or [])], float).reshape(-1, 3)
+        pts = np.array(
+            [s[1:] for e in res.select(tip=tp) for s in ((e["summary"].get("landing") or {}).get("samples") or [])],
+            float,
+        ).reshape(-1, 3)
         outer = ft.build(spec).meshes()["outer"].vertices * 1e3
         patch = designed_patch(spec)
         frac = res.metrics(tip=tp)["landing"]["patch_fraction"]
@@ -106,8 +109,7 @@ def landing(res: Results, dest: Path) -> Path:
             _outline(ax, outer[:, [a, b]])
             if len(pts):
                 lo, hi = outer[:, [a, b]].min(axis=0) - 2, outer[:, [a, b]].max(axis=0) + 2
-                ax.hist2d(pts[:, a], pts[:, b], bins=24, range=[[lo[0], hi[0]], [lo[1], hi[1]]], cmin=1,
-                          cmap="magma_r")
+                ax.hist2d(pts[:, a], pts[:, b], bins=24, range=[[lo[0], hi[0]], [lo[1], hi[1]]], cmin=1, cmap="magma_r")
             if i == 0:
                 y0, y1 = (v * 1e3 for v in patch.y_range)
                 z0, z1 = (v * 1e3 for v in patch.z_range)

@@ -1,4 +1,5 @@
 """A run's results as the report reads them: the grid configuration and its episodes in grid order."""
+
 from __future__ import annotations
 
 from ..errors import EvalError
@@ -21,15 +22,23 @@ class Results:
         self.objects = [o["name"] for o in cfg["objects"]]
         self.tilts = [float(t) for t in cfg["tilts"]]
         self.cap = float(cfg.get("episode", {}).get("cap_s", DURATION_CAP_S))
-        order = {(tp, o, t): i for i, (tp, o, t) in
-                 enumerate((a, b, c) for a in self.tips for b in self.objects for c in self.tilts)}
-        self.episodes = sorted(eps, key=lambda e: (order.get((e["tip"], e["object"], float(e["tilt"])), 1 << 30),
-                                                   e["index"]))
+        order = {
+            (tp, o, t): i
+            for i, (tp, o, t) in enumerate((a, b, c) for a in self.tips for b in self.objects for c in self.tilts)
+        }
+        self.episodes = sorted(
+            eps, key=lambda e: (order.get((e["tip"], e["object"], float(e["tilt"])), 1 << 30), e["index"])
+        )
 
     def select(self, tip=None, obj=None, tilt=None) -> list[dict]:
         """Episode records matching the given fingertip, object and tilt (None = any)."""
-        return [e for e in self.episodes if (tip is None or e["tip"] == tip) and (obj is None or e["object"] == obj)
-                and (tilt is None or float(e["tilt"]) == tilt)]
+        return [
+            e
+            for e in self.episodes
+            if (tip is None or e["tip"] == tip)
+            and (obj is None or e["object"] == obj)
+            and (tilt is None or float(e["tilt"]) == tilt)
+        ]
 
     def metrics(self, tip=None, obj=None, tilt=None) -> dict:
         """:func:`eval.experiment.aggregate.group_metrics` of the selection ({"n": 0} when empty)."""

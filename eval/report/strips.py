@@ -11,6 +11,7 @@ simulated time. From them the report draws, into ``report/strips/``:
 
 Frames are decoded from the MP4 files with imageio-ffmpeg (lossy H.264, as watched).
 """
+
 from __future__ import annotations
 
 import json
@@ -80,8 +81,10 @@ def episode_strip(rec: dict, folder: Path, n: int) -> np.ndarray:
     steps = [_frame_at(rec, t) for t in _times(times[-1], n)]
     frames = _frames(folder / f"{rec['stem']}.mp4", steps)
     s = rec["summary"]
-    title = (f"{rec['tip']} · {rec['object']} · tilt {rec['tilt']:g}° · episode {rec['index']} "
-             f"(grasp {rec['grasp_index']}): {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s")
+    title = (
+        f"{rec['tip']} · {rec['object']} · tilt {rec['tilt']:g}° · episode {rec['index']} "
+        f"(grasp {rec['grasp_index']}): {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
+    )
     labels = [f"t {times[i]:.1f} s" for i in steps]
     return strip([split_views(frames[i], _nviews(rec)) for i in steps], labels, title=title, note=_note(rec))
 
@@ -96,9 +99,13 @@ def compare_strip(recs: list[dict], folder: Path, n: int) -> np.ndarray:
         s = r["summary"]
         title = f"{r['tip']}: {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
         rows.append(strip([split_views(frames[i], _nviews(r)) for i in idx], title=title))
-    head = title_row(f"{recs[0]['object']} · tilt {recs[0]['tilt']:g}° · grasp {recs[0]['grasp_index']}: "
-                     "fingertips compared at t = " + ", ".join(f"{t:.1f}" for t in times) + " s",
-                     _note(recs[0]), rows[0].shape[1], rows[0].shape[1] // max(n, 1))
+    head = title_row(
+        f"{recs[0]['object']} · tilt {recs[0]['tilt']:g}° · grasp {recs[0]['grasp_index']}: "
+        "fingertips compared at t = " + ", ".join(f"{t:.1f}" for t in times) + " s",
+        _note(recs[0]),
+        rows[0].shape[1],
+        rows[0].shape[1] // max(n, 1),
+    )
     return stack([head] + rows)
 
 

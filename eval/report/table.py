@@ -1,4 +1,5 @@
 """A report table rendered three ways: Markdown (bold best per column), CSV and LaTeX booktabs."""
+
 from __future__ import annotations
 
 import csv
@@ -45,8 +46,12 @@ class Table:
                 continue
             out[j] = set()
             for idx in groups.values():
-                vals = [(self.rows[i][1][j], i) for i in idx if self.rows[i][1][j] is not None
-                        and not (isinstance(self.rows[i][1][j], float) and math.isnan(self.rows[i][1][j]))]
+                vals = [
+                    (self.rows[i][1][j], i)
+                    for i in idx
+                    if self.rows[i][1][j] is not None
+                    and not (isinstance(self.rows[i][1][j], float) and math.isnan(self.rows[i][1][j]))
+                ]
                 if len(vals) < 2:
                     continue
                 target = max(v for v, _ in vals) if b > 0 else min(v for v, _ in vals)
@@ -65,7 +70,7 @@ class Table:
     def _flat_group_cols(self) -> list[str]:
         out, j = [], 0
         for g, span in self.groups:
-            for c in self.columns[j:j + span]:
+            for c in self.columns[j : j + span]:
                 out.append(f"{g} {c}".strip())
             j += span
         return out
@@ -75,16 +80,28 @@ class Table:
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.label_cols + (self.columns if not self.groups else self._flat_group_cols()))
         for lab, vals in self.rows:
-            w.writerow(lab + ["" if v is None or (isinstance(v, float) and math.isnan(v)) else
-                              (f"{v:.6g}" if isinstance(v, float) else v) for v in vals])
+            w.writerow(
+                lab
+                + [
+                    ""
+                    if v is None or (isinstance(v, float) and math.isnan(v))
+                    else (f"{v:.6g}" if isinstance(v, float) else v)
+                    for v in vals
+                ]
+            )
         return buf.getvalue()
 
     def latex(self) -> str:
         best = self._best_idx()
         esc = lambda s: s.replace("%", r"\%").replace("_", r"\_").replace("|", "/").replace("°", r"\textdegree{}")  # noqa: E731
         spec = "l" * len(self.label_cols) + "c" * len(self.columns)
-        out = [r"\begin{table}[tbhp]", r"\centering", rf"\caption{{{esc(self.title)}}}",
-               rf"\begin{{tabular}}{{{spec}}}", r"\toprule"]
+        out = [
+            r"\begin{table}[tbhp]",
+            r"\centering",
+            rf"\caption{{{esc(self.title)}}}",
+            rf"\begin{{tabular}}{{{spec}}}",
+            r"\toprule",
+        ]
         if self.groups:
             cells, rules, c = [""] * len(self.label_cols), [], len(self.label_cols) + 1
             for g, span in self.groups:
@@ -101,8 +118,10 @@ class Table:
                 out.append(r"\midrule")
             labs = [esc(lab[0]) if not self.row_groups or lab[0] != prev else ""] + [esc(x) for x in lab[1:]]
             prev = lab[0]
-            cells = [rf"\textbf{{{esc(self.cell(j, v))}}}" if i in best.get(j, ()) else esc(self.cell(j, v))
-                     for j, v in enumerate(vals)]
+            cells = [
+                rf"\textbf{{{esc(self.cell(j, v))}}}" if i in best.get(j, ()) else esc(self.cell(j, v))
+                for j, v in enumerate(vals)
+            ]
             out.append(" & ".join(labs + cells) + r" \\")
         out += [r"\bottomrule", r"\end{tabular}", rf"\label{{tab:tipcast_{self.name}}}", r"\end{table}"]
         return "\n".join(out) + "\n"

@@ -10,6 +10,7 @@
   bootstrap 95 % CIs and permutation p-values, over all cells and per cell (``compare_<object>_<tilt>``).
 - ``differs``: what else differs between fingertips than the surface: tip mass, distinct stable grasps per cell.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,9 +31,15 @@ def swap_table(res: Results, eps_filter=None, name="swap", title=None) -> Table:
         g = res.metrics(tip=tp, **f)
         if g["n"]:
             rows.append(([tp], [g["rot"], g["std"], g["best"], g["ttt"], g["ttft"], g["sr"]]))
-    return Table(name, title or "Fingertip-swap comparison under a fixed policy (all objects and tilts)", ["Fingertip"],
-                 ["Rot", "Std", "Best", "TTT", "TTFT", "SR"], rows, [".2f", ".2f", ".2f", ".1f", ".1f", "pct"],
-                 [1, 0, 1, 1, -1, 1])
+    return Table(
+        name,
+        title or "Fingertip-swap comparison under a fixed policy (all objects and tilts)",
+        ["Fingertip"],
+        ["Rot", "Std", "Best", "TTT", "TTFT", "SR"],
+        rows,
+        [".2f", ".2f", ".2f", ".1f", ".1f", "pct"],
+        [1, 0, 1, 1, -1, 1],
+    )
 
 
 def tilt_table(res: Results) -> Table:
@@ -54,8 +61,17 @@ def tilt_table(res: Results) -> Table:
     fmts = [f for _ in res.objects for f in (".2f", ".1f")] + ["pct", "int", "int"]
     n_ep = len(res.select(tip=res.tips[0], tilt=res.tilts[0])) if res.tips and res.tilts else 0
     groups = [(o.capitalize(), 2) for o in res.objects] + [(f"Overall ({n_ep} runs)", 3)]
-    return Table("per_tilt", "Per-tilt results: rows grouped by palm tilt, one per fingertip", ["Palm tilt", "Fingertip"],
-                 cols, rows, fmts, [1, 1] * len(res.objects) + [1, 1, -1], groups, row_groups=True)
+    return Table(
+        "per_tilt",
+        "Per-tilt results: rows grouped by palm tilt, one per fingertip",
+        ["Palm tilt", "Fingertip"],
+        cols,
+        rows,
+        fmts,
+        [1, 1] * len(res.objects) + [1, 1, -1],
+        groups,
+        row_groups=True,
+    )
 
 
 def extra_table(res: Results) -> Table:
@@ -66,15 +82,50 @@ def extra_table(res: Results) -> Table:
         g = res.metrics(tip=tp)
         if not g["n"]:
             continue
-        rows.append(([tp], [g["n"], g["rot"], g["rot_ci"][0], g["rot_ci"][1], g["sr"], g["sr_ci"][0], g["sr_ci"][1],
-                            math.degrees(g["drift"]), g["q_mean"], *[1e3 * x for x in g["migration"]], g["unstable"],
-                            g["no_grasp"]]))
-    return Table("extra", "Extra metrics per fingertip: 95% bootstrap CIs, off-axis drift, grasp quality, contact migration",
-                 ["Fingertip"], ["n", "Rot", "Rot lo", "Rot hi", "SR", "SR lo", "SR hi", "Drift (deg)", "q mean",
-                                 "Mig ff (mm)", "Mig mf (mm)", "Mig rf (mm)", "Mig th (mm)", "Unstable", "No grasp"],
-                 rows, ["int", ".2f", ".2f", ".2f", "pct", "pct", "pct", ".1f", ".2e", ".1f", ".1f", ".1f", ".1f", "int",
-                        "int"],
-                 [0, 1, 0, 0, 1, 0, 0, -1, 1, 0, 0, 0, 0, -1, -1])
+        rows.append(
+            (
+                [tp],
+                [
+                    g["n"],
+                    g["rot"],
+                    g["rot_ci"][0],
+                    g["rot_ci"][1],
+                    g["sr"],
+                    g["sr_ci"][0],
+                    g["sr_ci"][1],
+                    math.degrees(g["drift"]),
+                    g["q_mean"],
+                    *[1e3 * x for x in g["migration"]],
+                    g["unstable"],
+                    g["no_grasp"],
+                ],
+            )
+        )
+    return Table(
+        "extra",
+        "Extra metrics per fingertip: 95% bootstrap CIs, off-axis drift, grasp quality, contact migration",
+        ["Fingertip"],
+        [
+            "n",
+            "Rot",
+            "Rot lo",
+            "Rot hi",
+            "SR",
+            "SR lo",
+            "SR hi",
+            "Drift (deg)",
+            "q mean",
+            "Mig ff (mm)",
+            "Mig mf (mm)",
+            "Mig rf (mm)",
+            "Mig th (mm)",
+            "Unstable",
+            "No grasp",
+        ],
+        rows,
+        ["int", ".2f", ".2f", ".2f", "pct", "pct", "pct", ".1f", ".2e", ".1f", ".1f", ".1f", ".1f", "int", "int"],
+        [0, 1, 0, 0, 1, 0, 0, -1, 1, 0, 0, 0, 0, -1, -1],
+    )
 
 
 def landing_table(res: Results, name="landing", title=None, **sel) -> Table:
@@ -89,10 +140,15 @@ def landing_table(res: Results, name="landing", title=None, **sel) -> Table:
         land = res.metrics(tip=tp, **sel)["landing"]
         per = [f[0] if t > 0 else math.nan for f, t in zip(land["fractions"], land["contact_time"])]
         rows.append(([tp], [*land["region_fractions"], *per, sum(land["contact_time"]) / len(eps)]))
-    return Table(name, title or "Contact landing: fraction of fingertip-object contact time per region of the fingertip",
-                 ["Fingertip"], ["Patch", "End", "Sides", "Back", "Patch ff", "Patch mf", "Patch rf", "Patch th",
-                                 "Contact (s/ep)"],
-                 rows, ["pct"] * 8 + [".1f"], [1, -1, -1, -1, 1, 1, 1, 1, 0])
+    return Table(
+        name,
+        title or "Contact landing: fraction of fingertip-object contact time per region of the fingertip",
+        ["Fingertip"],
+        ["Patch", "End", "Sides", "Back", "Patch ff", "Patch mf", "Patch rf", "Patch th", "Contact (s/ep)"],
+        rows,
+        ["pct"] * 8 + [".1f"],
+        [1, -1, -1, -1, 1, 1, 1, 1, 0],
+    )
 
 
 def compare_table(res: Results, reference: str, name="compare", title=None, **sel) -> Table | None:
@@ -117,9 +173,17 @@ def compare_table(res: Results, reference: str, name="compare", title=None, **se
     cols = [c for m, _ in COMPARE_METRICS for c in (f"d{m}", "lo", "hi", "p")]
     fmts = [f for m, _ in COMPARE_METRICS for f in ((".0%" if m == "SR" else ".2f"),) * 3 + (".3f",)]
     fmts = ["pctd" if f == ".0%" else f for f in fmts]
-    return Table(name, title or f"Each fingertip minus {reference}: differences with bootstrap 95% CIs and "
-                                "permutation p-values (unpaired: every tip starts from its own grasp cache)",
-                 ["Fingertip"], cols, rows, fmts, [0] * len(cols))
+    return Table(
+        name,
+        title
+        or f"Each fingertip minus {reference}: differences with bootstrap 95% CIs and "
+        "permutation p-values (unpaired: every tip starts from its own grasp cache)",
+        ["Fingertip"],
+        cols,
+        rows,
+        fmts,
+        [0] * len(cols),
+    )
 
 
 def _value(e: dict, key: str, cap: float) -> float:
@@ -149,7 +213,13 @@ def differs_table(res: Results) -> Table:
             ng = {e.get("n_grasps") for e in eps if e.get("n_grasps") is not None}
             grasps.append(min(ng) if ng else math.nan)
         rows.append(([tp], [1e3 * tip_inertial(specs[tp]).mass, *grasps]))
-    return Table("differs", "What else differs between fingertips: tip mass and the stable grasps of each tip's "
-                            "own grasp cache per cell (episodes reuse grasps when a cell has fewer than episodes)",
-                 ["Fingertip"], ["Mass (g)", *[f"grasps {o} {t:g}°" for o, t in cells]], rows,
-                 [".2f"] + ["int"] * len(cells), [0] * (1 + len(cells)))
+    return Table(
+        "differs",
+        "What else differs between fingertips: tip mass and the stable grasps of each tip's "
+        "own grasp cache per cell (episodes reuse grasps when a cell has fewer than episodes)",
+        ["Fingertip"],
+        ["Mass (g)", *[f"grasps {o} {t:g}°" for o, t in cells]],
+        rows,
+        [".2f"] + ["int"] * len(cells),
+        [0] * (1 + len(cells)),
+    )

@@ -5,6 +5,7 @@ instead, as :mod:`eval.sim.grasp_cache` does for palm tilts: rotating the whole 
 equals keeping it and applying gravity R^T g. :func:`sample_rotation` draws R (axis uniform on the sphere, angle
 U[-theta_max, theta_max]); :class:`Curriculum` decides theta_max from the smoothed success rate.
 """
+
 from __future__ import annotations
 
 import math

@@ -18,6 +18,7 @@ pushes on the object, the action, the reward of :mod:`eval.rl.reward`.
   reward terms; at the end ``info["episode"]``: return, length, turns about the task axis, success (>= 1 full
   turn), termination.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,6 +42,7 @@ from .settings import N_PRIVILEGED, EnvSettings
 DROPS = ("fell", "displaced", "unstable")
 TURN = 2.0 * math.pi
 
+
 def training_grasps(settings: EnvSettings, physics: PhysicsSpec = PhysicsSpec()) -> list[GraspState]:
     """The training start states: the grasp cache of (fingertip, object) built with ``settings.cache_seed`` (1 by
     default; the evaluation uses 0), grasps stable at every checked tilt. Built once and read from the disk
@@ -48,8 +50,15 @@ def training_grasps(settings: EnvSettings, physics: PhysicsSpec = PhysicsSpec())
     from ..sim.episode import TASK_AXIS_H
     from ..sim.grasp_cache import grasp_set
 
-    gs = grasp_set(settings.fingertip, parse_object(settings.object), settings.cache_tilts, physics, TASK_AXIS_H,
-                   n_candidates=settings.cache_candidates, seed=settings.cache_seed)
+    gs = grasp_set(
+        settings.fingertip,
+        parse_object(settings.object),
+        settings.cache_tilts,
+        physics,
+        TASK_AXIS_H,
+        n_candidates=settings.cache_candidates,
+        seed=settings.cache_seed,
+    )
     grasps = gs.stable_grasps()
     if not grasps:
         raise EvalError(f"no training grasp: {gs.summary_line()}; valid: more cache candidates or another object")
@@ -59,8 +68,16 @@ def training_grasps(settings: EnvSettings, physics: PhysicsSpec = PhysicsSpec())
 def policy_spec(settings: EnvSettings) -> tuple[PolicySpec, object, str]:
     """(the PolicySpec the episode runs under, the residual base policy or None, the base file's text)."""
     if settings.residual is None:
-        return (PolicySpec(name="rl", obs_fields=RESIDUAL_OBS, action_mode="default_plus_scaled",
-                           action_scale=settings.action_scale), None, "")
+        return (
+            PolicySpec(
+                name="rl",
+                obs_fields=RESIDUAL_OBS,
+                action_mode="default_plus_scaled",
+                action_scale=settings.action_scale,
+            ),
+            None,
+            "",
+        )
     base, text = load_base(settings.residual)
     return composite_spec(base.spec, "rl-residual"), base, text
 
@@ -84,9 +101,12 @@ def _quat_turn(q_now: np.ndarray, q_prev: np.ndarray, axis: np.ndarray) -> float
 def spaces() -> tuple[gymnasium.spaces.Dict, gymnasium.spaces.Box]:
     """(observation space, action space) of one environment. The bounds are generous, not tight: normalised
     joints stay near [-1, 1]; privileged entries are SI values (m, m/s, rad/s, kg, N)."""
-    obs = gymnasium.spaces.Dict({
-        "policy": gymnasium.spaces.Box(-10.0, 10.0, (N_RESIDUAL_OBS,), np.float32),
-        "privileged": gymnasium.spaces.Box(-1e3, 1e3, (N_PRIVILEGED,), np.float32)})
+    obs = gymnasium.spaces.Dict(
+        {
+            "policy": gymnasium.spaces.Box(-10.0, 10.0, (N_RESIDUAL_OBS,), np.float32),
+            "privileged": gymnasium.spaces.Box(-1e3, 1e3, (N_PRIVILEGED,), np.float32),
+        }
+    )
     return obs, gymnasium.spaces.Box(-1.0, 1.0, (16,), np.float32)
 
 
@@ -96,16 +116,24 @@ class RotationEnv(gymnasium.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, settings: EnvSettings = EnvSettings(), grasps: list[GraspState] | None = None,
-                 max_angle_deg: float = 0.0, physics: PhysicsSpec = PhysicsSpec()):
+    def __init__(
+        self,
+        settings: EnvSettings = EnvSettings(),
+        grasps: list[GraspState] | None = None,
+        max_angle_deg: float = 0.0,
+        physics: PhysicsSpec = PhysicsSpec(),
+    ):
         self.settings = settings
         self.scene = Scene.create(settings.fingertip, parse_object(settings.object), 0.0, physics)
         self.grasps = list(grasps) if grasps is not None else training_grasps(settings, physics)
         if not self.grasps:
             raise EvalError("RotationEnv needs at least one start grasp")
         self.pspec, self.base, self.base_text = policy_spec(settings)
-        self.episode_spec = EpisodeSpec(cap_s=settings.cap_s, grasp_noise=settings.grasp_noise,
-                                        randomization=Randomization() if settings.randomize else None)
+        self.episode_spec = EpisodeSpec(
+            cap_s=settings.cap_s,
+            grasp_noise=settings.grasp_noise,
+            randomization=Randomization() if settings.randomize else None,
+        )
         self.observation_space, self.action_space = spaces()
         sc, m = self.scene, self.scene.model
         self.data = mujoco.MjData(m)
@@ -140,11 +168,20 @@ class RotationEnv(gymnasium.Env):
         rot = sample_rotation(rng, self.max_angle_deg)
         m.opt.gravity[:] = rotated_gravity(rot)
         self._gravity_w = (m.opt.gravity / np.linalg.norm(m.opt.gravity)).tolist()
-        self.obj_scale = 1.0 + float(rng.uniform(-s.scale_jitter, s.scale_jitter)) if (s.randomize and self._scalable) else 1.0
+        self.obj_scale = (
+            1.0 + float(rng.uniform(-s.scale_jitter, s.scale_jitter)) if (s.randomize and self._scalable) else 1.0
+        )
         self._apply_scale(self.obj_scale)
         with muted_warnings():
-            self.episode = ep = Episode(sc, self.pspec, self.grasps[gi], int(rng.integers(0, 2**63 - 1)),
-                                        self.episode_spec, self.data, record=False)
+            self.episode = ep = Episode(
+                sc,
+                self.pspec,
+                self.grasps[gi],
+                int(rng.integers(0, 2**63 - 1)),
+                self.episode_spec,
+                self.data,
+                record=False,
+            )
         if self.base is not None:
             self.base.reset(ep.policy_seed, ep.policy_grasp)
         self._q_cache = np.asarray(self.grasps[gi].q, float)
@@ -191,9 +228,14 @@ class RotationEnv(gymnasium.Env):
         self.ep_length += 1
         terminated, truncated = done and why != "timeout", done and why == "timeout"
         if done:
-            info["episode"] = {"return": self.ep_return, "length": self.ep_length, "turns": self.turns,
-                               "success": bool(self.turns >= 1.0), "termination": why,
-                               "max_angle_deg": self.max_angle_deg}
+            info["episode"] = {
+                "return": self.ep_return,
+                "length": self.ep_length,
+                "turns": self.turns,
+                "success": bool(self.turns >= 1.0),
+                "termination": why,
+                "max_angle_deg": self.max_angle_deg,
+            }
         return self._obs(xm), float(reward), bool(terminated), bool(truncated), info
 
     # ---------------------------------------------------------------- internals
@@ -228,7 +270,7 @@ class RotationEnv(gymnasium.Env):
     def _reward(self, dropped: bool, xm: np.ndarray):
         """This step's :class:`eval.rl.reward.RewardTerms`; ``xm``: the object's rotation matrix (9, row-major)."""
         sc, d, ep = self.scene, self.data, self.episode
-        vel = d.qvel[sc.obj_dofadr:sc.obj_dofadr + 6]
+        vel = d.qvel[sc.obj_dofadr : sc.obj_dofadr + 6]
         omega_w = np.reshape(xm, (3, 3)) @ vel[3:]  # the free joint's angular velocity is in the body frame
         lam = 0.0
         if self.weights.gq:
@@ -237,8 +279,9 @@ class RotationEnv(gymnasium.Env):
             # lambda_min(G G^T) does not depend on the frame the offsets are in (a rotation of all of them is a
             # similarity transform of G G^T), so the world-frame offsets give the hand frame's value
             lam = grasp_quality(np.array(r)) if len(r) > 2 else 0.0  # fewer than 3 contacts: 0 exactly
-        reg = regularisers(vel[:3], d.qpos[sc.qadr], self._q_cache, d.actuator_force[sc.act_ids],
-                           d.qvel[sc.dofadr], ep.dt)
+        reg = regularisers(
+            vel[:3], d.qpos[sc.qadr], self._q_cache, d.actuator_force[sc.act_ids], d.qvel[sc.dofadr], ep.dt
+        )
         return step_reward(self.weights, omega_w, self.axis_w, lam, self.gq_scale, reg, dropped)
 
     def _obs(self, xm: np.ndarray | None = None) -> dict:
@@ -248,8 +291,16 @@ class RotationEnv(gymnasium.Env):
         ep, d, a = self.episode, self.data, self.scene.obj_dofadr
         if xm is None:
             xm = d.xmat[self.scene.obj_body]
-        priv = np.concatenate([np.subtract(ep.obj_pos, self._p0_w), xm[:6], d.qvel[a:a + 6], self._gravity_w,
-                               self._priv_const, self._force]).astype(np.float32)
+        priv = np.concatenate(
+            [
+                np.subtract(ep.obj_pos, self._p0_w),
+                xm[:6],
+                d.qvel[a : a + 6],
+                self._gravity_w,
+                self._priv_const,
+                self._force,
+            ]
+        ).astype(np.float32)
         if not np.isfinite(priv).all():  # only after an unstable step
             priv = np.nan_to_num(priv, posinf=1e3, neginf=-1e3)
         return {"policy": ep.obs[:N_RESIDUAL_OBS].astype(np.float32), "privileged": priv}

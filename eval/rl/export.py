@@ -8,6 +8,7 @@
 
 Both carry ``provenance`` (JSON text: settings, seed, steps, reward weights, library versions) inside the file.
 """
+
 from __future__ import annotations
 
 import io
@@ -27,13 +28,18 @@ def policy_arrays(weights, biases, name: str, action_scale: float, residual: dic
     """The .npz members of an exported policy (see the module doc). ``residual``: None, or {"base": name,
     "base_json": text, "scale": rad, "direction": +-1}."""
     if residual is None:
-        spec = PolicySpec(name=name, obs_fields=RESIDUAL_OBS, action_mode="default_plus_scaled",
-                          action_scale=float(action_scale))
+        spec = PolicySpec(
+            name=name, obs_fields=RESIDUAL_OBS, action_mode="default_plus_scaled", action_scale=float(action_scale)
+        )
     else:  # the residual network's own view: its observation block; the composite adds the base's fields
         spec = PolicySpec(name=name, obs_fields=RESIDUAL_OBS, action_mode="absolute")
     mlp = MlpPolicy(spec, weights, biases, activation="elu", output_activation="tanh")
-    arrays = {"spec": np.array(json.dumps(spec.to_dict(), sort_keys=True)), "activation": np.array("elu"),
-              "output_activation": np.array("tanh"), "provenance": np.array(json_bytes(provenance).decode())}
+    arrays = {
+        "spec": np.array(json.dumps(spec.to_dict(), sort_keys=True)),
+        "activation": np.array("elu"),
+        "output_activation": np.array("tanh"),
+        "provenance": np.array(json_bytes(provenance).decode()),
+    }
     for i, (w, b) in enumerate(zip(mlp.weights, mlp.biases)):
         arrays[f"W{i}"], arrays[f"b{i}"] = w, b
     if residual is not None:

@@ -8,6 +8,7 @@ the measured install sizes and speeds: docs/rl.md.
 
 Importing this module imports JAX; the environment modules do not (worker processes stay light).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
@@ -43,15 +44,22 @@ class PPOSettings:
     init_log_std: float = -1.0
 
     def __post_init__(self):
-        ints = {"workers": (0, 64), "envs_per_worker": (1, 1024), "rollout": (2, 100000), "epochs": (1, 1000),
-                "minibatches": (1, 4096)}
+        ints = {
+            "workers": (0, 64),
+            "envs_per_worker": (1, 1024),
+            "rollout": (2, 100000),
+            "epochs": (1, 1000),
+            "minibatches": (1, 4096),
+        }
         for key, (lo, hi) in ints.items():
             v = getattr(self, key)
             if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
                 raise EvalError(f"--{key.replace('_', '-')} = {v!r}; valid: an integer {lo}..{hi}")
         if (self.rollout * self.num_envs) % self.minibatches:
-            raise EvalError(f"minibatches = {self.minibatches} does not divide rollout x environments = "
-                            f"{self.rollout * self.num_envs}")
+            raise EvalError(
+                f"minibatches = {self.minibatches} does not divide rollout x environments = "
+                f"{self.rollout * self.num_envs}"
+            )
         for key in ("learning_rate", "gamma", "gae_lambda", "clip", "entropy", "value_coef", "max_grad_norm"):
             v = getattr(self, key)
             if not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
@@ -66,8 +74,10 @@ class PPOSettings:
         return max(1, self.workers) * self.envs_per_worker
 
     def to_dict(self) -> dict:
-        return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple) else getattr(self, f.name))
-                for f in fields(self)}
+        return {
+            f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple) else getattr(self, f.name))
+            for f in fields(self)
+        }
 
 
 def library_versions() -> dict:
@@ -136,27 +146,50 @@ def build_agent(ppo: PPOSettings, obs_space, state_space, action_space, seed: in
     models = {"policy": Policy(**kw), "value": Value(**kw)}
     for m in models.values():
         m.init_state_dict(role="")
-    cfg = PPO_CFG(rollouts=ppo.rollout, learning_epochs=ppo.epochs, mini_batches=ppo.minibatches,
-                  discount_factor=ppo.gamma, gae_lambda=ppo.gae_lambda, learning_rate=ppo.learning_rate,
-                  grad_norm_clip=ppo.max_grad_norm, ratio_clip=ppo.clip, value_clip=ppo.clip,
-                  entropy_loss_scale=ppo.entropy, value_loss_scale=ppo.value_coef, time_limit_bootstrap=True,
-                  state_preprocessor=RunningStandardScaler, state_preprocessor_kwargs={"size": state_space},
-                  value_preprocessor=RunningStandardScaler, value_preprocessor_kwargs={"size": 1})
+    cfg = PPO_CFG(
+        rollouts=ppo.rollout,
+        learning_epochs=ppo.epochs,
+        mini_batches=ppo.minibatches,
+        discount_factor=ppo.gamma,
+        gae_lambda=ppo.gae_lambda,
+        learning_rate=ppo.learning_rate,
+        grad_norm_clip=ppo.max_grad_norm,
+        ratio_clip=ppo.clip,
+        value_clip=ppo.clip,
+        entropy_loss_scale=ppo.entropy,
+        value_loss_scale=ppo.value_coef,
+        time_limit_bootstrap=True,
+        state_preprocessor=RunningStandardScaler,
+        state_preprocessor_kwargs={"size": state_space},
+        value_preprocessor=RunningStandardScaler,
+        value_preprocessor_kwargs={"size": 1},
+    )
     cfg.experiment.write_interval = 0
     cfg.experiment.checkpoint_interval = 0
     memory = RandomMemory(memory_size=ppo.rollout, num_envs=ppo.num_envs, device="cpu")
-    agent = PPO(models=models, memory=memory, observation_space=obs_space, state_space=state_space,
-                action_space=action_space, device="cpu", cfg=cfg)
+    agent = PPO(
+        models=models,
+        memory=memory,
+        observation_space=obs_space,
+        state_space=state_space,
+        action_space=action_space,
+        device="cpu",
+        cfg=cfg,
+    )
     agent.init()
     agent.enable_training_mode(True)
     return agent
 
 
 def _modules(agent) -> dict:
-    return {"policy": agent.policy.state_dict.params, "value": agent.value.state_dict.params,
-            "policy_opt": agent.policy_optimizer.state, "value_opt": agent.value_optimizer.state,
-            "state_scaler": agent._state_preprocessor.state_dict.params,
-            "value_scaler": agent._value_preprocessor.state_dict.params}
+    return {
+        "policy": agent.policy.state_dict.params,
+        "value": agent.value.state_dict.params,
+        "policy_opt": agent.policy_optimizer.state,
+        "value_opt": agent.value_optimizer.state,
+        "state_scaler": agent._state_preprocessor.state_dict.params,
+        "value_scaler": agent._value_preprocessor.state_dict.params,
+    }
 
 
 def agent_state_bytes(agent) -> bytes:
@@ -199,5 +232,12 @@ def action_std(agent) -> float:
     return float(np.mean(np.exp(np.asarray(agent.policy.state_dict.params["params"]["log_std"]))))
 
 
-__all__ = ["PPOSettings", "action_std", "actor_layers", "agent_state_bytes", "build_agent", "library_versions",
-           "load_agent_state"]
+__all__ = [
+    "PPOSettings",
+    "action_std",
+    "actor_layers",
+    "agent_state_bytes",
+    "build_agent",
+    "library_versions",
+    "load_agent_state",
+]

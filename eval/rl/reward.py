@@ -8,6 +8,7 @@
 - :func:`regularisers`: the object-velocity, pose, torque and mechanical-work penalties.
 - :func:`step_reward`: all of them with the weights of :class:`eval.rl.settings.RewardWeights`.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -69,8 +70,12 @@ def regularisers(v_obj, q, q_cache, tau, qdot, dt: float) -> dict:
     v = np.asarray(v_obj, float)
     dq = np.asarray(q, float) - np.asarray(q_cache, float)
     t = np.asarray(tau, float)
-    return {"vel": float(v @ v), "pose": float(dq @ dq), "tau": float(t @ t),
-            "work": float(np.sum(np.abs(t * np.asarray(qdot, float)))) * dt}
+    return {
+        "vel": float(v @ v),
+        "pose": float(dq @ dq),
+        "tau": float(t @ t),
+        "work": float(np.sum(np.abs(t * np.asarray(qdot, float)))) * dt,
+    }
 
 
 class RewardTerms(NamedTuple):
@@ -84,7 +89,7 @@ class RewardTerms(NamedTuple):
     tau: float
     work: float
     drop: float
-    lam: float   # lambda_min (m^2), unweighted
+    lam: float  # lambda_min (m^2), unweighted
     scale: float  # s_t (0 when GQ is off)
 
     @property
@@ -92,13 +97,23 @@ class RewardTerms(NamedTuple):
         return self.task + self.gq + self.vel + self.pose + self.tau + self.work + self.drop
 
     def to_dict(self) -> dict:
-        return {"task": self.task, "gq": self.gq, "vel": self.vel, "pose": self.pose, "tau": self.tau,
-                "work": self.work, "drop": self.drop, "lambda": self.lam, "gq_scale": self.scale,
-                "total": self.total}
+        return {
+            "task": self.task,
+            "gq": self.gq,
+            "vel": self.vel,
+            "pose": self.pose,
+            "tau": self.tau,
+            "work": self.work,
+            "drop": self.drop,
+            "lambda": self.lam,
+            "gq_scale": self.scale,
+            "total": self.total,
+        }
 
 
-def step_reward(w: RewardWeights, omega, n, lam: float, gq_scale: GqScale | None, reg: dict,
-                dropped: bool = False) -> RewardTerms:
+def step_reward(
+    w: RewardWeights, omega, n, lam: float, gq_scale: GqScale | None, reg: dict, dropped: bool = False
+) -> RewardTerms:
     """The composite reward r = r_task + r_gq + r_reg (+ the optional drop penalty) of one control step.
     ``gq_scale`` is updated with ``lam`` when the GQ term is on (``w.gq``)."""
     task = task_term(omega, n, w.alpha_par, w.alpha_perp)
@@ -107,11 +122,18 @@ def step_reward(w: RewardWeights, omega, n, lam: float, gq_scale: GqScale | None
         gq = w.beta_gq * psi(lam, s, w.gq_eps, w.gq_r_max)
     else:
         s, gq = 0.0, 0.0
-    terms = RewardTerms(task=task, gq=gq, vel=-w.lambda_vel * reg["vel"], pose=-w.lambda_pose * reg["pose"],
-                        tau=-w.lambda_tau * reg["tau"], work=-w.lambda_work * reg["work"],
-                        drop=-w.drop_penalty if dropped else 0.0, lam=lam, scale=s)
+    terms = RewardTerms(
+        task=task,
+        gq=gq,
+        vel=-w.lambda_vel * reg["vel"],
+        pose=-w.lambda_pose * reg["pose"],
+        tau=-w.lambda_tau * reg["tau"],
+        work=-w.lambda_work * reg["work"],
+        drop=-w.drop_penalty if dropped else 0.0,
+        lam=lam,
+        scale=s,
+    )
     return terms
 
 
-__all__ = ["GqScale", "RewardTerms", "ema_scale", "grasp_lambda", "psi", "regularisers", "step_reward",
-           "task_term"]
+__all__ = ["GqScale", "RewardTerms", "ema_scale", "grasp_lambda", "psi", "regularisers", "step_reward", "task_term"]

@@ -5,6 +5,7 @@ palm up in its world and turns gravity instead (:mod:`eval.rl.curriculum`). Each
 construction; a bad value raises :class:`eval.EvalError` naming the setting (the CLI flag where there is one),
 the value and the valid range.
 """
+
 from __future__ import annotations
 
 import math
@@ -13,9 +14,16 @@ from dataclasses import dataclass, field, fields
 from ..errors import EvalError
 
 #: CLI flag of each reward weight (``--alpha-par`` ...): the names the errors use.
-WEIGHT_FLAGS = {"alpha_par": "--alpha-par", "alpha_perp": "--alpha-perp", "beta_gq": "--beta-gq",
-                "lambda_vel": "--lambda-vel", "lambda_pose": "--lambda-pose", "lambda_tau": "--lambda-tau",
-                "lambda_work": "--lambda-work", "drop_penalty": "--drop-penalty"}
+WEIGHT_FLAGS = {
+    "alpha_par": "--alpha-par",
+    "alpha_perp": "--alpha-perp",
+    "beta_gq": "--beta-gq",
+    "lambda_vel": "--lambda-vel",
+    "lambda_pose": "--lambda-pose",
+    "lambda_tau": "--lambda-tau",
+    "lambda_work": "--lambda-work",
+    "drop_penalty": "--drop-penalty",
+}
 
 
 def _finite(value, name: str, low: float = 0.0, high: float = math.inf, low_open: bool = False) -> None:
@@ -97,8 +105,10 @@ class CurriculumSettings:
         if list(self.angles_deg) != sorted(self.angles_deg):
             raise EvalError(f"curriculum angles_deg = {self.angles_deg}; valid: non-decreasing")
         if len(self.targets) != len(self.angles_deg) - 1 or any(not (0.0 <= t <= 1.0) for t in self.targets):
-            raise EvalError(f"curriculum targets = {self.targets}; valid: {len(self.angles_deg) - 1} success rates "
-                            "in [0, 1], one per stage but the last")
+            raise EvalError(
+                f"curriculum targets = {self.targets}; valid: {len(self.angles_deg) - 1} success rates "
+                "in [0, 1], one per stage but the last"
+            )
         _finite(self.beta, "curriculum beta", 0.0, 1.0)
         for key in ("min_steps", "cap_steps"):
             v = getattr(self, key)
@@ -106,8 +116,10 @@ class CurriculumSettings:
                 raise EvalError(f"curriculum {key} = {v!r}; valid: an integer >= 1 (env steps)")
 
     def to_dict(self) -> dict:
-        return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
-                         else getattr(self, f.name)) for f in fields(self)}
+        return {
+            f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple) else getattr(self, f.name))
+            for f in fields(self)
+        }
 
 
 @dataclass(frozen=True)
@@ -183,6 +195,7 @@ class EnvSettings:
             fingertip_spec(self.fingertip)
         except EvalError:
             import fingertips as ft
+
             raise EvalError(f"--fingertip = {self.fingertip!r}; valid: {', '.join(ft.PRESET_NAMES)}") from None
         parse_object(self.object)
         _finite(self.cap_s, "cap_s", 0.05, 3600.0)
@@ -202,5 +215,12 @@ class EnvSettings:
         return d
 
 
-__all__ = ["CurriculumSettings", "EnvSettings", "N_PRIVILEGED", "PRIVILEGED_FIELDS", "PushSettings",
-           "RewardWeights", "WEIGHT_FLAGS"]
+__all__ = [
+    "CurriculumSettings",
+    "EnvSettings",
+    "N_PRIVILEGED",
+    "PRIVILEGED_FIELDS",
+    "PushSettings",
+    "RewardWeights",
+    "WEIGHT_FLAGS",
+]

@@ -9,6 +9,7 @@ mean episode return, turns and success over seeds with a 95 % bootstrap CI, on a
 episodes with bootstrap CIs, the GQ - vanilla difference, and the base gait's SR and Rot). Everything resumes: an interrupted study
 continues each run and each grid where it stopped.
 """
+
 from __future__ import annotations
 
 import csv
@@ -63,13 +64,19 @@ class StudyConfig:
             raise EvalError(f"--episodes = {self.episodes!r}; valid: 1..100000")
 
     def train_config(self, arm: str, seed: int) -> TrainConfig:
-        env = EnvSettings(fingertip=self.fingertip, object=self.object, residual=self.residual,
-                          reward=RewardWeights(gq=(arm == "gq")))
+        env = EnvSettings(
+            fingertip=self.fingertip, object=self.object, residual=self.residual, reward=RewardWeights(gq=(arm == "gq"))
+        )
         return TrainConfig(env=env, ppo=PPOSettings(workers=self.workers), steps=self.steps, seed=seed)
 
 
-def run_study(cfg: StudyConfig, out, log: Callable[[str], None] = print,
-              on_progress: Callable[[str, int, int], None] | None = None, evaluate_policies: bool = True) -> Path:
+def run_study(
+    cfg: StudyConfig,
+    out,
+    log: Callable[[str], None] = print,
+    on_progress: Callable[[str, int, int], None] | None = None,
+    evaluate_policies: bool = True,
+) -> Path:
     """Train every arm x seed (resuming), evaluate each policy, write ``summary/``. Returns the summary file."""
     from fingertips.common import check_out_dir
 
@@ -80,16 +87,22 @@ def run_study(cfg: StudyConfig, out, log: Callable[[str], None] = print,
     for (arm, seed), tc in configs.items():
         name = f"{arm}-s{seed}"
         log(f"train {name}: {cfg.steps} env steps")
-        res = train(tc, out / "runs" / name, resume=True,
-                    on_progress=(lambda d, t, _r, n=name: on_progress(n, d, t)) if on_progress else None, log=log)
+        res = train(
+            tc,
+            out / "runs" / name,
+            resume=True,
+            on_progress=(lambda d, t, _r, n=name: on_progress(n, d, t)) if on_progress else None,
+            log=log,
+        )
         log(f"train {name}: done ({res.steps} env steps, {res.timing['train_s']:.0f} s this session)")
     if evaluate_policies:
         evals = [(f"{arm}-s{seed}", str(out / "runs" / f"{arm}-s{seed}" / "policy.npz")) for arm, seed in configs]
         if cfg.residual:  # the reference: the residual's base gait alone, on the same cells and seeds
             evals.append((BASE, cfg.residual))
         for name, policy in evals:
-            grid = make_grid(",".join(cfg.fingertips), cfg.object, ",".join(f"{t:g}" for t in cfg.tilts),
-                             cfg.episodes, 0, policy)
+            grid = make_grid(
+                ",".join(cfg.fingertips), cfg.object, ",".join(f"{t:g}" for t in cfg.tilts), cfg.episodes, 0, policy
+            )
             lines, _ = evaluate(grid, out / "eval" / name, resume=True, workers=max(1, cfg.workers), plots=False)
             log(f"eval {name}: {lines[-2] if len(lines) > 1 else lines[-1]}")
     return write_summary(cfg, out)
@@ -133,35 +146,44 @@ def write_summary(cfg: StudyConfig, out) -> Path:
             col = ys[:, j] if len(ys) else np.zeros(0)
             col = col[np.isfinite(col)]
             lo, hi = bootstrap_ci(col) if len(col) > 1 else (math.nan, math.nan)
-            w.writerow([int(x), arm, key, f"{col.mean():.6g}" if len(col) else "nan", f"{lo:.6g}", f"{hi:.6g}", len(col)])
+            w.writerow(
+                [int(x), arm, key, f"{col.mean():.6g}" if len(col) else "nan", f"{lo:.6g}", f"{hi:.6g}", len(col)]
+            )
     atomic_write_bytes(summ / "curves.csv", buf.getvalue().encode())
     _plot_curves(grid, table, summ / "curves.png")
     # swap evaluation
     outcomes: dict = {}
     per_seed: dict = {}  # (arm, seed) -> Rot of every episode of that policy
-    folders = [(arm, s, out / "eval" / f"{arm}-s{s}") for arm in ARMS for s in cfg.seeds] + [(BASE, None, out / "eval" / BASE)]
+    folders = [(arm, s, out / "eval" / f"{arm}-s{s}") for arm in ARMS for s in cfg.seeds] + [
+        (BASE, None, out / "eval" / BASE)
+    ]
     for arm, seed, jdir in folders:
         if not (jdir / "journal.jsonl").exists():
             continue
         _, eps = read_journal(jdir)
         for e in eps:
-            outcomes.setdefault((arm, e["tip"]), []).append((float(e["summary"]["rot_turns"]),
-                                                             float(bool(e["summary"]["success"]))))
+            outcomes.setdefault((arm, e["tip"]), []).append(
+                (float(e["summary"]["rot_turns"]), float(bool(e["summary"]["success"])))
+            )
             per_seed.setdefault((arm, seed), []).append(float(e["summary"]["rot_turns"]))
     has_base = any(k[0] == BASE for k in outcomes)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["arm", "fingertip", "episodes", "sr", "sr_lo", "sr_hi", "rot", "rot_lo", "rot_hi"])
-    lines = ["# Vanilla vs GQ reward: training curves and the zero-shot fingertip swap", "",
-             f"Budget per run: {cfg.steps} env steps ({cfg.steps / 20 / 3600:.2f} simulated hours at 20 Hz), seeds "
-             f"{', '.join(map(str, cfg.seeds))}, trained on {cfg.fingertip} / {cfg.object}"
-             f"{', residual on the ' + cfg.residual + ' gait' if cfg.residual else ', from scratch'}. "
-             f"Evaluation: {cfg.object}, tilts {', '.join(f'{t:g}' for t in cfg.tilts)} deg, {cfg.episodes} episodes "
-             "per cell and seed, 35 s cap, the evaluation grasp cache (seed 0). CIs: 95 % bootstrap over episodes "
-             "(seeds pooled).", "",
-             "| Fingertip | vanilla SR | GQ SR | vanilla Rot (turns) | GQ Rot (turns) | GQ - vanilla Rot [95 % CI] |"
-             + (" base gait SR | base gait Rot |" if has_base else ""),
-             "|---|---|---|---|---|---|" + ("---|---|" if has_base else "")]
+    lines = [
+        "# Vanilla vs GQ reward: training curves and the zero-shot fingertip swap",
+        "",
+        f"Budget per run: {cfg.steps} env steps ({cfg.steps / 20 / 3600:.2f} simulated hours at 20 Hz), seeds "
+        f"{', '.join(map(str, cfg.seeds))}, trained on {cfg.fingertip} / {cfg.object}"
+        f"{', residual on the ' + cfg.residual + ' gait' if cfg.residual else ', from scratch'}. "
+        f"Evaluation: {cfg.object}, tilts {', '.join(f'{t:g}' for t in cfg.tilts)} deg, {cfg.episodes} episodes "
+        "per cell and seed, 35 s cap, the evaluation grasp cache (seed 0). CIs: 95 % bootstrap over episodes "
+        "(seeds pooled).",
+        "",
+        "| Fingertip | vanilla SR | GQ SR | vanilla Rot (turns) | GQ Rot (turns) | GQ - vanilla Rot [95 % CI] |"
+        + (" base gait SR | base gait Rot |" if has_base else ""),
+        "|---|---|---|---|---|---|" + ("---|---|" if has_base else ""),
+    ]
     for tip in cfg.fingertips:
         cells = {}
         for arm in ARMS + ((BASE,) if has_base else ()):
@@ -171,18 +193,37 @@ def write_summary(cfg: StudyConfig, out) -> Path:
             slo, shi = bootstrap_ci(sr)
             rlo, rhi = bootstrap_ci(rot)
             cells[arm] = (rot, sr)
-            w.writerow([arm, tip, len(v), _f(np.mean(sr) if sr else math.nan), _f(slo), _f(shi),
-                        _f(np.mean(rot) if rot else math.nan), _f(rlo), _f(rhi)])
+            w.writerow(
+                [
+                    arm,
+                    tip,
+                    len(v),
+                    _f(np.mean(sr) if sr else math.nan),
+                    _f(slo),
+                    _f(shi),
+                    _f(np.mean(rot) if rot else math.nan),
+                    _f(rlo),
+                    _f(rhi),
+                ]
+            )
         d, lo, hi = diff_ci(cells["gq"][0], cells["vanilla"][0])
-        lines.append(f"| {tip} | {_pct(cells['vanilla'][1])} | {_pct(cells['gq'][1])} | {_rot(cells['vanilla'][0])} | "
-                     f"{_rot(cells['gq'][0])} | {d:+.2f} [{lo:+.2f}, {hi:+.2f}] |"
-                     + (f" {_pct(cells[BASE][1])} | {_rot(cells[BASE][0])} |" if has_base else ""))
+        lines.append(
+            f"| {tip} | {_pct(cells['vanilla'][1])} | {_pct(cells['gq'][1])} | {_rot(cells['vanilla'][0])} | "
+            f"{_rot(cells['gq'][0])} | {d:+.2f} [{lo:+.2f}, {hi:+.2f}] |"
+            + (f" {_pct(cells[BASE][1])} | {_rot(cells[BASE][0])} |" if has_base else "")
+        )
     atomic_write_bytes(summ / "swap.csv", buf.getvalue().encode())
     if has_base:
-        lines += ["", f"Base gait: the residual's base ({cfg.residual}) run alone (no training, no residual) on the same "
-                  "cells, seeds and grasps: one evaluation (its episodes do not depend on a training seed)."]
+        lines += [
+            "",
+            f"Base gait: the residual's base ({cfg.residual}) run alone (no training, no residual) on the same "
+            "cells, seeds and grasps: one evaluation (its episodes do not depend on a training seed).",
+        ]
     lines += _seed_lines(cfg, per_seed) + _transfer_lines(cfg, outcomes)
-    lines += ["", "Learning curves: `summary/curves.csv` (mean over seeds, 95 % bootstrap CI over seeds) and `summary/curves.png` (mean, band = range over seeds)."]
+    lines += [
+        "",
+        "Learning curves: `summary/curves.csv` (mean over seeds, 95 % bootstrap CI over seeds) and `summary/curves.png` (mean, band = range over seeds).",
+    ]
     path = summ / "summary.md"
     atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
     return path
@@ -195,16 +236,24 @@ def _seed_lines(cfg: StudyConfig, per_seed: dict) -> list[str]:
     seeds = [s for s in cfg.seeds if ("vanilla", s) in per_seed and ("gq", s) in per_seed]
     if not seeds:
         return []
-    out = ["", "Per training seed (mean Rot over all fingertips, tilts and episodes of that policy, turns):", "",
-           "| seed | vanilla | GQ | GQ - vanilla |", "|---|---|---|---|"]
+    out = [
+        "",
+        "Per training seed (mean Rot over all fingertips, tilts and episodes of that policy, turns):",
+        "",
+        "| seed | vanilla | GQ | GQ - vanilla |",
+        "|---|---|---|---|",
+    ]
     diffs = []
     for s in seeds:
         v, g = float(np.mean(per_seed[("vanilla", s)])), float(np.mean(per_seed[("gq", s)]))
         diffs.append(g - v)
         out.append(f"| {s} | {v:.2f} | {g:.2f} | {g - v:+.2f} |")
     better = sum(d > 0 for d in diffs)
-    out += ["", f"GQ above vanilla in {better} of {len(diffs)} seeds; mean paired difference {np.mean(diffs):+.2f} turns"
-            + (f" (seed std {np.std(diffs, ddof=1):.2f})." if len(diffs) > 1 else ".")]
+    out += [
+        "",
+        f"GQ above vanilla in {better} of {len(diffs)} seeds; mean paired difference {np.mean(diffs):+.2f} turns"
+        + (f" (seed std {np.std(diffs, ddof=1):.2f})." if len(diffs) > 1 else "."),
+    ]
     return out
 
 
@@ -219,8 +268,12 @@ def _transfer_lines(cfg: StudyConfig, outcomes: dict) -> list[str]:
             rows.append(f"{arm} {np.mean(rest) / np.mean(base):.2f}")
     if not rows or not others:
         return []
-    return ["", f"Transfer (mean Rot on {', '.join(others)} / mean Rot on {cfg.fingertip}, the training tip): "
-            + ", ".join(rows) + "."]
+    return [
+        "",
+        f"Transfer (mean Rot on {', '.join(others)} / mean Rot on {cfg.fingertip}, the training tip): "
+        + ", ".join(rows)
+        + ".",
+    ]
 
 
 def _f(x) -> str:
@@ -256,8 +309,11 @@ def _plot(grid, table, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-    for ax, key, label in zip(axes, ("return_mean", "turns_mean", "success_rate"),
-                              ("episode return", "turns per episode", "success rate (>= 1 turn)")):
+    for ax, key, label in zip(
+        axes,
+        ("return_mean", "turns_mean", "success_rate"),
+        ("episode return", "turns per episode", "success rate (>= 1 turn)"),
+    ):
         for arm, color in zip(ARMS, ("tab:gray", "tab:blue")):
             ys = table[(arm, key)]
             if not len(ys):

@@ -15,6 +15,7 @@ Run folder ``OUT`` (every path checked before anything is written):
 
 A folder holding anything else is refused; an existing run is continued only with ``--resume``.
 """
+
 from __future__ import annotations
 
 import csv
@@ -36,14 +37,42 @@ from .settings import CurriculumSettings, EnvSettings
 from .ppo import PPOSettings
 
 KIND = "policy-training"
-RUN_FILE, CURVES, CKPT, CKPT_META, POLICY = "run.json", "curves.csv", "checkpoint.msgpack", "checkpoint.json", "policy.npz"
+RUN_FILE, CURVES, CKPT, CKPT_META, POLICY = (
+    "run.json",
+    "curves.csv",
+    "checkpoint.msgpack",
+    "checkpoint.json",
+    "policy.npz",
+)
 FILES = (RUN_FILE, CURVES, CKPT, CKPT_META, POLICY, "provenance.json")
 MAX_STEPS = 10**12
 CONTROL_HZ = 20.0  # env steps per simulated second (eval.sim.scene.PhysicsSpec.control_hz)
-CURVE_FIELDS = ("iteration", "env_steps", "wall_s", "sim_hours", "episodes", "return_mean", "length_mean",
-                "turns_mean", "success_rate", "success_ema", "stage", "max_angle_deg", "r_task", "r_gq", "r_vel",
-                "r_pose", "r_tau", "r_work", "lambda_mean", "policy_loss", "value_loss", "action_std", "collect_s",
-                "update_s")
+CURVE_FIELDS = (
+    "iteration",
+    "env_steps",
+    "wall_s",
+    "sim_hours",
+    "episodes",
+    "return_mean",
+    "length_mean",
+    "turns_mean",
+    "success_rate",
+    "success_ema",
+    "stage",
+    "max_angle_deg",
+    "r_task",
+    "r_gq",
+    "r_vel",
+    "r_pose",
+    "r_tau",
+    "r_work",
+    "lambda_mean",
+    "policy_loss",
+    "value_loss",
+    "action_std",
+    "collect_s",
+    "update_s",
+)
 
 
 @dataclass(frozen=True)
@@ -66,8 +95,13 @@ class TrainConfig:
 
     def identity(self) -> dict:
         """Everything that defines the run except the budget (so ``--resume --steps`` may extend it)."""
-        return {"env": self.env.to_dict(), "ppo": self.ppo.to_dict(), "curriculum": self.curriculum.to_dict(),
-                "seed": self.seed, "format": 1}
+        return {
+            "env": self.env.to_dict(),
+            "ppo": self.ppo.to_dict(),
+            "curriculum": self.curriculum.to_dict(),
+            "seed": self.seed,
+            "format": 1,
+        }
 
     def config_hash(self) -> str:
         return sha256_json(self.identity())
@@ -94,40 +128,52 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
     out = check_out_dir(out, "--out")
     if cfg.env.residual is not None:
         from ..policies.residual import load_base
+
         load_base(cfg.env.residual)
     if not os.path.isdir(out):
         return out, None
     names = sorted(n for n in os.listdir(out) if n != ".tipcast")
     foreign = [n for n in names if n not in FILES]
     if foreign:
-        raise EvalError(f"--out = {shown(str(out))} holds files a training run does not write ({', '.join(foreign[:3])}"
-                        f"{' ...' if len(foreign) > 3 else ''}); valid: a new or empty folder, or a run folder")
+        raise EvalError(
+            f"--out = {shown(str(out))} holds files a training run does not write ({', '.join(foreign[:3])}"
+            f"{' ...' if len(foreign) > 3 else ''}); valid: a new or empty folder, or a run folder"
+        )
     if RUN_FILE not in names:
         if names:
-            raise EvalError(f"--out = {shown(str(out))} holds {', '.join(names)} but no {RUN_FILE}; valid: a new or "
-                            "empty folder, or a run folder")
+            raise EvalError(
+                f"--out = {shown(str(out))} holds {', '.join(names)} but no {RUN_FILE}; valid: a new or "
+                "empty folder, or a run folder"
+            )
         return out, None
     try:
         run = json.loads((out / RUN_FILE).read_text(encoding="utf-8"))
         run_hash = run["config_hash"]
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise EvalError(f"--out: {out / RUN_FILE} is damaged ({type(exc).__name__}); valid: a run folder "
-                        "tipcast wrote") from None
+        raise EvalError(
+            f"--out: {out / RUN_FILE} is damaged ({type(exc).__name__}); valid: a run folder tipcast wrote"
+        ) from None
     if not resume:
-        raise EvalError(f"--out = {shown(str(out))} already holds a training run; pass --resume to continue it or "
-                        "choose another --out")
+        raise EvalError(
+            f"--out = {shown(str(out))} already holds a training run; pass --resume to continue it or "
+            "choose another --out"
+        )
     if run_hash != cfg.config_hash():
         diff = _differences(run.get("config", {}), json.loads(json_bytes(cfg.identity())))
-        raise EvalError(f"--resume: {out / RUN_FILE} was written for another configuration (differs in: "
-                        f"{', '.join(diff) or 'settings'}); valid: the same options as that run, or another --out")
+        raise EvalError(
+            f"--resume: {out / RUN_FILE} was written for another configuration (differs in: "
+            f"{', '.join(diff) or 'settings'}); valid: the same options as that run, or another --out"
+        )
     if CKPT_META not in names or CKPT not in names:
         return out, None  # nothing to resume yet: start over in the same folder
     try:
         meta = json.loads((out / CKPT_META).read_text(encoding="utf-8"))
         int(meta["steps"]), int(meta["iteration"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise EvalError(f"--resume: {out / CKPT_META} is damaged ({type(exc).__name__}); valid: a checkpoint "
-                        "tipcast wrote (or remove checkpoint.* to start over)") from None
+        raise EvalError(
+            f"--resume: {out / CKPT_META} is damaged ({type(exc).__name__}); valid: a checkpoint "
+            "tipcast wrote (or remove checkpoint.* to start over)"
+        ) from None
     return out, meta
 
 
@@ -157,20 +203,25 @@ def _write_csv_rows(path: Path, rows: list[dict]) -> None:
 def read_curves(path) -> list[dict]:
     """The rows of a ``curves.csv`` (numbers as floats)."""
     with open(path, newline="", encoding="utf-8") as fh:
-        return [{k: float(v) if v not in ("", "nan") else float("nan") for k, v in r.items()} for r in csv.DictReader(fh)]
+        return [
+            {k: float(v) if v not in ("", "nan") else float("nan") for k, v in r.items()} for r in csv.DictReader(fh)
+        ]
 
 
-def train(cfg: TrainConfig, out, resume: bool = False,
-          on_progress: Callable[[int, int, dict | None], None] | None = None,
-          log: Callable[[str], None] | None = None) -> TrainResult:
+def train(
+    cfg: TrainConfig,
+    out,
+    resume: bool = False,
+    on_progress: Callable[[int, int, dict | None], None] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> TrainResult:
     """Run (or continue) a training run into ``out``; see the module doc. ``on_progress(done, total, row)``
     after every update (row None before the first); ``log(line)`` for one-line notes."""
     from fingertips.common import write_marker
 
     from .env import training_grasps
     from .export import policy_arrays, write_policy
-    from .ppo import (action_std, actor_layers, agent_state_bytes, build_agent, library_versions,
-                      load_agent_state)
+    from .ppo import action_std, actor_layers, agent_state_bytes, build_agent, library_versions, load_agent_state
     from .vec import make_vec_env
 
     out, meta = check_train(cfg, out, resume)
@@ -189,8 +240,13 @@ def train(cfg: TrainConfig, out, resume: bool = False,
     steps_done, iteration = 0, 0
     venv = make_vec_env(cfg.env, ppo.workers, ppo.envs_per_worker, grasps)
     try:
-        agent = build_agent(ppo, venv.single_observation_space["policy"], venv.single_observation_space["privileged"],
-                            venv.single_action_space, cfg.seed)
+        agent = build_agent(
+            ppo,
+            venv.single_observation_space["policy"],
+            venv.single_observation_space["privileged"],
+            venv.single_action_space,
+            cfg.seed,
+        )
         if meta is not None:
             load_agent_state(agent, (out / CKPT).read_bytes())
             steps_done, iteration = int(meta["steps"]), int(meta["iteration"])
@@ -215,11 +271,19 @@ def train(cfg: TrainConfig, out, resume: bool = False,
                 actions = np.asarray(actions)
                 nxt, rew, term, trunc, info = venv.step(actions)
                 final = info["final_obs"]
-                agent.record_transition(observations=obs["policy"], states=obs["privileged"], actions=actions,
-                                        rewards=rew.reshape(-1, 1).astype(np.float32),
-                                        next_observations=final["policy"], next_states=final["privileged"],
-                                        terminated=term.reshape(-1, 1), truncated=trunc.reshape(-1, 1), infos={},
-                                        timestep=steps_done, timesteps=cfg.steps)
+                agent.record_transition(
+                    observations=obs["policy"],
+                    states=obs["privileged"],
+                    actions=actions,
+                    rewards=rew.reshape(-1, 1).astype(np.float32),
+                    next_observations=final["policy"],
+                    next_states=final["privileged"],
+                    terminated=term.reshape(-1, 1),
+                    truncated=trunc.reshape(-1, 1),
+                    infos={},
+                    timestep=steps_done,
+                    timesteps=cfg.steps,
+                )
                 for k, v in info["terms"].items():
                     term_sums[k] = term_sums.get(k, 0.0) + float(np.sum(v))
                 episodes.extend(info["episodes"])
@@ -242,22 +306,32 @@ def train(cfg: TrainConfig, out, resume: bool = False,
             stage_before, angle_before = curriculum.stage, curriculum.max_angle_deg
             if curriculum.update(ppo.rollout * n_envs, succ, n_ep):
                 venv.set_max_angle(curriculum.max_angle_deg)
-                say(f"curriculum: stage {curriculum.stage} (orientation bound {curriculum.max_angle_deg:g} deg) at "
-                    f"{steps_done} env steps")
+                say(
+                    f"curriculum: stage {curriculum.stage} (orientation bound {curriculum.max_angle_deg:g} deg) at "
+                    f"{steps_done} env steps"
+                )
             n_samples = ppo.rollout * n_envs
-            row = {"iteration": iteration, "env_steps": steps_done,
-                   "wall_s": wall_before + time.perf_counter() - wall0,
-                   "sim_hours": steps_done / CONTROL_HZ / 3600.0,
-                   "episodes": n_ep, "return_mean": _mean([e["return"] for e in episodes]),
-                   "length_mean": _mean([e["length"] for e in episodes]),
-                   "turns_mean": _mean([e["turns"] for e in episodes]),
-                   "success_rate": succ / n_ep if n_ep else float("nan"),
-                   "success_ema": float("nan") if curriculum.ema is None else curriculum.ema,
-                   "stage": stage_before, "max_angle_deg": angle_before,
-                   **{f"r_{k}": term_sums.get(k, 0.0) / n_samples for k in ("task", "gq", "vel", "pose", "tau", "work")},
-                   "lambda_mean": term_sums.get("lambda", 0.0) / n_samples,
-                   "policy_loss": losses["Loss / Policy loss"], "value_loss": losses["Loss / Value loss"],
-                   "action_std": action_std(agent), "collect_s": t1 - t0, "update_s": t2 - t1}
+            row = {
+                "iteration": iteration,
+                "env_steps": steps_done,
+                "wall_s": wall_before + time.perf_counter() - wall0,
+                "sim_hours": steps_done / CONTROL_HZ / 3600.0,
+                "episodes": n_ep,
+                "return_mean": _mean([e["return"] for e in episodes]),
+                "length_mean": _mean([e["length"] for e in episodes]),
+                "turns_mean": _mean([e["turns"] for e in episodes]),
+                "success_rate": succ / n_ep if n_ep else float("nan"),
+                "success_ema": float("nan") if curriculum.ema is None else curriculum.ema,
+                "stage": stage_before,
+                "max_angle_deg": angle_before,
+                **{f"r_{k}": term_sums.get(k, 0.0) / n_samples for k in ("task", "gq", "vel", "pose", "tau", "work")},
+                "lambda_mean": term_sums.get("lambda", 0.0) / n_samples,
+                "policy_loss": losses["Loss / Policy loss"],
+                "value_loss": losses["Loss / Value loss"],
+                "action_std": action_std(agent),
+                "collect_s": t1 - t0,
+                "update_s": t2 - t1,
+            }
             rows.append(row)
             _write_csv_rows(out / CURVES, rows)
             if time.perf_counter() - last_ckpt >= cfg.checkpoint_s or steps_done >= cfg.steps:
@@ -272,22 +346,41 @@ def train(cfg: TrainConfig, out, resume: bool = False,
         residual = None
         if cfg.env.residual is not None:
             from ..policies.residual import load_base
+
             _, text = load_base(cfg.env.residual)
-            residual = {"base": cfg.env.residual if cfg.env.residual == "builtin" else Path(cfg.env.residual).name,
-                        "base_json": text, "scale": cfg.env.residual_scale, "direction": 1}
+            residual = {
+                "base": cfg.env.residual if cfg.env.residual == "builtin" else Path(cfg.env.residual).name,
+                "base_json": text,
+                "scale": cfg.env.residual_scale,
+                "direction": 1,
+            }
         name = f"rl-{cfg.env.fingertip}-{'gq' if cfg.env.reward.gq else 'vanilla'}-s{cfg.seed}"
-        provenance = {"format": "tipcast-rl-policy", "name": name, "config": cfg.identity(),
-                      "config_hash": cfg.config_hash(), "seed": cfg.seed, "env_steps": steps_done,
-                      "updates": iteration, "simulated_hours": steps_done / CONTROL_HZ / 3600.0,
-                      "reward_weights": cfg.env.reward.to_dict(), "gq": cfg.env.reward.gq,
-                      "curriculum_final": curriculum.state(), "versions": versions, "library": "skrl (JAX) PPO",
-                      "wall_s": float(rows[-1]["wall_s"]) if rows else 0.0,
-                      "last_curve_row": rows[-1] if rows else None}
+        provenance = {
+            "format": "tipcast-rl-policy",
+            "name": name,
+            "config": cfg.identity(),
+            "config_hash": cfg.config_hash(),
+            "seed": cfg.seed,
+            "env_steps": steps_done,
+            "updates": iteration,
+            "simulated_hours": steps_done / CONTROL_HZ / 3600.0,
+            "reward_weights": cfg.env.reward.to_dict(),
+            "gq": cfg.env.reward.gq,
+            "curriculum_final": curriculum.state(),
+            "versions": versions,
+            "library": "skrl (JAX) PPO",
+            "wall_s": float(rows[-1]["wall_s"]) if rows else 0.0,
+            "last_curve_row": rows[-1] if rows else None,
+        }
         arrays = policy_arrays(ws, bs, name, cfg.env.action_scale, residual, provenance)
         write_policy(out / POLICY, arrays, provenance)
         write_marker(out, KIND)
-        timing = {"train_s": train_s, "collect_s": collect_total, "update_s": update_total,
-                  "env_steps_per_s": collected / collect_total if collect_total > 0 else float("nan")}
+        timing = {
+            "train_s": train_s,
+            "collect_s": collect_total,
+            "update_s": update_total,
+            "env_steps_per_s": collected / collect_total if collect_total > 0 else float("nan"),
+        }
         return TrainResult(out, out / POLICY, steps_done, timing, rows[-1] if rows else {})
     finally:
         venv.close()
@@ -298,8 +391,9 @@ def _checkpoint(out: Path, agent, steps: int, iteration: int, curriculum: Curric
     from fingertips.common import write_marker
 
     atomic_write_bytes(out / CKPT, state_bytes(agent))
-    atomic_write_bytes(out / CKPT_META, json_bytes({"steps": steps, "iteration": iteration,
-                                                     "curriculum": curriculum.state()}))
+    atomic_write_bytes(
+        out / CKPT_META, json_bytes({"steps": steps, "iteration": iteration, "curriculum": curriculum.state()})
+    )
     write_marker(out, KIND)
 
 

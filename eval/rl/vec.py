@@ -11,6 +11,7 @@ truncated episodes), ``infos["episodes"]`` lists the episodes that ended (their 
 ``env``, the environment index) and ``infos["terms"]`` the weighted reward terms (arrays over environments).
 Environment i is seeded ``seed + i`` on the first reset.
 """
+
 from __future__ import annotations
 
 import multiprocessing as mp
@@ -46,6 +47,7 @@ class BatchEnv(gymnasium.vector.VectorEnv):
             raise EvalError(f"environments per process = {n}; valid: 1..1024")
         if grasps is None:
             from .env import training_grasps
+
             grasps = training_grasps(settings)
         self.envs = [RotationEnv(settings, grasps, max_angle_deg) for _ in range(n)]
         for env in self.envs:
@@ -127,12 +129,12 @@ class ProcBatchEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
 
-    def __init__(self, settings: EnvSettings, workers: int, n_per_worker: int, grasps=None,
-                 max_angle_deg: float = 0.0):
+    def __init__(self, settings: EnvSettings, workers: int, n_per_worker: int, grasps=None, max_angle_deg: float = 0.0):
         if not (1 <= workers <= 256):
             raise EvalError(f"--workers = {workers}; valid: 1..256")
         if grasps is None:
             from .env import training_grasps
+
             grasps = training_grasps(settings)  # built once here, not in every worker
         ctx = mp.get_context("spawn")
         self.workers, self.n_per_worker = workers, n_per_worker
@@ -143,8 +145,9 @@ class ProcBatchEnv(gymnasium.vector.VectorEnv):
         try:
             for _ in range(workers):
                 parent, child = ctx.Pipe()
-                p = ctx.Process(target=_worker, args=(child, settings, n_per_worker, grasps, max_angle_deg),
-                                daemon=True)
+                p = ctx.Process(
+                    target=_worker, args=(child, settings, n_per_worker, grasps, max_angle_deg), daemon=True
+                )
                 p.start()
                 child.close()
                 self._conns.append(parent)
@@ -179,7 +182,7 @@ class ProcBatchEnv(gymnasium.vector.VectorEnv):
         actions = np.asarray(actions, float).reshape(self.num_envs, 16)
         k = self.n_per_worker
         for w, c in enumerate(self._conns):
-            c.send(("step", actions[w * k:(w + 1) * k]))
+            c.send(("step", actions[w * k : (w + 1) * k]))
         parts = [self._reply(c) for c in self._conns]
         obs = {key: np.concatenate([p[0][key] for p in parts]) for key in parts[0][0]}
         rew = np.concatenate([p[1] for p in parts])
@@ -212,8 +215,9 @@ class ProcBatchEnv(gymnasium.vector.VectorEnv):
                 p.terminate()
 
 
-def make_vec_env(settings: EnvSettings, workers: int, n_per_worker: int, grasps=None,
-                 max_angle_deg: float = 0.0) -> gymnasium.vector.VectorEnv:
+def make_vec_env(
+    settings: EnvSettings, workers: int, n_per_worker: int, grasps=None, max_angle_deg: float = 0.0
+) -> gymnasium.vector.VectorEnv:
     """``workers`` = 0: one in-process :class:`BatchEnv` of ``n_per_worker`` environments; otherwise a
     :class:`ProcBatchEnv`."""
     if workers == 0:

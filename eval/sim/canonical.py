@@ -14,6 +14,7 @@ surface normal, at a contact azimuth about the task axis (:data:`AZIMUTH_DEG`) a
 (:data:`LATERAL`). A finger whose pad cannot face the object (a ball narrower than the finger row) is
 retracted. The grasp's joint targets press every engaged pad :data:`SQUEEZE` into the object.
 """
+
 from __future__ import annotations
 
 import math
@@ -37,8 +38,8 @@ LATERAL = {"ff": 0.04, "mf": 0.0, "rf": -0.04, "th": 0.02}
 #: The object's front (its extent toward the fingers, +z of F_h) lies this far past the knuckle line (m), so the
 #: fingers' proximal links rise in front of it.
 FRONT_Z = 0.010
-GAP = 0.0008      # m, pads start this far off the surface (no initial penetration)
-SQUEEZE = 0.004   # m, grasp targets press each engaged pad this far into the object
+GAP = 0.0008  # m, pads start this far off the surface (no initial penetration)
+SQUEEZE = 0.004  # m, grasp targets press each engaged pad this far into the object
 #: A finger is engaged when its pad can face the object within these limits.
 MAX_MISALIGN_DEG = 20.0
 MAX_GAP_ERROR = 0.003  # m
@@ -158,8 +159,8 @@ def claw_pose(scene, task_axis_h=TASK_AXIS_H) -> ClawPose:
 
     finger_of_body = _finger_bodies(m)
     geom_finger = finger_of_body[m.geom_bodyid]
-    d.qpos[scene.obj_qadr:scene.obj_qadr + 3] = scene.p_wh + scene.R_wh @ pos
-    d.qpos[scene.obj_qadr + 3:scene.obj_qadr + 7] = mat_to_quat(scene.R_wh @ R_ho)
+    d.qpos[scene.obj_qadr : scene.obj_qadr + 3] = scene.p_wh + scene.R_wh @ pos
+    d.qpos[scene.obj_qadr + 3 : scene.obj_qadr + 7] = mat_to_quat(scene.R_wh @ R_ho)
 
     def penetration(k) -> float:
         """Depth (m) of finger k's collisions with the object (its tip excepted) and with placed fingers."""
@@ -180,7 +181,7 @@ def claw_pose(scene, task_axis_h=TASK_AXIS_H) -> ClawPose:
 
     def finger_residual(k, qk, q_all, with_collisions=True):
         q = q_all.copy()
-        q[4 * k:4 * k + 4] = qk
+        q[4 * k : 4 * k + 4] = qk
         P, N = _pads(m, d, sites, R_hw, q, scene.qadr)
         pen = penetration(k) if with_collisions else 0.0
         p_obj = R_ho.T @ (P[k] - pos)
@@ -227,7 +228,7 @@ def claw_pose(scene, task_axis_h=TASK_AXIS_H) -> ClawPose:
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
     for k, f in enumerate(FINGERS):
-        r, P, N, n_h, gap = finger_residual(k, q_all[4 * k:4 * k + 4], q_all)
+        r, P, N, n_h, gap = finger_residual(k, q_all[4 * k : 4 * k + 4], q_all)
         angle = math.degrees(math.acos(float(np.clip(-N[k] @ n_h, -1.0, 1.0))))
         ok = angle <= MAX_MISALIGN_DEG and abs(gap - GAP) <= MAX_GAP_ERROR
         engaged.append(bool(ok))
@@ -236,16 +237,17 @@ def claw_pose(scene, task_axis_h=TASK_AXIS_H) -> ClawPose:
         s = sites[k]
         point = d.site_xpos[s] + d.site_xmat[s].reshape(3, 3) @ PAD_TIP
         mujoco.mj_jac(m, d, J, None, point, m.site_bodyid[s])
-        Jk = R_hw @ J[:, scene.dofadr[4 * k:4 * k + 4]]
+        Jk = R_hw @ J[:, scene.dofadr[4 * k : 4 * k + 4]]
         if ok:  # press the pad in along its normal
-            ctrl[4 * k:4 * k + 4] += Jk.T @ np.linalg.solve(Jk @ Jk.T + 1e-6 * np.eye(3), SQUEEZE * N[k])
+            ctrl[4 * k : 4 * k + 4] += Jk.T @ np.linalg.solve(Jk @ Jk.T + 1e-6 * np.eye(3), SQUEEZE * N[k])
         else:  # lift the finger off
             idx = [j for j in FLEXION if 4 * k <= j < 4 * k + 4]
             q_all[idx] -= RETRACT
             ctrl[idx] = q_all[idx]
     q_all, ctrl = np.clip(q_all, lo, hi), np.clip(ctrl, lo, hi)
-    return ClawPose(tuple(float(v) for v in q_all), tuple(float(v) for v in ctrl), tuple(engaged), tuple(mis),
-                    tuple(gaps))
+    return ClawPose(
+        tuple(float(v) for v in q_all), tuple(float(v) for v in ctrl), tuple(engaged), tuple(mis), tuple(gaps)
+    )
 
 
 _CACHE: dict = {}

@@ -24,9 +24,18 @@ class Cells:
     folder (the others on the embedded hand). The grasp sets are checked at ``tilts`` (deg) for rotation about
     ``task_axis_h`` (F_h), from ``n_candidates`` candidates drawn with ``seed``, stored in ``cache_dir``."""
 
-    def __init__(self, tips: Mapping, objects: Mapping[str, ObjectSpec], physics: PhysicsSpec = PhysicsSpec(),
-                 tilts=(0.0,), task_axis_h=TASK_AXIS_H, n_candidates: int = 24, seed: int = 0,
-                 cache_dir: str | None = None, hands: Mapping | None = None):
+    def __init__(
+        self,
+        tips: Mapping,
+        objects: Mapping[str, ObjectSpec],
+        physics: PhysicsSpec = PhysicsSpec(),
+        tilts=(0.0,),
+        task_axis_h=TASK_AXIS_H,
+        n_candidates: int = 24,
+        seed: int = 0,
+        cache_dir: str | None = None,
+        hands: Mapping | None = None,
+    ):
         self.tips, self.objects, self.physics = dict(tips), dict(objects), physics
         self.tilts, self.task_axis_h, self.n_candidates, self.seed = tilts, task_axis_h, n_candidates, seed
         self.cache_dir = cache_dir
@@ -38,15 +47,24 @@ class Cells:
         """The scene of fingertip ``tip`` holding ``obj`` at palm tilt ``tilt`` (deg), built on first use."""
         key = (tip, obj, tilt)
         if key not in self._scenes:
-            self._scenes[key] = Scene.create(self.tips[tip], self.objects[obj], tilt, self.physics,
-                                             hand=self.hands.get(tip))
+            self._scenes[key] = Scene.create(
+                self.tips[tip], self.objects[obj], tilt, self.physics, hand=self.hands.get(tip)
+            )
         return self._scenes[key]
 
     def grasp_set(self, tip: str, obj: str) -> GraspSet:
         """The grasp set of cell (``tip``, ``obj``): loaded from the disk cache or built there, on first use."""
         key = (tip, obj)
         if key not in self._grasp_sets:
-            self._grasp_sets[key] = grasp_set(self.tips[tip], self.objects[obj], self.tilts, self.physics,
-                                              self.task_axis_h, n_candidates=self.n_candidates, seed=self.seed,
-                                              cache_dir=self.cache_dir, hand=self.hands.get(tip))
+            self._grasp_sets[key] = grasp_set(
+                self.tips[tip],
+                self.objects[obj],
+                self.tilts,
+                self.physics,
+                self.task_axis_h,
+                n_candidates=self.n_candidates,
+                seed=self.seed,
+                cache_dir=self.cache_dir,
+                hand=self.hands.get(tip),
+            )
         return self._grasp_sets[key]

@@ -3,6 +3,7 @@
 Frames: hand frame F_h (the ``palm`` body; palm normal +x, fingers along +z). Used by the runner
 (:mod:`eval.sim.runner`), the grid, the tuner and the RL environment alike.
 """
+
 from __future__ import annotations
 
 import math
@@ -46,10 +47,15 @@ class Randomization:
     def sample(self, rng: np.random.Generator) -> dict:
         """One draw: {mass, friction, com_offset (3,), kp, kd} (None where not randomised)."""
         u = lambda r: None if r is None else float(rng.uniform(*r))  # noqa: E731
-        return {"mass": u(self.mass), "friction": u(self.friction),
-                "com_offset": None if self.com_offset is None else
-                rng.uniform(-self.com_offset, self.com_offset, 3).tolist(),
-                "kp": u(self.kp), "kd": u(self.kd)}
+        return {
+            "mass": u(self.mass),
+            "friction": u(self.friction),
+            "com_offset": None
+            if self.com_offset is None
+            else rng.uniform(-self.com_offset, self.com_offset, 3).tolist(),
+            "kp": u(self.kp),
+            "kd": u(self.kd),
+        }
 
 
 #: The default task axis in the hand frame F_h: -y, across the finger row (perpendicular to every finger's
@@ -78,8 +84,8 @@ class EpisodeSpec:
     direction: int = 1
     fall_depth: float = 0.05
     max_displacement: float = 0.08
-    max_speed: float = 5.0        # m/s
-    max_ang_speed: float = 30.0   # rad/s
+    max_speed: float = 5.0  # m/s
+    max_ang_speed: float = 30.0  # rad/s
     max_penetration: float = 0.01  # m
     settle_s: float = 0.3
     grasp_noise: float = 0.0
@@ -113,5 +119,9 @@ class EpisodeSpec:
         d = dict(d)
         rnd = d.pop("randomization", None)
         d["task_axis_h"] = tuple(d["task_axis_h"])
-        return cls(**d, randomization=None if rnd is None else Randomization(
-            **{k: (tuple(v) if isinstance(v, list) else v) for k, v in rnd.items()}))
+        return cls(
+            **d,
+            randomization=None
+            if rnd is None
+            else Randomization(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in rnd.items()}),
+        )

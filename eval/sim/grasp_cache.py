@@ -15,6 +15,7 @@ there is no fallback to grasps stable at fewer tilts or to a repeated canonical 
 Stored on disk as JSON keyed by a hash of all inputs (hand model MJCF, object, tilts, physics, settings).
 A grasp is xi = [q_h, p_o, q_o] (23 values, F_h) plus the 16 initial joint targets it was closed with.
 """
+
 from __future__ import annotations
 
 import json
@@ -85,13 +86,21 @@ class GraspSet:
     def summary_line(self) -> str:
         rej = ", ".join(f"{k} {v}" for k, v in self.rejected.items() if v) or "none"
         src = "read from the disk cache" if self.from_disk else "built and cached"
-        return (f"{self.label}: {len(self.all_stable())}/{self.n_candidates} grasps stable at all tilts "
-                f"({len(self.grasps)} pass the static filters; rejected: {rej}; {src})")
+        return (
+            f"{self.label}: {len(self.all_stable())}/{self.n_candidates} grasps stable at all tilts "
+            f"({len(self.grasps)} pass the static filters; rejected: {rej}; {src})"
+        )
 
     def to_dict(self) -> dict:
-        return {"version": CACHE_VERSION, "key": self.key, "label": self.label, "n_candidates": self.n_candidates,
-                "grasps": [g.to_list() + list(g.ctrl or g.q) for g in self.grasps], "stable": self.stable,
-                "rejected": self.rejected}
+        return {
+            "version": CACHE_VERSION,
+            "key": self.key,
+            "label": self.label,
+            "n_candidates": self.n_candidates,
+            "grasps": [g.to_list() + list(g.ctrl or g.q) for g in self.grasps],
+            "stable": self.stable,
+            "rejected": self.rejected,
+        }
 
     @classmethod
     def from_dict(cls, d: dict, path=None) -> "GraspSet":
@@ -107,18 +116,47 @@ def default_cache_dir() -> Path:
     return cache_root() / "grasps"
 
 
-def cache_key(tip: ft.FingertipSpec, obj: ObjectSpec, tilts, physics: PhysicsSpec, task_axis_h,
-              n_candidates: int, seed: int, settings: CacheSettings, model_xml: str) -> str:
+def cache_key(
+    tip: ft.FingertipSpec,
+    obj: ObjectSpec,
+    tilts,
+    physics: PhysicsSpec,
+    task_axis_h,
+    n_candidates: int,
+    seed: int,
+    settings: CacheSettings,
+    model_xml: str,
+) -> str:
     """sha256 of every input of a grasp set."""
-    return sha256_json({"version": CACHE_VERSION, "tip": tip.to_dict(), "object": obj.to_dict(),
-                        "tilts": checked_tilts(tilts), "physics": physics.to_dict(),
-                        "task_axis": list(task_axis_h), "n": n_candidates, "seed": seed,
-                        "settings": settings.to_dict(), "model": model_xml})
+    return sha256_json(
+        {
+            "version": CACHE_VERSION,
+            "tip": tip.to_dict(),
+            "object": obj.to_dict(),
+            "tilts": checked_tilts(tilts),
+            "physics": physics.to_dict(),
+            "task_axis": list(task_axis_h),
+            "n": n_candidates,
+            "seed": seed,
+            "settings": settings.to_dict(),
+            "model": model_xml,
+        }
+    )
 
 
-def grasp_set(tip, obj: ObjectSpec, tilts, physics: PhysicsSpec = PhysicsSpec(), task_axis_h=TASK_AXIS_H,
-              n_candidates: int = 24, seed: int = 0, cache_dir=None, settings: CacheSettings = CacheSettings(),
-              on_candidate: Callable[[int], None] | None = None, hand=None) -> GraspSet:
+def grasp_set(
+    tip,
+    obj: ObjectSpec,
+    tilts,
+    physics: PhysicsSpec = PhysicsSpec(),
+    task_axis_h=TASK_AXIS_H,
+    n_candidates: int = 24,
+    seed: int = 0,
+    cache_dir=None,
+    settings: CacheSettings = CacheSettings(),
+    on_candidate: Callable[[int], None] | None = None,
+    hand=None,
+) -> GraspSet:
     """Load the grasp set for these inputs from the disk cache, or build and store it. ``hand``: a
     :class:`eval.sim.variants.HandRef` (a variant folder evaluated as written) instead of the embedded hand.
 
@@ -166,8 +204,15 @@ def _tilt_gravity(tilt: float) -> np.ndarray:
     return palm_rotation(0.0) @ palm_rotation(tilt).T @ g
 
 
-def build_grasp_set(scene: Scene, tilts, task_axis_h=TASK_AXIS_H, n_candidates: int = 24, seed: int = 0,
-                    settings: CacheSettings = CacheSettings(), on_candidate=None) -> GraspSet:
+def build_grasp_set(
+    scene: Scene,
+    tilts,
+    task_axis_h=TASK_AXIS_H,
+    n_candidates: int = 24,
+    seed: int = 0,
+    settings: CacheSettings = CacheSettings(),
+    on_candidate=None,
+) -> GraspSet:
     """Generate and filter candidates in ``scene`` (a tilt-0 scene; other tilts by rotating gravity).
     Candidate 0 is the canonical grasp itself; the others perturb its joint targets, the object position and
     its spin about the task axis (seeded by (seed, candidate))."""
@@ -189,13 +234,19 @@ def build_grasp_set(scene: Scene, tilts, task_axis_h=TASK_AXIS_H, n_candidates: 
     hold_steps = int(round(settings.hold_s / m.opt.timestep))
     for c in range(n_candidates):
         rng = np.random.default_rng([seed, c])
-        q_t = np.asarray(canon.ctrl, float) + (rng.uniform(-settings.joint_noise, settings.joint_noise, 16) if c else 0.0)
+        q_t = np.asarray(canon.ctrl, float) + (
+            rng.uniform(-settings.joint_noise, settings.joint_noise, 16) if c else 0.0
+        )
         q_t = np.clip(q_t, scene.q_low, scene.q_high)
         q_open = q_t.copy()
         q_open[flex] -= settings.open_by
         q_open = np.clip(q_open, scene.q_low, scene.q_high)
         if scene.obj.shape == "box":
-            spin = (0.5 * np.pi * int(rng.integers(0, 4)) + rng.uniform(-settings.box_spin, settings.box_spin)) if c else 0.0
+            spin = (
+                (0.5 * np.pi * int(rng.integers(0, 4)) + rng.uniform(-settings.box_spin, settings.box_spin))
+                if c
+                else 0.0
+            )
         else:
             spin = rng.uniform(0, 2 * np.pi) if c else 0.0
         p_obj = p_can + (rng.uniform(-settings.pos_noise, settings.pos_noise, 2) @ np.array([a, u2])) * (c > 0)
@@ -216,14 +267,18 @@ def build_grasp_set(scene: Scene, tilts, task_axis_h=TASK_AXIS_H, n_candidates: 
         if mask.sum() < min_contacts:
             rejected["contacts"] += 1
             continue
-        if (np.linalg.norm(p_h - p_obj) > 0.02 or p_h[0] < scene.palm_top or scene.warnings(d) != w0):
+        if np.linalg.norm(p_h - p_obj) > 0.02 or p_h[0] < scene.palm_top or scene.warnings(d) != w0:
             rejected["height"] += 1
             continue
         if scene.tip_palm_contact(d):
             rejected["tip_palm"] += 1
             continue
-        grasp = GraspState(tuple(float(x) for x in scene.joint_pos(d)), tuple(float(x) for x in p_h),
-                           tuple(float(x) for x in quat_h), tuple(float(x) for x in q_t))
+        grasp = GraspState(
+            tuple(float(x) for x in scene.joint_pos(d)),
+            tuple(float(x) for x in p_h),
+            tuple(float(x) for x in quat_h),
+            tuple(float(x) for x in q_t),
+        )
         ok = {}
         for t in check:
             m.opt.gravity[:] = _tilt_gravity(t)
@@ -234,8 +289,11 @@ def build_grasp_set(scene: Scene, tilts, task_axis_h=TASK_AXIS_H, n_candidates: 
             x0 = d.xpos[scene.obj_body].copy()
             mujoco.mj_step(m, d, hold_steps)
             turn = np.arccos(np.clip((np.trace(d.xmat[scene.obj_body].reshape(3, 3) @ r0.T) - 1) / 2, -1, 1))
-            ok[t] = bool(scene.warnings(d) == w0 and np.linalg.norm(d.xpos[scene.obj_body] - x0) < settings.max_shift
-                         and turn < settings.max_turn)
+            ok[t] = bool(
+                scene.warnings(d) == w0
+                and np.linalg.norm(d.xpos[scene.obj_body] - x0) < settings.max_shift
+                and turn < settings.max_turn
+            )
         m.opt.gravity[:] = g0
         for t in check:
             stable[f"{t:g}"].append(ok[t])

@@ -12,6 +12,7 @@ given as numbers (``aligned`` and ``25:0``) compile to the same model and share 
 One base MjSpec per geometry is kept per process and every caller gets a copy (scenes add an object to it).
 Hand variant folders written by ``tipcast hand`` (any base) are evaluated as written: :mod:`eval.sim.variants`.
 """
+
 from __future__ import annotations
 
 import functools
@@ -32,15 +33,19 @@ CANONICAL_NAME = "tip"
 _NUM = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[+-]?nan|[+-]?inf(?:inity)?"
 _PAIR = re.compile(rf"\s*({_NUM})\s*:\s*({_NUM})\s*", re.IGNORECASE)
 #: What a fingertip item may be (for error messages).
-VALID_ITEMS = (f"a preset ({', '.join(ft.PRESET_NAMES)}), a curvature pair KX:KY in 1/m (e.g. 30:5, -10:25), or a "
-               "tipcast fingertip design folder / design.json")
+VALID_ITEMS = (
+    f"a preset ({', '.join(ft.PRESET_NAMES)}), a curvature pair KX:KY in 1/m (e.g. 30:5, -10:25), or a "
+    "tipcast fingertip design folder / design.json"
+)
 
 
 def pair_name(kx: float, ky: float) -> str:
     """Readable name of a custom curvature pair (1/m): ``kx30_ky5``, ``kx-10_ky25``, ``kx12.5_ky0``."""
+
     def tag(v: float) -> str:
         s = f"{float(v):.6g}"
         return "0" if s in ("-0", "+0") else s
+
     return f"kx{tag(kx)}_ky{tag(ky)}"
 
 
@@ -49,7 +54,9 @@ def pair_spec(kx: float, ky: float, what: str = "--fingertips") -> ft.FingertipS
     Raises EvalError naming ``what`` when a value is not finite or outside the envelope's valid range."""
     for axis, v in (("kx", kx), ("ky", ky)):
         if not math.isfinite(v):
-            raise EvalError(f"{what}: {axis} = {v} is not a finite number; valid: a curvature in 1/m (e.g. 25 = R 40 mm)")
+            raise EvalError(
+                f"{what}: {axis} = {v} is not a finite number; valid: a curvature in 1/m (e.g. 25 = R 40 mm)"
+            )
     try:
         return ft.custom(float(kx), float(ky), name=pair_name(kx, ky))
     except ft.FingertipError as exc:
@@ -65,20 +72,27 @@ def design_spec(path, what: str = "--fingertips") -> ft.FingertipSpec:
     if os.path.isdir(p):
         p = p / "design.json"
     if not os.path.isfile(p):
-        raise EvalError(f"{what}: {shown(str(path))} is not a fingertip design (no design.json there); valid: "
-                        f"{VALID_ITEMS}")
+        raise EvalError(
+            f"{what}: {shown(str(path))} is not a fingertip design (no design.json there); valid: {VALID_ITEMS}"
+        )
     try:
         doc = json.loads(p.read_bytes().decode("utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise EvalError(f"{what}: {shown(str(p))} cannot be read as JSON ({type(exc).__name__}); valid: the "
-                        "design.json tipcast fingertip writes") from None
+        raise EvalError(
+            f"{what}: {shown(str(p))} cannot be read as JSON ({type(exc).__name__}); valid: the "
+            "design.json tipcast fingertip writes"
+        ) from None
     if not isinstance(doc, dict) or doc.get("schema") != SCHEMA or not isinstance(doc.get("spec"), dict):
-        raise EvalError(f"{what}: {shown(str(p))} is not a tipcast fingertip design (schema {SCHEMA} with a spec); "
-                        "valid: the design.json tipcast fingertip writes")
+        raise EvalError(
+            f"{what}: {shown(str(p))} is not a tipcast fingertip design (schema {SCHEMA} with a spec); "
+            "valid: the design.json tipcast fingertip writes"
+        )
     try:
         return ft.FingertipSpec.from_dict(doc["spec"])
     except (ft.FingertipError, TypeError, ValueError) as exc:
-        raise EvalError(f"{what}: {shown(str(p))} holds an invalid fingertip spec: {' '.join(str(exc).split())}") from None
+        raise EvalError(
+            f"{what}: {shown(str(p))} holds an invalid fingertip spec: {' '.join(str(exc).split())}"
+        ) from None
 
 
 def fingertip_spec(tip: "str | ft.FingertipSpec", what: str = "--fingertips") -> ft.FingertipSpec:
@@ -93,8 +107,10 @@ def fingertip_spec(tip: "str | ft.FingertipSpec", what: str = "--fingertips") ->
     if m:
         return pair_spec(float(m.group(1)), float(m.group(2)), what)
     if ":" in text and "/" not in text and not os.path.exists(text):
-        raise EvalError(f"{what}: fingertip = {text!r} is not a curvature pair; valid: KX:KY as two numbers in 1/m "
-                        "(e.g. 30:5, -10:25)")
+        raise EvalError(
+            f"{what}: fingertip = {text!r} is not a curvature pair; valid: KX:KY as two numbers in 1/m "
+            "(e.g. 30:5, -10:25)"
+        )
     if "/" in text or text.endswith(".json") or os.path.exists(text):
         return design_spec(text, what)
     raise EvalError(f"{what}: fingertip = {text!r} is not known; valid: {VALID_ITEMS}")

@@ -7,6 +7,7 @@ The runner (:mod:`eval.sim.runner`) owns physics and PD control.
 Joint order: :data:`JOINT_NAMES` (ffj0..ffj3, mfj0..mfj3, rfj0..rfj3, thj0..thj3) unless the policy declares
 another ``joint_order`` (a permutation of the same 16 names); observations and actions then use that order.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -21,13 +22,13 @@ from hand_models.kinematics import JOINT_NAMES
 
 # Observation fields, each a block of the per-frame observation vector, in the order the policy lists them.
 OBS_FIELDS = {
-    "joint_pos": 16,               # measured joint positions (rad)
-    "joint_pos_normalised": 16,    # joint positions mapped to [-1, 1] over each joint's range
-    "prev_targets": 16,            # the joint targets of the previous control step (rad)
+    "joint_pos": 16,  # measured joint positions (rad)
+    "joint_pos_normalised": 16,  # joint positions mapped to [-1, 1] over each joint's range
+    "prev_targets": 16,  # the joint targets of the previous control step (rad)
     "prev_targets_normalised": 16,  # the same, mapped to [-1, 1]
-    "grasp_q": 16,                 # joint positions of the initial grasp of this episode (rad, constant)
-    "time": 1,                     # elapsed episode time (s)
-    "step": 1,                     # control-step index (0, 1, ...)
+    "grasp_q": 16,  # joint positions of the initial grasp of this episode (rad, constant)
+    "time": 1,  # elapsed episode time (s)
+    "step": 1,  # control-step index (0, 1, ...)
 }
 ACTION_MODES = ("absolute", "delta", "default_plus_scaled")
 
@@ -59,7 +60,9 @@ class PolicySpec:
             if f not in OBS_FIELDS:
                 raise EvalError(f"policy {self.name!r}: obs field {f!r} unknown; valid: {', '.join(OBS_FIELDS)}")
         if self.action_mode not in ACTION_MODES:
-            raise EvalError(f"policy {self.name!r}: action_mode = {self.action_mode!r}; valid: {', '.join(ACTION_MODES)}")
+            raise EvalError(
+                f"policy {self.name!r}: action_mode = {self.action_mode!r}; valid: {', '.join(ACTION_MODES)}"
+            )
         if not (1 <= int(self.history) <= 1000):
             raise EvalError(f"policy {self.name!r}: history = {self.history}; valid: 1..1000")
         if not (0.5 <= self.control_hz <= 500):
@@ -88,9 +91,15 @@ class PolicySpec:
         return np.array([JOINT_NAMES.index(n) for n in self.joint_order])
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "control_hz": self.control_hz, "obs_fields": list(self.obs_fields),
-                "history": self.history, "action_mode": self.action_mode, "action_scale": self.action_scale,
-                "joint_order": list(self.joint_order)}
+        return {
+            "name": self.name,
+            "control_hz": self.control_hz,
+            "obs_fields": list(self.obs_fields),
+            "history": self.history,
+            "action_mode": self.action_mode,
+            "action_scale": self.action_scale,
+            "joint_order": list(self.joint_order),
+        }
 
 
 @runtime_checkable
@@ -140,7 +149,7 @@ class ObsBuilder:
     """Builds the flat observation of a policy from runner-order proprioception (rad, s)."""
 
     spec: PolicySpec
-    q_low: np.ndarray   # joint lower limits (rad), runner order
+    q_low: np.ndarray  # joint lower limits (rad), runner order
     q_high: np.ndarray  # joint upper limits (rad), runner order
     q_grasp: np.ndarray  # episode's initial joint positions (rad), runner order
     _frames: list = field(default_factory=list)
@@ -153,10 +162,15 @@ class ObsBuilder:
         """One frame from runner-order joint positions and previous targets (rad)."""
         perm = self.spec.perm
         q, prev = np.asarray(q, float), np.asarray(prev_targets, float)
-        blocks = {"joint_pos": lambda: q[perm], "joint_pos_normalised": lambda: self._norm(q)[perm],
-                  "prev_targets": lambda: prev[perm], "prev_targets_normalised": lambda: self._norm(prev)[perm],
-                  "grasp_q": lambda: np.asarray(self.q_grasp, float)[perm],
-                  "time": lambda: np.array([float(t)]), "step": lambda: np.array([float(step)])}
+        blocks = {
+            "joint_pos": lambda: q[perm],
+            "joint_pos_normalised": lambda: self._norm(q)[perm],
+            "prev_targets": lambda: prev[perm],
+            "prev_targets_normalised": lambda: self._norm(prev)[perm],
+            "grasp_q": lambda: np.asarray(self.q_grasp, float)[perm],
+            "time": lambda: np.array([float(t)]),
+            "step": lambda: np.array([float(step)]),
+        }
         return np.concatenate([blocks[f]() for f in self.spec.obs_fields])
 
     def __call__(self, q, prev_targets, t, step) -> np.ndarray:
@@ -191,8 +205,14 @@ class TargetMap:
         return np.clip(tgt, self._low, self._high)
 
 
-def action_to_targets(spec: PolicySpec, action: np.ndarray, prev_targets: np.ndarray, q_grasp: np.ndarray,
-                      q_low: np.ndarray, q_high: np.ndarray) -> np.ndarray:
+def action_to_targets(
+    spec: PolicySpec,
+    action: np.ndarray,
+    prev_targets: np.ndarray,
+    q_grasp: np.ndarray,
+    q_low: np.ndarray,
+    q_high: np.ndarray,
+) -> np.ndarray:
     """Runner-order joint targets (rad, clipped to the joint ranges) from a policy-order action (:class:`TargetMap`)."""
     return TargetMap(spec, q_grasp, q_low, q_high)(action, prev_targets)
 
@@ -210,8 +230,10 @@ def check_policy(policy) -> PolicySpec:
             raise EvalError(f"policy {spec.name!r} has no {meth}() method")
     expected_in = getattr(policy, "input_dim", None)
     if expected_in is not None and int(expected_in) != spec.n_obs:
-        raise EvalError(f"policy {spec.name!r}: network input size {expected_in} does not match the declared "
-                        f"observation ({spec.n_obs} = {spec.history} x {spec.frame_dim} from {', '.join(spec.obs_fields)})")
+        raise EvalError(
+            f"policy {spec.name!r}: network input size {expected_in} does not match the declared "
+            f"observation ({spec.n_obs} = {spec.history} x {spec.frame_dim} from {', '.join(spec.obs_fields)})"
+        )
     expected_out = getattr(policy, "output_dim", None)
     if expected_out is not None and int(expected_out) != 16:
         raise EvalError(f"policy {spec.name!r}: network output size {expected_out} does not match the 16 joint targets")
@@ -221,11 +243,15 @@ def check_policy(policy) -> PolicySpec:
     except EvalError:
         raise
     except Exception as exc:  # noqa: BLE001 - report any failure of a foreign policy as one line
-        raise EvalError(f"policy {spec.name!r} failed on an observation of shape ({spec.n_obs},): "
-                        f"{type(exc).__name__}: {exc}".replace("\n", " ")) from None
+        raise EvalError(
+            f"policy {spec.name!r} failed on an observation of shape ({spec.n_obs},): "
+            f"{type(exc).__name__}: {exc}".replace("\n", " ")
+        ) from None
     if out.size != 16:
         raise EvalError(f"policy {spec.name!r}: action shape {out.shape} does not match the 16 joint targets")
     if not np.isfinite(out).all():
-        raise EvalError(f"policy {spec.name!r} gives non-finite actions (NaN or inf) on a zero observation; "
-                        "valid: a policy with finite weights")
+        raise EvalError(
+            f"policy {spec.name!r} gives non-finite actions (NaN or inf) on a zero observation; "
+            "valid: a policy with finite weights"
+        )
     return spec

@@ -6,6 +6,7 @@ end, sides, back). A step in which a fingertip touches counts as one unit of tha
 split evenly over its contacts; fractions are of contact time. The mean contact normal (unit, pointing from
 the fingertip into the object, tip frame) says which way the fingertip faces the object.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,8 +17,14 @@ from fingertips.patch import REGIONS, DesignedPatch, classify
 SAMPLES_PER_EPISODE = 48
 
 
-def landing_summary(patch: DesignedPatch, steps: np.ndarray, tips: np.ndarray, points_tip: np.ndarray,
-                    normals_tip: np.ndarray, dt: float) -> dict:
+def landing_summary(
+    patch: DesignedPatch,
+    steps: np.ndarray,
+    tips: np.ndarray,
+    points_tip: np.ndarray,
+    normals_tip: np.ndarray,
+    dt: float,
+) -> dict:
     """Landing of one episode from its individual contacts: control-step index ``steps`` (n,), fingertip index
     ``tips`` (n,), contact points (n, 3, m) and normals (n, 3, unit) in that fingertip's tip frame; ``dt`` is
     the control period (s). Returns ``fractions`` (4 fingertips x 4 regions, of each tip's contact time),
@@ -43,9 +50,14 @@ def landing_summary(patch: DesignedPatch, steps: np.ndarray, tips: np.ndarray, p
     pooled = float((frac[:, 0] * time).sum() / total) if total > 0 else None
     idx = np.linspace(0, len(tips) - 1, min(SAMPLES_PER_EPISODE, len(tips))).astype(int) if len(tips) else []
     samples = [[int(tips[i]), *(round(float(v) * 1e3, 1) for v in points_tip[i])] for i in idx]
-    return {"regions": list(REGIONS), "fractions": frac.round(6).tolist(), "contact_time": (time * dt).round(6).tolist(),
-            "normal": [[None if not np.isfinite(v) else round(float(v), 6) for v in row] for row in normal],
-            "patch_fraction": None if pooled is None else round(pooled, 6), "samples": samples}
+    return {
+        "regions": list(REGIONS),
+        "fractions": frac.round(6).tolist(),
+        "contact_time": (time * dt).round(6).tolist(),
+        "normal": [[None if not np.isfinite(v) else round(float(v), 6) for v in row] for row in normal],
+        "patch_fraction": None if pooled is None else round(pooled, 6),
+        "samples": samples,
+    }
 
 
 def pooled_landing(summaries: list[dict]) -> dict:
@@ -61,6 +73,9 @@ def pooled_landing(summaries: list[dict]) -> dict:
         time += t
     per_tip = np.divide(frac, time[:, None], out=np.zeros_like(frac), where=time[:, None] > 0)
     total = time.sum()
-    return {"fractions": per_tip.tolist(), "contact_time": time.tolist(),
-            "region_fractions": (frac.sum(axis=0) / total).tolist() if total > 0 else [float("nan")] * len(REGIONS),
-            "patch_fraction": float(frac[:, 0].sum() / total) if total > 0 else float("nan")}
+    return {
+        "fractions": per_tip.tolist(),
+        "contact_time": time.tolist(),
+        "region_fractions": (frac.sum(axis=0) / total).tolist() if total > 0 else [float("nan")] * len(REGIONS),
+        "patch_fraction": float(frac[:, 0].sum() / total) if total > 0 else float("nan"),
+    }

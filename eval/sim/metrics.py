@@ -5,6 +5,7 @@ termination cause, time to the first full turn, off-axis drift, mean grasp quali
 and the gated success (held >= 10 s and |rotation| >= 0.15 turns). The metrics of a group of episodes (a cell
 of a grid) are :func:`eval.experiment.aggregate.group_metrics`.
 """
+
 from __future__ import annotations
 
 import math
@@ -80,7 +81,7 @@ def contact_migration(points_tip: np.ndarray, window: int = 1) -> np.ndarray:
     nb = len(p) // w
     if nb < 2:
         return np.zeros(p.shape[1])
-    blocks = p[:nb * w].reshape(nb, w, p.shape[1], 3)
+    blocks = p[: nb * w].reshape(nb, w, p.shape[1], 3)
     with np.errstate(invalid="ignore"):
         cnt = np.sum(np.isfinite(blocks[..., 0]), axis=1)
         mean = np.nansum(blocks, axis=1) / np.where(cnt > 0, cnt, 1)[..., None]
@@ -89,8 +90,13 @@ def contact_migration(points_tip: np.ndarray, window: int = 1) -> np.ndarray:
     return np.nansum(step, axis=0)
 
 
-def is_success(duration: float, rot_turns: float, termination: str = "",
-               hold_s: float = SUCCESS_HOLD_S, min_turns: float = SUCCESS_MIN_TURNS) -> bool:
+def is_success(
+    duration: float,
+    rot_turns: float,
+    termination: str = "",
+    hold_s: float = SUCCESS_HOLD_S,
+    min_turns: float = SUCCESS_MIN_TURNS,
+) -> bool:
     """The paper's gated success: held for at least ``hold_s`` (s) and |rotation| >= ``min_turns``.
     An episode that went unstable in simulation is never a success."""
     return termination != "unstable" and duration >= hold_s - 1e-9 and abs(rot_turns) >= min_turns

@@ -5,6 +5,7 @@ the task axis). Spec strings for the CLI: a preset name (``cylinder``, ``cuboid`
 ``cylinder:DxH_mm:MASS_g``, ``box:XxYxZ_mm:MASS_g``, ``sphere:D_mm:MASS_g``, ``mesh:PATH:MASS_g`` (mesh file in
 metres), each optionally followed by ``:FRICTION``.
 """
+
 from __future__ import annotations
 
 import functools
@@ -60,6 +61,7 @@ class ObjectSpec:
         if self.shape == "sphere":
             return self.size[0]
         import trimesh
+
         b = trimesh.load(self.mesh, force="mesh").bounds
         return float(max(abs(b[0][2]), abs(b[1][2])))
 
@@ -71,12 +73,19 @@ class ObjectSpec:
         if self.shape == "box":
             return min(self.size[0], self.size[1])
         import trimesh
+
         b = trimesh.load(self.mesh, force="mesh").bounds
         return float(min(abs(b[0][0]), abs(b[1][0]), abs(b[0][1]), abs(b[1][1])))
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "shape": self.shape, "size": list(self.size), "mass": self.mass,
-                "friction": self.friction, "mesh": self.mesh}
+        return {
+            "name": self.name,
+            "shape": self.shape,
+            "size": list(self.size),
+            "mass": self.mass,
+            "friction": self.friction,
+            "mesh": self.mesh,
+        }
 
     def with_(self, **kw) -> "ObjectSpec":
         return replace(self, **kw)
@@ -84,9 +93,9 @@ class ObjectSpec:
 
 # The paper's real-world objects (Appendix "Experimental Details").
 PRESET_OBJECTS = {
-    "cylinder": ObjectSpec("cylinder", "cylinder", (0.028, 0.065), 0.017),   # can, 56 mm x 130 mm, 17 g
-    "cuboid": ObjectSpec("cuboid", "box", (0.030, 0.030, 0.060), 0.047),     # PLA, 60 x 60 x 120 mm, 47 g
-    "ball": ObjectSpec("ball", "sphere", (0.025,), 0.018),                   # foam ball, 50 mm, 18 g
+    "cylinder": ObjectSpec("cylinder", "cylinder", (0.028, 0.065), 0.017),  # can, 56 mm x 130 mm, 17 g
+    "cuboid": ObjectSpec("cuboid", "box", (0.030, 0.030, 0.060), 0.047),  # PLA, 60 x 60 x 120 mm, 47 g
+    "ball": ObjectSpec("ball", "sphere", (0.025,), 0.018),  # foam ball, 50 mm, 18 g
 }
 OBJECT_NAMES = tuple(PRESET_OBJECTS)
 
@@ -146,8 +155,7 @@ def _dims(text: str, n: int, what: str) -> tuple[float, ...]:
     if len(vals) != n:
         raise EvalError(f"object {what!r}: dimensions {text!r} need {n} values in mm")
     if not all(math.isfinite(v) and 2.0 <= v <= 1000.0 for v in vals):
-        raise EvalError(f"object {what!r}: size = {text} mm is out of range; valid: {n} value(s), each 2 to "
-                        "1000 mm")
+        raise EvalError(f"object {what!r}: size = {text} mm is out of range; valid: {n} value(s), each 2 to 1000 mm")
     return tuple(v * 1e-3 for v in vals)
 
 
@@ -165,8 +173,10 @@ def parse_object(text: str) -> ObjectSpec:
         return PRESET_OBJECTS[text]
     parts = text.split(":")
     if len(parts) not in (3, 4) or parts[0] not in SHAPES:
-        raise EvalError(f"object = {text!r}; valid: {', '.join(OBJECT_NAMES)} or shape:dims_mm:mass_g[:friction] "
-                        f"with shape in {', '.join(SHAPES)}")
+        raise EvalError(
+            f"object = {text!r}; valid: {', '.join(OBJECT_NAMES)} or shape:dims_mm:mass_g[:friction] "
+            f"with shape in {', '.join(SHAPES)}"
+        )
     shape, dims, mass = parts[0], parts[1], parts[2]
     try:
         mass_g = float(mass)
@@ -187,6 +197,7 @@ def parse_object(text: str) -> ObjectSpec:
         size = (_dims(dims, 1, text)[0] / 2,)
     else:
         from fingertips.common import PathError, check_in_file
+
         try:
             check_in_file(dims, f"object {text!r}: mesh file", MESH_SUFFIXES)
         except PathError as exc:

@@ -19,6 +19,7 @@ a PD torque:
 
 Frames and units: SI (m, rad, N); contact points in the tip frame, reported along the contact axes.
 """
+
 from __future__ import annotations
 
 import math
@@ -73,26 +74,42 @@ def _scene(tip: ft.FingertipSpec, obj: ObjectSurface, s: ProbeSettings) -> tuple
     SimOptions(timestep=s.timestep).apply(spec)
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.assets = dict(files)
-    R_tc = tip.mapping.tip_R_contact()          # contact axes in the tip frame
-    world_R_tip = R_tc.T                        # contact frame = world
+    R_tc = tip.mapping.tip_R_contact()  # contact axes in the tip frame
+    world_R_tip = R_tc.T  # contact frame = world
     centre = tip.contact_point() if tip.kind == "cast" else np.array([tip.stock_radius, 0.0, 0.0])
-    body = spec.worldbody.add_body(name="tip", pos=list(-(world_R_tip @ centre)),
-                                   quat=list(mat_to_quat(world_R_tip)))
+    body = spec.worldbody.add_body(name="tip", pos=list(-(world_R_tip @ centre)), quat=list(mat_to_quat(world_R_tip)))
     for i, name in enumerate(list(files)[1:]):
         spec.add_mesh(name=f"hull{i}", file=name)
-        body.add_geom(name=f"tip_collision_{i}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"hull{i}",
-                      condim=4, friction=[s.friction, 0.005, 0.0001], solref=[0.004, 1.0],
-                      solimp=[0.95, 0.99, 0.001, 0.5, 2.0])
+        body.add_geom(
+            name=f"tip_collision_{i}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"hull{i}",
+            condim=4,
+            friction=[s.friction, 0.005, 0.0001],
+            solref=[0.004, 1.0],
+            solimp=[0.95, 0.99, 0.001, 0.5, 2.0],
+        )
     r = obj.radius
     from fingertips.patch import designed_patch
+
     (u0, u1), _ = designed_patch(tip).extent() if tip.kind == "cast" else ((0.0, 0.0), None)
     ob = spec.worldbody.add_body(name="object", pos=[0.5 * (u0 + u1), 0.0, r + 0.0002])  # the patch's middle
     ob.add_freejoint(name="object_free")
-    kw = dict(name="object_geom", mass=0.02, condim=4, friction=[s.friction, 0.005, 0.0001], solref=[0.004, 1.0],
-              solimp=[0.95, 0.99, 0.001, 0.5, 2.0])
+    kw = dict(
+        name="object_geom",
+        mass=0.02,
+        condim=4,
+        friction=[s.friction, 0.005, 0.0001],
+        solref=[0.004, 1.0],
+        solimp=[0.95, 0.99, 0.001, 0.5, 2.0],
+    )
     if obj.name == "cylinder":  # axis along Y_c = world y
-        ob.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[r, 0.06, 0.0],
-                    quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0], **kw)
+        ob.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[r, 0.06, 0.0],
+            quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0],
+            **kw,
+        )
     else:
         ob.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0.0, 0.0], **kw)
     return spec.compile(), r
@@ -124,16 +141,26 @@ def _load_direction(m, d, oid: int) -> np.ndarray:
     return n / np.linalg.norm(n)
 
 
-def _roll(m, d, axis: int, target: float, seconds: float, s: ProbeSettings, oid: int, qadr: int, dadr: int,
-          torque_on: bool = True) -> None:
+def _roll(
+    m,
+    d,
+    axis: int,
+    target: float,
+    seconds: float,
+    s: ProbeSettings,
+    oid: int,
+    qadr: int,
+    dadr: int,
+    torque_on: bool = True,
+) -> None:
     """Drive the object's rotation about world axis ``axis`` (0 = x, 1 = y) toward ``target`` (rad) with a PD
     torque for ``seconds`` s, pressing it onto the fingertip with the normal load along the contact normal."""
     n = int(round(seconds / m.opt.timestep))
     for _ in range(n):
-        quat = d.qpos[qadr + 3:qadr + 7]
+        quat = d.qpos[qadr + 3 : qadr + 7]
         rv = np.zeros(3)
         mujoco.mju_quat2Vel(rv, quat, 1.0)
-        w = d.qvel[dadr + 3:dadr + 6]
+        w = d.qvel[dadr + 3 : dadr + 6]
         tq = np.zeros(3)
         if torque_on:
             tq[axis] = s.kp * (target - rv[axis]) - s.kd * w[axis]
@@ -155,8 +182,14 @@ def probe(tip: ft.FingertipSpec, obj_name: str, radius: float, s: ProbeSettings 
     qadr, dadr = int(j.qposadr[0]), int(j.dofadr[0])
     R_tc = tip.mapping.tip_R_contact()
     centre = tip.contact_point() if tip.kind == "cast" else np.array([tip.stock_radius, 0.0, 0.0])
-    out = {"fingertip": tip.name, "object": obj_name, "object_radius": r, "load_n": s.load,
-           "theta_rad": s.theta, "K": np.asarray(ana.K).tolist()}
+    out = {
+        "fingertip": tip.name,
+        "object": obj_name,
+        "object_radius": r,
+        "load_n": s.load,
+        "theta_rad": s.theta,
+        "K": np.asarray(ana.K).tolist(),
+    }
     kxx, kyy = float(ana.K[0, 0]), float(ana.K[1, 1])
     with _muted():
         # ---- X_c: roll about Y_c (world y); the contact runs along X_c
@@ -175,13 +208,18 @@ def probe(tip: ft.FingertipSpec, obj_name: str, radius: float, s: ProbeSettings 
         # Montana's arc for the rotation actually reached (the PD torque stops a little short of theta)
         analytic_x = theta_x / kxx if kxx > 1e-9 else None
         mean_x = float(np.mean(sim_x)) if sim_x else None
-        out["x"] = {"analytic_travel": analytic_x, "simulated_travel": [travel[1], travel[-1]],
-                    "theta_reached_rad": theta_x, "analytic_travel_commanded": s.theta / kxx if kxx > 1e-9 else None,
-                    "simulated_mean": mean_x,
-                    "relative_error": None if analytic_x is None or mean_x is None else (mean_x - analytic_x) / analytic_x,
-                    "within_tolerance": (analytic_x is not None and mean_x is not None
-                                         and abs(mean_x - analytic_x) <= TOLERANCE * analytic_x),
-                    "mobility_table": ana.mobility_x}
+        out["x"] = {
+            "analytic_travel": analytic_x,
+            "simulated_travel": [travel[1], travel[-1]],
+            "theta_reached_rad": theta_x,
+            "analytic_travel_commanded": s.theta / kxx if kxx > 1e-9 else None,
+            "simulated_mean": mean_x,
+            "relative_error": None if analytic_x is None or mean_x is None else (mean_x - analytic_x) / analytic_x,
+            "within_tolerance": (
+                analytic_x is not None and mean_x is not None and abs(mean_x - analytic_x) <= TOLERANCE * analytic_x
+            ),
+            "mobility_table": ana.mobility_x,
+        }
         # ---- Y_c: roll about X_c (world x); the contact would run along Y_c
         ytravel, responses = [], []
         for sign in (1, -1):
@@ -191,10 +229,10 @@ def probe(tip: ft.FingertipSpec, obj_name: str, radius: float, s: ProbeSettings 
             _roll(m, d, 0, sign * s.theta, s.roll_s, s, oid, qadr, dadr)
             p1 = _contact_tip(m, d, R_tc, centre)
             rv = np.zeros(3)
-            mujoco.mju_quat2Vel(rv, d.qpos[qadr + 3:qadr + 7], 1.0)
+            mujoco.mju_quat2Vel(rv, d.qpos[qadr + 3 : qadr + 7], 1.0)
             reached = float(rv[0])
             _roll(m, d, 0, 0.0, s.release_s, s, oid, qadr, dadr, torque_on=False)
-            mujoco.mju_quat2Vel(rv, d.qpos[qadr + 3:qadr + 7], 1.0)
+            mujoco.mju_quat2Vel(rv, d.qpos[qadr + 3 : qadr + 7], 1.0)
             after = float(rv[0])
             ytravel.append(None if p0 is None or p1 is None else float(abs(p1[1] - p0[1])))
             if abs(after) <= 0.5 * abs(reached):
@@ -211,18 +249,23 @@ def probe(tip: ft.FingertipSpec, obj_name: str, radius: float, s: ProbeSettings 
             measured = "zero" if mean_y is None or mean_y < 0.25 * s.theta * r or mean_y >= 0.6 * half else "nonzero"
         else:
             measured = "nonzero" if mean_y is not None and mean_y > 0.25 * analytic_y else "zero"
-        out["y"] = {"analytic_travel": analytic_y, "simulated_travel": ytravel, "simulated_mean": mean_y,
-                    "mobility_table": ana.mobility_y, "measured_mobility": measured,
-                    "table_says": "zero" if ana.mobility_y == "zero" else "nonzero",
-                    "agrees": measured == ("zero" if ana.mobility_y == "zero" else "nonzero"),
-                    "response_after_release": responses}
+        out["y"] = {
+            "analytic_travel": analytic_y,
+            "simulated_travel": ytravel,
+            "simulated_mean": mean_y,
+            "mobility_table": ana.mobility_y,
+            "measured_mobility": measured,
+            "table_says": "zero" if ana.mobility_y == "zero" else "nonzero",
+            "agrees": measured == ("zero" if ana.mobility_y == "zero" else "nonzero"),
+            "response_after_release": responses,
+        }
     return out
 
 
 def _angle(d, qadr: int, axis: int) -> float:
     """The object's rotation (rad) about world axis ``axis`` (rotation-vector component)."""
     rv = np.zeros(3)
-    mujoco.mju_quat2Vel(rv, d.qpos[qadr + 3:qadr + 7], 1.0)
+    mujoco.mju_quat2Vel(rv, d.qpos[qadr + 3 : qadr + 7], 1.0)
     return float(rv[axis])
 
 
@@ -244,8 +287,9 @@ class _muted:
         self._cm.__exit__(*exc)
 
 
-def probe_many(specs, objects=(("cylinder", 0.028), ("sphere", 0.025)), settings: ProbeSettings = ProbeSettings(),
-               on_done=None) -> list[dict]:
+def probe_many(
+    specs, objects=(("cylinder", 0.028), ("sphere", 0.025)), settings: ProbeSettings = ProbeSettings(), on_done=None
+) -> list[dict]:
     """:func:`probe` for every fingertip x object (name, radius m)."""
     out = []
     for tip in specs:
@@ -258,14 +302,19 @@ def probe_many(specs, objects=(("cylinder", 0.028), ("sphere", 0.025)), settings
 
 def markdown(results: list[dict]) -> str:
     """The probe's results as a Markdown table: analytic vs simulated travel along X_c, and the Y_c response."""
-    lines = ["| fingertip | object | s_f analytic (mm) | s_f simulated (mm) | error | within 15 % | Y_c table | "
-             "Y_c simulated | agrees | after release |", "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| fingertip | object | s_f analytic (mm) | s_f simulated (mm) | error | within 15 % | Y_c table | "
+        "Y_c simulated | agrees | after release |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in results:
         x, y = r["x"], r["y"]
         f = lambda v: "-" if v is None else f"{v * 1e3:.2f}"  # noqa: E731
         err = "-" if x["relative_error"] is None else f"{100 * x['relative_error']:+.0f}%"
-        lines.append(f"| {r['fingertip']} | {r['object']} | {f(x['analytic_travel'])} | {f(x['simulated_mean'])} | "
-                     f"{err} | {'yes' if x['within_tolerance'] else 'no'} | {y['mobility_table']} | "
-                     f"{y['measured_mobility']} ({f(y['simulated_mean'])} mm) | {'yes' if y['agrees'] else 'no'} | "
-                     f"{'/'.join(y['response_after_release'])} |")
+        lines.append(
+            f"| {r['fingertip']} | {r['object']} | {f(x['analytic_travel'])} | {f(x['simulated_mean'])} | "
+            f"{err} | {'yes' if x['within_tolerance'] else 'no'} | {y['mobility_table']} | "
+            f"{y['measured_mobility']} ({f(y['simulated_mean'])} mm) | {'yes' if y['agrees'] else 'no'} | "
+            f"{'/'.join(y['response_after_release'])} |"
+        )
     return "\n".join(lines) + "\n"

@@ -3,6 +3,7 @@
 G = [[I3 ... I3], [[r_1]x ... [r_K]x]] (6 x 3K), r_i = contact i relative to the object centre of mass, in the
 hand frame F_h (m). With unit contact forces M = G G^T (6 x 6); its force block is K * I3.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -20,8 +21,8 @@ def grasp_map(r: np.ndarray) -> np.ndarray:
     k = len(r)
     g = np.zeros((6, 3 * k))
     for i, ri in enumerate(r):
-        g[:3, 3 * i:3 * i + 3] = np.eye(3)
-        g[3:, 3 * i:3 * i + 3] = skew(ri)
+        g[:3, 3 * i : 3 * i + 3] = np.eye(3)
+        g[3:, 3 * i : 3 * i + 3] = skew(ri)
     return g
 
 

@@ -11,6 +11,7 @@ hand-object penetration beyond bounds) - marked, never raised.
 Metrics are computed post hoc from the recorded trajectory (:mod:`eval.sim.metrics`), contact landing from the
 recorded individual fingertip contacts (:mod:`eval.sim.landing`).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -45,9 +46,15 @@ class EpisodeResult:
     frames: list = field(default_factory=list)
 
     def arrays(self) -> dict:
-        return {"t": self.t, "cum_turns": self.cum_turns, "obj_pos_h": self.obj_pos_h,
-                "obj_quat_h": self.obj_quat_h, "quality": self.quality, "tip_mask": self.tip_mask,
-                "tip_points": self.tip_points}
+        return {
+            "t": self.t,
+            "cum_turns": self.cum_turns,
+            "obj_pos_h": self.obj_pos_h,
+            "obj_quat_h": self.obj_quat_h,
+            "quality": self.quality,
+            "tip_mask": self.tip_mask,
+            "tip_points": self.tip_points,
+        }
 
 
 @contextlib.contextmanager
@@ -74,8 +81,16 @@ class Episode:
     :attr:`last_contacts`). MuJoCo's warning printer should be muted around the loop (:func:`muted_warnings`;
     :func:`run_episode` does it): warnings end the episode as "unstable"."""
 
-    def __init__(self, scene: Scene, pspec: PolicySpec, grasp: GraspState, seed: int,
-                 spec: EpisodeSpec = EpisodeSpec(), data: mujoco.MjData | None = None, record: bool = True):
+    def __init__(
+        self,
+        scene: Scene,
+        pspec: PolicySpec,
+        grasp: GraspState,
+        seed: int,
+        spec: EpisodeSpec = EpisodeSpec(),
+        data: mujoco.MjData | None = None,
+        record: bool = True,
+    ):
         self.scene, self.pspec, self.spec = scene, pspec, spec
         self.record = record  # False: no trajectory is kept (RL training); result() is then unavailable
         m = scene.model
@@ -87,8 +102,10 @@ class Episode:
         rnd = self.randomization
         if rnd is not None:
             scene.set_object_params(rnd["mass"], rnd["friction"], rnd["com_offset"])
-            scene.set_gains(rnd["kp"] if rnd["kp"] is not None else scene.physics.kp,
-                            rnd["kd"] if rnd["kd"] is not None else scene.physics.damping)
+            scene.set_gains(
+                rnd["kp"] if rnd["kp"] is not None else scene.physics.kp,
+                rnd["kd"] if rnd["kd"] is not None else scene.physics.damping,
+            )
         q0 = np.asarray(grasp.q, float)
         c0 = np.asarray(grasp.ctrl if grasp.ctrl is not None else grasp.q, float)
         if spec.grasp_noise > 0:
@@ -174,21 +191,29 @@ class Episode:
             raise EvalError(f"policy {self.pspec.name!r} returned an action of size {a.size}; expected 16")
         if not np.isfinite(a).all():  # counted; a delta becomes 0, an absolute target the current one
             self.bad_actions += 1
-            a = (np.where(np.isfinite(a), a, 0.0) if self.pspec.action_mode != "absolute"
-                 else self._targets[self.pspec.perm])
+            a = (
+                np.where(np.isfinite(a), a, 0.0)
+                if self.pspec.action_mode != "absolute"
+                else self._targets[self.pspec.perm]
+            )
         self._targets = self._map(a, self._targets)
         d.ctrl[sc.act_ids] = self._targets
         mujoco.mj_step(m, d, self.nsub)
         self._read()
         o = sc.obj_dofadr
-        vx, vy, vz, wx, wy, wz = self.qvel[o:o + 6]
+        vx, vy, vz, wx, wy, wz = self.qvel[o : o + 6]
         quat = self.obj_quat
         aw, ax, ay, az = self._prev_quat
         turned = 2.0 * math.acos(min(1.0, abs(quat[0] * aw + quat[1] * ax + quat[2] * ay + quat[3] * az)))
         lin, ang = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz  # NaN or inf: not finite below
-        if (sc.warnings(d) != self._warn0 or not math.isfinite(lin + ang) or lin > spec.max_speed ** 2
-                or ang > spec.max_ang_speed ** 2 or turned > MAX_STEP_ROTATION
-                or sc.penetration(d, self.contact) > spec.max_penetration):
+        if (
+            sc.warnings(d) != self._warn0
+            or not math.isfinite(lin + ang)
+            or lin > spec.max_speed**2
+            or ang > spec.max_ang_speed**2
+            or turned > MAX_STEP_ROTATION
+            or sc.penetration(d, self.contact) > spec.max_penetration
+        ):
             self.termination, self.done = "unstable", True
             return True
         self._prev_quat = quat
@@ -198,7 +223,7 @@ class Episode:
         x0, y0, z0 = self.p0
         if z < self._fall_z:
             self.termination, self.done = "fell", True
-        elif (x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2 > spec.max_displacement ** 2:
+        elif (x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2 > spec.max_displacement**2:
             self.termination, self.done = "displaced", True
         elif self.k >= self.n_steps:
             self.done = True
@@ -267,8 +292,15 @@ class Episode:
         return landing_summary(self.scene.patch, steps, tips, pts, nrm, self.dt)
 
 
-def run_episode(scene: Scene, policy, grasp: GraspState, seed: int, spec: EpisodeSpec = EpisodeSpec(),
-                data: mujoco.MjData | None = None, renderer=None) -> EpisodeResult:
+def run_episode(
+    scene: Scene,
+    policy,
+    grasp: GraspState,
+    seed: int,
+    spec: EpisodeSpec = EpisodeSpec(),
+    data: mujoco.MjData | None = None,
+    renderer=None,
+) -> EpisodeResult:
     """One rollout of ``policy`` from ``grasp`` in ``scene`` (an :class:`Episode` driven to its end);
     deterministic for a given seed. ``renderer``: optional callable(model, data) -> image, called after the
     settle and after every recorded control step (for video)."""
@@ -283,5 +315,14 @@ def run_episode(scene: Scene, policy, grasp: GraspState, seed: int, spec: Episod
         return ep.result(frames)
 
 
-__all__ = ["Episode", "EpisodeResult", "EpisodeSpec", "GraspState", "Randomization", "check_policy",
-           "muted_warnings", "per_sample_contacts", "run_episode"]
+__all__ = [
+    "Episode",
+    "EpisodeResult",
+    "EpisodeSpec",
+    "GraspState",
+    "Randomization",
+    "check_policy",
+    "muted_warnings",
+    "per_sample_contacts",
+    "run_episode",
+]

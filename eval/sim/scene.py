@@ -12,6 +12,7 @@ contacts use the object's condim 4, friction (silicone on the object: 1.0), solr
 phalanges: hard plastic and aluminium) use ``link_friction`` (0.5), the links having priority over the object;
 PD control by position actuators kp 3 N m/rad, joint damping 0.1 N m s/rad, torque limit 0.5 N m.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,12 +59,12 @@ class PhysicsSpec:
     solref: tuple[float, float] = (0.004, 1.0)
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
     torsional_friction: float = 0.005  # m
-    rolling_friction: float = 0.0001   # m
+    rolling_friction: float = 0.0001  # m
     link_friction: float = 0.5  # sliding friction of object contacts with the palm and phalanges (not the tips)
-    kp: float = 3.0          # N m / rad
-    damping: float = 0.1     # N m s / rad (joint damping = the paper's D gain)
+    kp: float = 3.0  # N m / rad
+    damping: float = 0.1  # N m s / rad (joint damping = the paper's D gain)
     force_limit: float = 0.5  # N m
-    armature: float = 0.0     # kg m^2, hand joints (a --hand variant's own value from its base is replaced)
+    armature: float = 0.0  # kg m^2, hand joints (a --hand variant's own value from its base is replaced)
     frictionloss: float = 0.0  # N m, hand joints (likewise: e.g. the SimLab URDF's 5-12 N m would lock 0.5 N m motors)
 
     def __post_init__(self):
@@ -117,14 +118,23 @@ def build_spec(hand: mujoco.MjSpec, obj: ObjectSpec, tilt_deg: float, physics: P
         raise EvalError("hand model has no body 'palm'")
     palm.pos = [0.0, 0.0, 0.0]
     palm.quat = mat_to_quat(palm_rotation(tilt_deg)).tolist()
-    hand.worldbody.add_light(name="eval_key_light", pos=[0.3, -0.3, 0.8], dir=[-0.3, 0.3, -0.8], diffuse=[0.8, 0.8, 0.8])
+    hand.worldbody.add_light(
+        name="eval_key_light", pos=[0.3, -0.3, 0.8], dir=[-0.3, 0.3, -0.8], diffuse=[0.8, 0.8, 0.8]
+    )
     hand.visual.headlight.ambient = [0.35, 0.35, 0.35]
     hand.visual.headlight.diffuse = [0.5, 0.5, 0.5]
     body = hand.worldbody.add_body(name="object", pos=[0.0, 0.0, 0.3])
     body.add_freejoint(name="object_free")
-    kw = dict(name="object_geom", mass=obj.mass, condim=physics.condim, priority=OBJECT_PRIORITY,
-              friction=[obj.friction, physics.torsional_friction, physics.rolling_friction],
-              solref=list(physics.solref), solimp=list(physics.solimp) + [0.5, 2.0], rgba=[0.85, 0.45, 0.2, 1.0])
+    kw = dict(
+        name="object_geom",
+        mass=obj.mass,
+        condim=physics.condim,
+        priority=OBJECT_PRIORITY,
+        friction=[obj.friction, physics.torsional_friction, physics.rolling_friction],
+        solref=list(physics.solref),
+        solimp=list(physics.solimp) + [0.5, 2.0],
+        rgba=[0.85, 0.45, 0.2, 1.0],
+    )
     if obj.shape == "cylinder":
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[obj.size[0], obj.size[1], 0], **kw)
     elif obj.shape == "box":
@@ -157,8 +167,14 @@ def _link_contacts(hand: mujoco.MjSpec, physics: PhysicsSpec) -> None:
 class Scene:
     """A compiled scene and the indices the runner needs. All positions in metres."""
 
-    def __init__(self, model: mujoco.MjModel, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec,
-                 tip: "ft.FingertipSpec | None" = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        obj: ObjectSpec,
+        tilt_deg: float,
+        physics: PhysicsSpec,
+        tip: "ft.FingertipSpec | None" = None,
+    ):
         self.model, self.obj, self.tilt_deg, self.physics = model, obj, float(tilt_deg), physics
         self.tip = tip
         self.tip_name = tip.name if tip is not None else ""
@@ -212,10 +228,14 @@ class Scene:
         # the object's CoM may be moved per episode: it must not be compiled as a "simple" body
         m.body_simple[self.obj_body] = 0
         m.body_sameframe[self.obj_body] = 0
-        m.dof_simplenum[self.obj_dofadr:self.obj_dofadr + 6] = 0
+        m.dof_simplenum[self.obj_dofadr : self.obj_dofadr + 6] = 0
         self._const_data = mujoco.MjData(m)
-        self.nominal = {"mass": float(m.body_mass[self.obj_body]), "inertia": m.body_inertia[self.obj_body].copy(),
-                        "ipos": m.body_ipos[self.obj_body].copy(), "friction": m.geom_friction[self.obj_geom].copy()}
+        self.nominal = {
+            "mass": float(m.body_mass[self.obj_body]),
+            "inertia": m.body_inertia[self.obj_body].copy(),
+            "ipos": m.body_ipos[self.obj_body].copy(),
+            "friction": m.geom_friction[self.obj_geom].copy(),
+        }
         self.set_gains(physics.kp, physics.damping)
         # the evaluation's joint dynamics, whatever base model the hand came from (gains and damping above)
         m.dof_armature[self.dofadr] = physics.armature
@@ -226,8 +246,7 @@ class Scene:
 
     # -- construction
     @classmethod
-    def create(cls, tip, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec = PhysicsSpec(),
-               hand=None) -> "Scene":
+    def create(cls, tip, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec = PhysicsSpec(), hand=None) -> "Scene":
         """Build the scene for fingertip ``tip`` (a fingertip item or FingertipSpec) on the embedded hand
         (:func:`eval.sim.hands.hand_spec`), or on ``hand`` (:class:`eval.sim.variants.HandRef`, a variant folder loaded
         as written; ``tip`` then names its fingertip)."""
@@ -242,8 +261,9 @@ class Scene:
         top = -np.inf
         for i in np.where(self.palm_geom)[0]:
             r = quat_to_mat(m.geom_quat[i])
-            half = np.abs(r) @ (m.geom_size[i] if m.geom_type[i] == mujoco.mjtGeom.mjGEOM_BOX else
-                                np.full(3, m.geom_rbound[i]))
+            half = np.abs(r) @ (
+                m.geom_size[i] if m.geom_type[i] == mujoco.mjtGeom.mjGEOM_BOX else np.full(3, m.geom_rbound[i])
+            )
             top = max(top, m.geom_pos[i][0] + half[0])
         return float(top) if np.isfinite(top) else 0.011
 
@@ -255,8 +275,7 @@ class Scene:
         m.actuator_biasprm[self.act_ids, 1] = -kp
         m.dof_damping[self.dofadr] = damping
 
-    def set_object_params(self, mass: float | None = None, friction: float | None = None,
-                          com_offset=None) -> None:
+    def set_object_params(self, mass: float | None = None, friction: float | None = None, com_offset=None) -> None:
         """Object mass (kg; inertia scaled with it), sliding friction and CoM offset (m, object frame); None = nominal."""
         m, nom = self.model, self.nominal
         mass = nom["mass"] if mass is None else mass
@@ -279,8 +298,8 @@ class Scene:
         """Hand joints q (rad, JOINT_NAMES order), object pose in F_h (m, quat w x y z); zero velocity; ctrl = q."""
         mujoco.mj_resetData(self.model, d)
         d.qpos[self.qadr] = q
-        d.qpos[self.obj_qadr:self.obj_qadr + 3] = self.p_wh + self.R_wh @ obj_pos_h
-        d.qpos[self.obj_qadr + 3:self.obj_qadr + 7] = mat_to_quat(self.R_wh @ quat_to_mat(obj_quat_h))
+        d.qpos[self.obj_qadr : self.obj_qadr + 3] = self.p_wh + self.R_wh @ obj_pos_h
+        d.qpos[self.obj_qadr + 3 : self.obj_qadr + 7] = mat_to_quat(self.R_wh @ quat_to_mat(obj_quat_h))
         d.ctrl[self.act_ids] = np.clip(q, self.q_low, self.q_high)
         mujoco.mj_forward(self.model, d)
 
@@ -325,8 +344,10 @@ class Scene:
         NaN where none): :meth:`tip_contact_means` as arrays."""
         means = self.tip_contact_means(d)
         nan = math.nan
-        return (np.array([p is not None for p in means]),
-                np.array([p if p is not None else [nan, nan, nan] for p in means]))
+        return (
+            np.array([p is not None for p in means]),
+            np.array([p if p is not None else [nan, nan, nan] for p in means]),
+        )
 
     def tip_object_rows(self, geom: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Which of MuJoCo's contacts (geom pairs (n, 2), contact frames (n, >= 3), world) are fingertip-object:

@@ -7,6 +7,7 @@ the one tipcast wrote (same sha256 as listed in the marker), with ``manifest.jso
 digest of every file, which enters the grid's configuration hash: ``--resume`` never mixes hand files, and a
 worker refuses a folder that changed after the grid was configured.
 """
+
 from __future__ import annotations
 
 import functools
@@ -44,8 +45,13 @@ class HandRef:
         return Path(self.folder) / "hand.xml"
 
     def to_dict(self) -> dict:
-        return {"tip": self.tip, "folder": self.folder, "variant": self.variant, "base": self.base,
-                "digest": self.digest}
+        return {
+            "tip": self.tip,
+            "folder": self.folder,
+            "variant": self.variant,
+            "base": self.base,
+            "digest": self.digest,
+        }
 
     @staticmethod
     def from_dict(d: dict) -> "HandRef":
@@ -82,8 +88,9 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
     if doc is None:
         raise EvalError(f"{what} = {shown(text)} is not a tipcast hand variant (no .tipcast marker); valid: {VALID}")
     if doc["tipcast"] != VARIANT_KIND:
-        raise EvalError(f"{what} = {shown(text)} holds a tipcast {shown(doc['tipcast'], 40)}, not a hand variant; "
-                        f"valid: {VALID}")
+        raise EvalError(
+            f"{what} = {shown(text)} holds a tipcast {shown(doc['tipcast'], 40)}, not a hand variant; valid: {VALID}"
+        )
     try:
         files, other = folder_entries(p)
         changed = other + [rel for rel, f in files.items() if doc["files"].get(rel) != sha256_file(f)]
@@ -92,8 +99,10 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
         raise EvalError(f"{what} = {shown(text)} cannot be read ({exc.strerror}); valid: {VALID}") from None
     if changed or missing:
         names = sorted(changed + missing)
-        raise EvalError(f"{what} = {shown(text)} changed since tipcast wrote it ({', '.join(names[:3])}"
-                        f"{' and more' if len(names) > 3 else ''}); valid: {VALID}, unchanged (write it again)")
+        raise EvalError(
+            f"{what} = {shown(text)} changed since tipcast wrote it ({', '.join(names[:3])}"
+            f"{' and more' if len(names) > 3 else ''}); valid: {VALID}, unchanged (write it again)"
+        )
     if "hand.xml" not in files or "manifest.json" not in files:
         raise EvalError(f"{what} = {shown(text)} lacks hand.xml or manifest.json; valid: {VALID}")
     try:
@@ -101,8 +110,10 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
         spec = ft.FingertipSpec.from_dict(man["fingertip"])
         variant, base = str(man["variant"]), str(man["base"]["name"])
     except (ValueError, KeyError, TypeError, ft.FingertipError) as exc:
-        raise EvalError(f"{what} = {shown(text)}: manifest.json is not a tipcast variant manifest "
-                        f"({type(exc).__name__}); valid: {VALID}") from None
+        raise EvalError(
+            f"{what} = {shown(text)}: manifest.json is not a tipcast variant manifest "
+            f"({type(exc).__name__}); valid: {VALID}"
+        ) from None
     name = re.sub(r"[^A-Za-z0-9_.+-]", "_", f"{variant}-{base}")
     ref = HandRef(name, str(p.resolve()), variant, base, folder_digest(p))
     try:
@@ -110,8 +121,10 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
     except EvalError:
         raise
     except Exception as exc:  # noqa: BLE001 - MuJoCo's own parse / compile errors
-        raise EvalError(f"{what} = {shown(text)}: hand.xml does not load in MuJoCo: {' '.join(str(exc).split())[:200]}"
-                        f"; valid: {VALID}") from None
+        raise EvalError(
+            f"{what} = {shown(text)}: hand.xml does not load in MuJoCo: {' '.join(str(exc).split())[:200]}"
+            f"; valid: {VALID}"
+        ) from None
     return ref, spec.with_(name=name)
 
 
@@ -120,8 +133,10 @@ def _load(folder: str, digest: str) -> mujoco.MjSpec:
     """The folder's hand.xml, compiled once per process; refuses a folder whose files changed."""
     p = Path(folder)
     if not os.path.isdir(p) or folder_digest(p) != digest:
-        raise EvalError(f"--hand = {folder!r} changed since the evaluation was configured; valid: the same files "
-                        "for the whole run (choose another --out for new files)")
+        raise EvalError(
+            f"--hand = {folder!r} changed since the evaluation was configured; valid: the same files "
+            "for the whole run (choose another --out for new files)"
+        )
     spec = mujoco.MjSpec.from_file(str(p / "hand.xml"))
     spec.compile()
     return spec

@@ -12,6 +12,7 @@ Modules: :mod:`.options` (what a sweep is; parsing), :mod:`.points` (stages 1-3 
 (the OUT folder), :mod:`.search` (the Optuna study), :mod:`.run` (the driver), :mod:`.results` (metrics,
 best vs runner-up), :mod:`.plots`, :mod:`.report`, :mod:`.best`. See docs/sweep.md.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -19,8 +20,21 @@ from pathlib import Path
 from .options import Objective, Range, SearchSpec, SweepSpec, make_sweep, parse_objective, parse_range
 from .run import Hooks, SweepRun, check_sweep, run_sweep
 
-__all__ = ["Hooks", "Objective", "Range", "SearchSpec", "SweepRun", "SweepSpec", "check_sweep", "make_sweep",
-           "parse_objective", "parse_range", "run_sweep", "sweep", "finish"]
+__all__ = [
+    "Hooks",
+    "Objective",
+    "Range",
+    "SearchSpec",
+    "SweepRun",
+    "SweepSpec",
+    "check_sweep",
+    "make_sweep",
+    "parse_objective",
+    "parse_range",
+    "run_sweep",
+    "sweep",
+    "finish",
+]
 
 
 def finish(spec: SweepSpec, run: SweepRun, plots: bool = True) -> tuple[list[str], dict]:
@@ -34,18 +48,22 @@ def finish(spec: SweepSpec, run: SweepRun, plots: bool = True) -> tuple[list[str
     verdict = verdict_of(rows)
     report, _ = write_report(spec, run.out, rows, verdict, plots=plots)
     w = run.walls
-    lines = [f"sweep: {len(rows)} points ({sum(r['feasible'] for r in rows)} feasible), {run.n_run} episodes run, "
-             f"{run.n_skipped} already in the journals -> {Path(run.out) / 'points'}",
-             f"time: fingertip + molds + CoACD {w['prepare']:.1f} s, grasp caches {w['caches']:.1f} s, episodes "
-             f"{w['episodes']:.1f} s"]
+    lines = [
+        f"sweep: {len(rows)} points ({sum(r['feasible'] for r in rows)} feasible), {run.n_run} episodes run, "
+        f"{run.n_skipped} already in the journals -> {Path(run.out) / 'points'}",
+        f"time: fingertip + molds + CoACD {w['prepare']:.1f} s, grasp caches {w['caches']:.1f} s, episodes "
+        f"{w['episodes']:.1f} s",
+    ]
     bad = [r for r in rows if not r["feasible"]]
     for r in bad[:10]:
         lines.append(f"infeasible: {r['name']} ({r['stage']}): {r['reason']}")
     if len(bad) > 10:
         lines.append(f"infeasible: {len(bad) - 10} more (report/points.csv)")
     for i, r in enumerate(ranking(rows)[:5], 1):
-        lines.append(f"{i}. {r['name']:>16}  objective {r['objective']:.3g} [{r['objective_ci'][0]:.3g}, "
-                     f"{r['objective_ci'][1]:.3g}]  SR {r['sr']:.2f}  Rot {r['rot']:.2f}  n {r['n']}")
+        lines.append(
+            f"{i}. {r['name']:>16}  objective {r['objective']:.3g} [{r['objective_ci'][0]:.3g}, "
+            f"{r['objective_ci'][1]:.3g}]  SR {r['sr']:.2f}  Rot {r['rot']:.2f}  n {r['n']}"
+        )
     lines.append(verdict["text"])
     if verdict["best"] is not None:
         row = next(r for r in rows if r["name"] == verdict["best"])
@@ -55,8 +73,16 @@ def finish(spec: SweepSpec, run: SweepRun, plots: bool = True) -> tuple[list[str
     return lines, verdict
 
 
-def sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-          address: str | None = None, hooks: Hooks | None = None, plots: bool = True) -> tuple[list[str], SweepRun]:
+def sweep(
+    spec: SweepSpec,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    address: str | None = None,
+    hooks: Hooks | None = None,
+    plots: bool = True,
+) -> tuple[list[str], SweepRun]:
     """Run the sweep (:func:`run_sweep`), then write its report and best design (:func:`finish`)."""
     run = run_sweep(spec, out, resume=resume, workers=workers, executor=executor, address=address, hooks=hooks)
     lines, _ = finish(spec, run, plots=plots)

@@ -10,6 +10,7 @@
 Written whole (atomically, kind "sweep best"); replaced only when tipcast wrote it, and left as it is when it
 already holds the same choice from the same sweep.
 """
+
 from __future__ import annotations
 
 import json
@@ -33,8 +34,13 @@ def write_best(spec: SweepSpec, out: Path, row: dict, verdict: dict) -> tuple[Pa
 
     target = Path(out) / BEST_DIR
     public = {k: v for k, v in row.items() if k != "objective_values"}
-    doc = {"point": {"name": row["name"], "kx": row["kx"], "ky": row["ky"]}, "result": public, "verdict": verdict,
-           "objective": spec.objective.describe(), "sweep_config_hash": spec.config_hash()}
+    doc = {
+        "point": {"name": row["name"], "kx": row["kx"], "ky": row["ky"]},
+        "result": public,
+        "verdict": verdict,
+        "objective": spec.objective.describe(),
+        "sweep_config_hash": spec.config_hash(),
+    }
     current = target / "best.json"
     try:
         if current.is_file() and json.loads(current.read_text()) == json.loads(json_bytes(doc)):

@@ -6,6 +6,7 @@ Curvatures are the fingertip's principal curvatures along X_c (task rolling dire
 in 1/m; negative = concave. Every point is a cast fingertip on the preset envelope (:func:`fingertips.custom`),
 named ``kx<kx>_ky<ky>`` (:func:`eval.sim.hands.pair_name`), exactly as ``tipcast eval --fingertips KX:KY`` names it.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -90,14 +91,17 @@ def parse_range(text: str, what: str, search: bool = False) -> Range:
     if n > 1 and lo == hi:
         raise EvalError(f"{what} = {text!r} is an empty range for N = {n} (MIN = MAX); valid: MIN < MAX, or N = 1")
     if n == 1 and len(parts) == 3 and lo != hi:
-        raise EvalError(f"{what} = {text!r}: N = 1 gives one value but MIN != MAX; valid: MIN = MAX (or one value "
-                        "V), or N >= 2")
+        raise EvalError(
+            f"{what} = {text!r}: N = 1 gives one value but MIN != MAX; valid: MIN = MAX (or one value V), or N >= 2"
+        )
     if search and not lo < hi:
         raise EvalError(f"{what} = {text!r} is an empty range (MIN = MAX); valid: MIN < MAX")
     for v in (lo, hi):
         if abs(v) >= limit:
-            raise EvalError(f"{what} = {text!r}: {v:g} 1/m is outside the envelope's valid curvature range; "
-                            f"valid: |{what[2:]}| < {limit:.1f} 1/m")
+            raise EvalError(
+                f"{what} = {text!r}: {v:g} 1/m is outside the envelope's valid curvature range; "
+                f"valid: |{what[2:]}| < {limit:.1f} 1/m"
+            )
     return Range(lo, hi, n)
 
 
@@ -155,8 +159,9 @@ _TERM = re.compile(r"\s*([+-]?)\s*(?:(\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\.\d+)\s*\*
 
 def parse_objective(text: str) -> Objective:
     """``sr``, ``rot``, or a weighted sum such as ``sr+0.1*rot`` or ``rot-2*drift`` over :data:`METRICS`."""
-    valid = (f"sr, rot, or a weighted sum like sr+0.1*rot over {', '.join(METRICS)} (maximised; weights are "
-             "plain numbers)")
+    valid = (
+        f"sr, rot, or a weighted sum like sr+0.1*rot over {', '.join(METRICS)} (maximised; weights are plain numbers)"
+    )
     raw = str(text).strip().lower()
     terms, pos = [], 0
     if not raw:
@@ -234,22 +239,51 @@ class SweepSpec:
         not its number of trials (a resumed study may go on for more)."""
         grid = self.grid.config()
         grid.pop("fingertips")
-        return {"schema": SCHEMA, "mode": self.mode, "kx": self.kx.to_dict(), "ky": self.ky.to_dict(),
-                "evaluation": grid, "molds": self.molds.to_dict(),
-                "envelope": {k: v for k, v in ft.custom(0.0, 0.0).to_dict().items() if k not in ("name", "kx", "ky")},
-                **({"search": {k: v for k, v in self.search.to_dict().items() if k != "trials"},
-                    "objective": self.objective.text} if self.search else {})}
+        return {
+            "schema": SCHEMA,
+            "mode": self.mode,
+            "kx": self.kx.to_dict(),
+            "ky": self.ky.to_dict(),
+            "evaluation": grid,
+            "molds": self.molds.to_dict(),
+            "envelope": {k: v for k, v in ft.custom(0.0, 0.0).to_dict().items() if k not in ("name", "kx", "ky")},
+            **(
+                {
+                    "search": {k: v for k, v in self.search.to_dict().items() if k != "trials"},
+                    "objective": self.objective.text,
+                }
+                if self.search
+                else {}
+            ),
+        }
 
     def config_hash(self) -> str:
         return sha256_json(self.config())
 
 
-def make_sweep(kx: str, ky: str, objects: str = "cylinder", tilts: str = "0,90,180", episodes: int = 4,
-               seed: int = 0, policy: str = "builtin", cap_s: float = 35.0, direction: int = 1,
-               task_axis: str = "0,-1,0", randomize: bool = False, cache_candidates: int = 8,
-               cache_dir: str | None = None, objective: str = "sr", search: bool = False, trials: int = 16,
-               sampler: str = "tpe", batch: int = 2, min_episodes: int = 1, eta: int = 2,
-               bed_mm: str = "180") -> SweepSpec:
+def make_sweep(
+    kx: str,
+    ky: str,
+    objects: str = "cylinder",
+    tilts: str = "0,90,180",
+    episodes: int = 4,
+    seed: int = 0,
+    policy: str = "builtin",
+    cap_s: float = 35.0,
+    direction: int = 1,
+    task_axis: str = "0,-1,0",
+    randomize: bool = False,
+    cache_candidates: int = 8,
+    cache_dir: str | None = None,
+    objective: str = "sr",
+    search: bool = False,
+    trials: int = 16,
+    sampler: str = "tpe",
+    batch: int = 2,
+    min_episodes: int = 1,
+    eta: int = 2,
+    bed_mm: str = "180",
+) -> SweepSpec:
     """A SweepSpec from CLI-style options (curvature ranges in 1/m, tilts in degrees, cap in s). Nothing is
     written; a bad option raises EvalError (or MoldError for ``--bed-mm``) naming its flag."""
     import molds
@@ -258,8 +292,21 @@ def make_sweep(kx: str, ky: str, objects: str = "cylinder", tilts: str = "0,90,1
 
     rx, ry = parse_range(kx, "--kx", search), parse_range(ky, "--ky", search)
     obj = parse_objective(objective)
-    grid = make_grid("stock", objects, tilts, episodes, seed, policy, cap_s, direction, task_axis, randomize,
-                     True, cache_candidates, cache_dir)
+    grid = make_grid(
+        "stock",
+        objects,
+        tilts,
+        episodes,
+        seed,
+        policy,
+        cap_s,
+        direction,
+        task_axis,
+        randomize,
+        True,
+        cache_candidates,
+        cache_dir,
+    )
     if not search and rx.n * ry.n > 10000:
         raise EvalError(f"--kx/--ky: {rx.n} x {ry.n} = {rx.n * ry.n} points; valid: at most 10000")
     spec_search = None

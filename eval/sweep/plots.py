@@ -9,6 +9,7 @@
   object turn (mm), over the sweep's bounds.
 Headless (Agg), no timestamps in the files.
 """
+
 from __future__ import annotations
 
 import math
@@ -54,8 +55,15 @@ def _presets(ax, xlim, ylim) -> None:
         if xlim[0] <= s.kx <= xlim[1] and ylim[0] <= s.ky <= ylim[1]:
             ax.plot(s.kx, s.ky, marker="o", ms=24, mfc="none", mec="white", mew=1.6, zorder=5)
             ax.plot(s.kx, s.ky, marker="o", ms=24, mfc="none", mec="black", mew=0.6, zorder=5)
-            ax.annotate(name, (s.kx, s.ky), xytext=(9, 9), textcoords="offset points", fontsize=7, zorder=6,
-                        bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.75))
+            ax.annotate(
+                name,
+                (s.kx, s.ky),
+                xytext=(9, 9),
+                textcoords="offset points",
+                fontsize=7,
+                zorder=6,
+                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.75),
+            )
 
 
 def _sweep_points(ax, spec) -> None:
@@ -71,11 +79,16 @@ def heatmaps(spec: SweepSpec, rows: list[dict], dest: Path, best: str | None = N
     fig, axes = plt.subplots(2, 3, figsize=(12.5, 7.4))
     grid_mode = spec.search is None
     xs, ys = spec.kx.values(), spec.ky.values()
-    xe, ye = (_edges(xs), _edges(ys)) if grid_mode else (np.array([spec.kx.lo, spec.kx.hi]),
-                                                          np.array([spec.ky.lo, spec.ky.hi]))
+    xe, ye = (
+        (_edges(xs), _edges(ys))
+        if grid_mode
+        else (np.array([spec.kx.lo, spec.kx.hi]), np.array([spec.ky.lo, spec.ky.hi]))
+    )
     pad_x, pad_y = 0.04 * (xe[-1] - xe[0]) + 1e-9, 0.04 * (ye[-1] - ye[0]) + 1e-9
-    xlim, ylim = (xe[0] - (0 if grid_mode else pad_x), xe[-1] + (0 if grid_mode else pad_x)), \
-                 (ye[0] - (0 if grid_mode else pad_y), ye[-1] + (0 if grid_mode else pad_y))
+    xlim, ylim = (
+        (xe[0] - (0 if grid_mode else pad_x), xe[-1] + (0 if grid_mode else pad_x)),
+        (ye[0] - (0 if grid_mode else pad_y), ye[-1] + (0 if grid_mode else pad_y)),
+    )
     annotate = grid_mode and len(xs) * len(ys) <= 64
     for ax, (key, label, unit) in zip(axes.ravel(), SHOWN):
         vals = [r.get(key) for r in rows if r.get("n")]
@@ -96,8 +109,9 @@ def heatmaps(spec: SweepSpec, rows: list[dict], dest: Path, best: str | None = N
                 cx, cy = r["kx"], r["ky"]
                 if not r["feasible"]:
                     ix, iy = xs.index(cx), ys.index(cy)
-                    ax.fill_between([xe[ix], xe[ix + 1]], ye[iy], ye[iy + 1], color="#bbbbbb", hatch="xx",
-                                    edgecolor="#888888", lw=0)
+                    ax.fill_between(
+                        [xe[ix], xe[ix + 1]], ye[iy], ye[iy + 1], color="#bbbbbb", hatch="xx", edgecolor="#888888", lw=0
+                    )
                     if annotate:
                         ax.text(cx, cy, "infeasible", ha="center", va="center", fontsize=6, color="#444444")
                 elif annotate and r.get("n"):
@@ -114,18 +128,46 @@ def heatmaps(spec: SweepSpec, rows: list[dict], dest: Path, best: str | None = N
                 n_max = max(r["n"] for r in feas)
                 full = [r for r in feas if r["n"] == n_max]
                 part = [r for r in feas if r["n"] < n_max]
-                im = ax.scatter([r["kx"] for r in full], [r["ky"] for r in full], c=[r[key] for r in full],
-                                s=70, cmap=cmap, vmin=vmin, vmax=vmax, edgecolors="black", linewidths=0.5, zorder=3)
+                im = ax.scatter(
+                    [r["kx"] for r in full],
+                    [r["ky"] for r in full],
+                    c=[r[key] for r in full],
+                    s=70,
+                    cmap=cmap,
+                    vmin=vmin,
+                    vmax=vmax,
+                    edgecolors="black",
+                    linewidths=0.5,
+                    zorder=3,
+                )
                 if part:
-                    ax.scatter([r["kx"] for r in part], [r["ky"] for r in part], c=[r[key] for r in part],
-                               s=[20 + 50 * r["n"] / n_max for r in part], cmap=cmap, vmin=vmin, vmax=vmax,
-                               marker="o", edgecolors="grey", linewidths=0.5, alpha=0.8, zorder=2)
+                    ax.scatter(
+                        [r["kx"] for r in part],
+                        [r["ky"] for r in part],
+                        c=[r[key] for r in part],
+                        s=[20 + 50 * r["n"] / n_max for r in part],
+                        cmap=cmap,
+                        vmin=vmin,
+                        vmax=vmax,
+                        marker="o",
+                        edgecolors="grey",
+                        linewidths=0.5,
+                        alpha=0.8,
+                        zorder=2,
+                    )
             if len(feas) <= 40:
                 for r in feas:
                     ci = r.get(f"{key}_ci") or [math.nan, math.nan]
                     half = (ci[1] - ci[0]) / 2 if all(math.isfinite(c) for c in ci) else math.nan
-                    ax.annotate(f"{r[key]:.2g}±{half:.1g} n{r['n']}", (r["kx"], r["ky"]), xytext=(0, -11),
-                                textcoords="offset points", ha="center", fontsize=5.5, zorder=4)
+                    ax.annotate(
+                        f"{r[key]:.2g}±{half:.1g} n{r['n']}",
+                        (r["kx"], r["ky"]),
+                        xytext=(0, -11),
+                        textcoords="offset points",
+                        ha="center",
+                        fontsize=5.5,
+                        zorder=4,
+                    )
             bad = [r for r in rows if not r["feasible"]]
             if bad:
                 ax.scatter([r["kx"] for r in bad], [r["ky"] for r in bad], marker="x", c="#777777", s=30, zorder=2)
@@ -134,8 +176,9 @@ def heatmaps(spec: SweepSpec, rows: list[dict], dest: Path, best: str | None = N
         if best is not None:
             b = next((r for r in rows if r["name"] == best), None)
             if b is not None:
-                ax.plot(b["kx"], b["ky"], marker="s", ms=14 if grid_mode else 12, mfc="none", mec="red", mew=1.6,
-                        zorder=6)
+                ax.plot(
+                    b["kx"], b["ky"], marker="s", ms=14 if grid_mode else 12, mfc="none", mec="red", mew=1.6, zorder=6
+                )
         _presets(ax, xlim, ylim)
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
@@ -146,9 +189,12 @@ def heatmaps(spec: SweepSpec, rows: list[dict], dest: Path, best: str | None = N
         fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03).ax.tick_params(labelsize=7)
     objs = ", ".join(o.name for o in spec.grid.objects)
     tilts = ", ".join(f"{t:g}" for t in spec.grid.tilts)
-    fig.suptitle(f"(kx, ky) sweep: {objs} at tilts {tilts} deg, {spec.grid.episodes} episodes per cell, "
-                 f"cap {spec.grid.episode.cap_s:g} s; cell: value, ±95 % CI half-width, n; red square = best; "
-                 "rings = presets", fontsize=9)
+    fig.suptitle(
+        f"(kx, ky) sweep: {objs} at tilts {tilts} deg, {spec.grid.episodes} episodes per cell, "
+        f"cap {spec.grid.episode.cap_s:g} s; cell: value, ±95 % CI half-width, n; red square = best; "
+        "rings = presets",
+        fontsize=9,
+    )
     fig.subplots_adjust(left=0.05, right=0.97, bottom=0.07, top=0.91, wspace=0.32, hspace=0.38)
     return _save(fig, dest / "heatmaps.png")
 
@@ -215,8 +261,15 @@ def priors(spec: SweepSpec, dest: Path, n: int = 61) -> Path | None:
         ext = (lo_x, hi_x, lo_y, hi_y)
         for col, (z, title) in enumerate(((mx, "rolling mobility along X_c"), (my, "rolling mobility along Y_c"))):
             ax = axes[row, col]
-            im = ax.imshow(np.ma.masked_invalid(z), origin="lower", extent=ext, aspect="auto", cmap=cmap, norm=norm,
-                           interpolation="nearest")
+            im = ax.imshow(
+                np.ma.masked_invalid(z),
+                origin="lower",
+                extent=ext,
+                aspect="auto",
+                cmap=cmap,
+                norm=norm,
+                interpolation="nearest",
+            )
             cb = fig.colorbar(im, ax=ax, ticks=range(len(MOBILITY)), fraction=0.046, pad=0.03)
             cb.ax.set_yticklabels(MOBILITY, fontsize=7)
             ax.set_title(f"{name}: {title}", fontsize=9)
@@ -233,6 +286,7 @@ def priors(spec: SweepSpec, dest: Path, n: int = 61) -> Path | None:
             ax.tick_params(labelsize=7)
     fig.text(0.5, 0.005, "dots: the sweep's points; rings: the presets", ha="center", fontsize=8)
     fig.suptitle("Analytic contact-geometry prior (paper Sec. 2.3) for the sweep's objects", fontsize=10)
-    fig.subplots_adjust(left=0.05, right=0.95, bottom=0.12 / len(objs) + 0.02, top=1 - 0.1 / len(objs) - 0.02,
-                        wspace=0.35, hspace=0.45)
+    fig.subplots_adjust(
+        left=0.05, right=0.95, bottom=0.12 / len(objs) + 0.02, top=1 - 0.1 / len(objs) - 0.02, wspace=0.35, hspace=0.45
+    )
     return _save(fig, dest / "priors.png")

@@ -9,6 +9,7 @@ spec, the mold parameters and the sources of the stages, so a warm re-run skips 
 
 Times in the record are seconds of wall time in the process that ran the stage (0 on a cache hit).
 """
+
 from __future__ import annotations
 
 import functools
@@ -49,8 +50,9 @@ def _sources_hash() -> str:
 
 
 def record_key(spec: ft.FingertipSpec, params) -> str:
-    return hashlib.sha256(json_bytes({"format": FORMAT, "spec": spec.to_dict(), "molds": params.to_dict(),
-                                      "src": _sources_hash()})).hexdigest()
+    return hashlib.sha256(
+        json_bytes({"format": FORMAT, "spec": spec.to_dict(), "molds": params.to_dict(), "src": _sources_hash()})
+    ).hexdigest()
 
 
 def cached_record(kx: float, ky: float, params) -> dict | None:
@@ -83,8 +85,18 @@ def prepare(kx: float, ky: float, params) -> dict:
     hit = cached_record(kx, ky, params)
     if hit is not None:
         return {**hit, "cached": True, "times": {s: 0.0 for s in STAGES}}
-    rec = {"format": FORMAT, "name": pair_name(kx, ky), "kx": float(kx), "ky": float(ky), "feasible": False,
-           "stage": None, "reason": None, "times": {s: 0.0 for s in STAGES}, "mold": None, "hulls": None}
+    rec = {
+        "format": FORMAT,
+        "name": pair_name(kx, ky),
+        "kx": float(kx),
+        "ky": float(ky),
+        "feasible": False,
+        "stage": None,
+        "reason": None,
+        "times": {s: 0.0 for s in STAGES},
+        "mold": None,
+        "hulls": None,
+    }
     t0 = time.perf_counter()
     try:
         spec = pair_spec(kx, ky, what="fingertip")
@@ -98,10 +110,12 @@ def prepare(kx: float, ky: float, params) -> dict:
     try:
         ms = molds.make_mold(spec, params)
         c = ms.checks
-        rec["mold"] = {"parting_x": float(ms.parting_x),
-                       "min_wall": float(min(r["min_wall"] for r in c["parts"].values())),
-                       "silicone_volume": float(c["void"]["volume"]),
-                       "patch_clearance": float(c["demold"]["contact_patch_clearance"])}
+        rec["mold"] = {
+            "parting_x": float(ms.parting_x),
+            "min_wall": float(min(r["min_wall"] for r in c["parts"].values())),
+            "silicone_volume": float(c["void"]["volume"]),
+            "patch_clearance": float(c["demold"]["contact_patch_clearance"]),
+        }
     except (molds.MoldError, ft.FingertipError) as exc:
         rec.update(stage="molds", reason=_line(exc))
         ok = False

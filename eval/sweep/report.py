@@ -1,6 +1,7 @@
 """``OUT/report/`` of a sweep: every point as CSV and JSON, a Markdown and a LaTeX summary, the heat maps and
 the prior maps (:mod:`eval.sweep.plots`). Written whole (atomically, kind "sweep report"), replaced only when
 tipcast wrote it; skipped when the report there was made from the same results (``inputs.sha256``)."""
+
 from __future__ import annotations
 
 import csv
@@ -14,9 +15,11 @@ from .options import SweepSpec
 from .results import SHOWN
 from .store import REPORT_DIR, REPORT_KIND
 
-COLUMNS = ["name", "kx", "ky", "feasible", "stage", "reason", "n", "per_cell", "objective", "objective_lo",
-           "objective_hi"] + [f"{k}{s}" for k, _l, _u in SHOWN for s in ("", "_lo", "_hi")] + \
-          ["hulls", "parting_x_mm", "min_wall_mm", "trials"]
+COLUMNS = (
+    ["name", "kx", "ky", "feasible", "stage", "reason", "n", "per_cell", "objective", "objective_lo", "objective_hi"]
+    + [f"{k}{s}" for k, _l, _u in SHOWN for s in ("", "_lo", "_hi")]
+    + ["hulls", "parting_x_mm", "min_wall_mm", "trials"]
+)
 
 
 def _num(v, fmt: str = ".6g") -> str:
@@ -31,12 +34,28 @@ def points_csv(rows: list[dict]) -> str:
         ci = lambda k, i: (r.get(f"{k}_ci") or [None, None])[i]  # noqa: E731
         mold = r.get("mold") or {}
         trials = ";".join(f"{t['number']}:{t['state']}" for t in (r.get("trials") or []))
-        w.writerow([r["name"], _num(r["kx"]), _num(r["ky"]), int(bool(r["feasible"])), r.get("stage") or "",
-                    r.get("reason") or "", r.get("n", 0), r.get("per_cell", 0), _num(r.get("objective")),
-                    _num(ci("objective", 0)), _num(ci("objective", 1))]
-                   + [x for k, _l, _u in SHOWN for x in (_num(r.get(k)), _num(ci(k, 0)), _num(ci(k, 1)))]
-                   + [r.get("hulls") or "", _num(mold.get("parting_x", None) and mold["parting_x"] * 1e3),
-                      _num(mold.get("min_wall", None) and mold["min_wall"] * 1e3), trials])
+        w.writerow(
+            [
+                r["name"],
+                _num(r["kx"]),
+                _num(r["ky"]),
+                int(bool(r["feasible"])),
+                r.get("stage") or "",
+                r.get("reason") or "",
+                r.get("n", 0),
+                r.get("per_cell", 0),
+                _num(r.get("objective")),
+                _num(ci("objective", 0)),
+                _num(ci("objective", 1)),
+            ]
+            + [x for k, _l, _u in SHOWN for x in (_num(r.get(k)), _num(ci(k, 0)), _num(ci(k, 1)))]
+            + [
+                r.get("hulls") or "",
+                _num(mold.get("parting_x", None) and mold["parting_x"] * 1e3),
+                _num(mold.get("min_wall", None) and mold["min_wall"] * 1e3),
+                trials,
+            ]
+        )
     return buf.getvalue()
 
 
@@ -55,30 +74,51 @@ def summary_md(spec: SweepSpec, rows: list[dict], verdict: dict, top: int = 10) 
     g = spec.grid
     feas = [r for r in rows if r["feasible"]]
     bad = [r for r in rows if not r["feasible"]]
-    mode = (f"grid {spec.kx.n} x {spec.ky.n}" if spec.search is None else
-            f"search ({spec.search.sampler}, {spec.search.trials} trials, batches of {spec.search.batch}, "
-            f"successive halving on episodes per cell: {spec.search.rungs(g.episodes)})")
-    lines = ["# tipcast sweep", "",
-             f"{mode} over kx {spec.kx.lo:g}..{spec.kx.hi:g} and ky {spec.ky.lo:g}..{spec.ky.hi:g} 1/m; objects "
-             f"{', '.join(o.name for o in g.objects)}; tilts {', '.join(f'{t:g}' for t in g.tilts)} deg; "
-             f"{g.episodes} episodes per cell, cap {g.episode.cap_s:g} s; policy `{g.policy}`; seed {g.seed}.", "",
-             f"Objective (maximised): {spec.objective.describe()}.", "",
-             f"{len(rows)} points: {len(feas)} feasible, {len(bad)} infeasible.", "",
-             f"**{verdict['text']}**", "",
-             "## Ranking", "",
-             "| rank | point | kx | ky | n | objective | SR | Rot (turns) | TTT (s) | drift (rad) | patch | q (m^2) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    mode = (
+        f"grid {spec.kx.n} x {spec.ky.n}"
+        if spec.search is None
+        else f"search ({spec.search.sampler}, {spec.search.trials} trials, batches of {spec.search.batch}, "
+        f"successive halving on episodes per cell: {spec.search.rungs(g.episodes)})"
+    )
+    lines = [
+        "# tipcast sweep",
+        "",
+        f"{mode} over kx {spec.kx.lo:g}..{spec.kx.hi:g} and ky {spec.ky.lo:g}..{spec.ky.hi:g} 1/m; objects "
+        f"{', '.join(o.name for o in g.objects)}; tilts {', '.join(f'{t:g}' for t in g.tilts)} deg; "
+        f"{g.episodes} episodes per cell, cap {g.episode.cap_s:g} s; policy `{g.policy}`; seed {g.seed}.",
+        "",
+        f"Objective (maximised): {spec.objective.describe()}.",
+        "",
+        f"{len(rows)} points: {len(feas)} feasible, {len(bad)} infeasible.",
+        "",
+        f"**{verdict['text']}**",
+        "",
+        "## Ranking",
+        "",
+        "| rank | point | kx | ky | n | objective | SR | Rot (turns) | TTT (s) | drift (rad) | patch | q (m^2) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for i, r in enumerate(ranking(rows)[:top], 1):
-        lines.append(f"| {i} | {r['name']} | {r['kx']:g} | {r['ky']:g} | {r['n']} | {_fmt(r, 'objective')} | "
-                     + " | ".join(_fmt(r, k) for k, _l, _u in SHOWN) + " |")
+        lines.append(
+            f"| {i} | {r['name']} | {r['kx']:g} | {r['ky']:g} | {r['n']} | {_fmt(r, 'objective')} | "
+            + " | ".join(_fmt(r, k) for k, _l, _u in SHOWN)
+            + " |"
+        )
     if bad:
         lines += ["", "## Infeasible points", "", "| point | stage | reason |", "|---|---|---|"]
         for r in bad:
             lines.append(f"| {r['name']} | {r['stage']} | {str(r['reason']).replace('|', '/')} |")
-    lines += ["", "Values: mean over all episodes of the point (objects and tilts pooled) with the 95 % "
-              "percentile-bootstrap CI over episodes; patch = fraction of contact time on the designed patch "
-              "(mean over episodes with contact); q = mean grasp quality lambda_min(G G^T).", "",
-              "![heat maps](heatmaps.png)", "", "![analytic prior](priors.png)", ""]
+    lines += [
+        "",
+        "Values: mean over all episodes of the point (objects and tilts pooled) with the 95 % "
+        "percentile-bootstrap CI over episodes; patch = fraction of contact time on the designed patch "
+        "(mean over episodes with contact); q = mean grasp quality lambda_min(G G^T).",
+        "",
+        "![heat maps](heatmaps.png)",
+        "",
+        "![analytic prior](priors.png)",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -86,15 +126,27 @@ def summary_tex(spec: SweepSpec, rows: list[dict], verdict: dict, top: int = 10)
     from .results import ranking
 
     esc = lambda s: str(s).replace("_", r"\_").replace("%", r"\%")  # noqa: E731
-    lines = [r"% tipcast sweep summary (booktabs)", r"\begin{tabular}{llrrrllll}", r"\toprule",
-             r"Point & $\kappa_x, \kappa_y$ (1/m) & $n$ & Objective & SR & Rot & TTT (s) & Drift & Patch \\",
-             r"\midrule"]
+    lines = [
+        r"% tipcast sweep summary (booktabs)",
+        r"\begin{tabular}{llrrrllll}",
+        r"\toprule",
+        r"Point & $\kappa_x, \kappa_y$ (1/m) & $n$ & Objective & SR & Rot & TTT (s) & Drift & Patch \\",
+        r"\midrule",
+    ]
     for r in ranking(rows)[:top]:
-        lines.append(f"{esc(r['name'])} & {r['kx']:g}, {r['ky']:g} & {r['n']} & {r['objective']:.3g} & "
-                     f"{r['sr']:.2f} & {r['rot']:.2f} & {r['ttt']:.1f} & {r['drift']:.3f} & "
-                     f"{_num(r['patch'], '.2f') or '-'} " + r"\\")
-    lines += [r"\bottomrule", r"\end{tabular}", "", f"% Objective: {esc(spec.objective.describe())}",
-              f"% {esc(verdict['text'])}", ""]
+        lines.append(
+            f"{esc(r['name'])} & {r['kx']:g}, {r['ky']:g} & {r['n']} & {r['objective']:.3g} & "
+            f"{r['sr']:.2f} & {r['rot']:.2f} & {r['ttt']:.1f} & {r['drift']:.3f} & "
+            f"{_num(r['patch'], '.2f') or '-'} " + r"\\"
+        )
+    lines += [
+        r"\bottomrule",
+        r"\end{tabular}",
+        "",
+        f"% Objective: {esc(spec.objective.describe())}",
+        f"% {esc(verdict['text'])}",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -104,8 +156,9 @@ def write_report(spec: SweepSpec, out: Path, rows: list[dict], verdict: dict, pl
 
     target = Path(out) / REPORT_DIR
     public = [{k: v for k, v in r.items() if k != "objective_values"} for r in rows]
-    digest = sha256_json({"config": spec.config(), "objective": spec.objective.text, "rows": public,
-                          "verdict": verdict, "plots": plots})
+    digest = sha256_json(
+        {"config": spec.config(), "objective": spec.objective.text, "rows": public, "verdict": verdict, "plots": plots}
+    )
     marker = target / "inputs.sha256"
     try:
         if marker.is_file() and marker.read_text().strip() == digest:
@@ -115,12 +168,16 @@ def write_report(spec: SweepSpec, out: Path, rows: list[dict], verdict: dict, pl
         pass
     with atomic_dir(target, kind=REPORT_KIND, what="--out") as tmp:
         (tmp / "points.csv").write_text(points_csv(public))
-        (tmp / "points.json").write_bytes(json_bytes({"config": spec.config(), "objective": spec.objective.describe(),
-                                                      "verdict": verdict, "points": public}))
+        (tmp / "points.json").write_bytes(
+            json_bytes(
+                {"config": spec.config(), "objective": spec.objective.describe(), "verdict": verdict, "points": public}
+            )
+        )
         (tmp / "summary.md").write_text(summary_md(spec, rows, verdict))
         (tmp / "summary.tex").write_text(summary_tex(spec, rows, verdict))
         if plots:
             from .plots import heatmaps, priors
+
             heatmaps(spec, rows, tmp, best=verdict.get("best"))
             priors(spec, tmp)
         (tmp / "inputs.sha256").write_text(digest + "\n")

@@ -9,6 +9,7 @@ the higher Rot, then the name. Whether it beats the runner-up is decided by the 
 difference of their objectives (and a permutation test): "beyond its CI" = the CI of the difference lies
 above 0.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,8 +21,14 @@ from .options import SweepSpec
 from .run import point_episodes
 
 #: Metrics shown per point (key, label, unit).
-SHOWN = (("sr", "SR", ""), ("rot", "Rot", "turns"), ("ttt", "TTT", "s"), ("drift", "drift", "rad"),
-         ("patch", "patch fraction", ""), ("quality", "grasp quality q", "m^2"))
+SHOWN = (
+    ("sr", "SR", ""),
+    ("rot", "Rot", "turns"),
+    ("ttt", "TTT", "s"),
+    ("drift", "drift", "rad"),
+    ("patch", "patch fraction", ""),
+    ("quality", "grasp quality q", "m^2"),
+)
 
 
 def _ci(values) -> list[float]:
@@ -45,14 +52,26 @@ def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
     drift = [float(x.get("drift") or 0.0) for x in s]
     qual = [float(x.get("q_mean") or 0.0) for x in s]
     obj = [spec.objective.episode_value(x, cap) for x in s]
-    row.update({
-        "sr": g["sr"], "sr_ci": list(g["sr_ci"]), "rot": g["rot"], "rot_ci": list(g["rot_ci"]),
-        "ttt": g["ttt"], "ttt_ci": list(g["ttt_ci"]), "drift": float(sum(drift) / len(drift)), "drift_ci": _ci(drift),
-        "patch": float(sum(patch) / len(patch)) if patch else math.nan, "patch_ci": _ci(patch),
-        "quality": float(sum(qual) / len(qual)), "quality_ci": _ci(qual),
-        "objective": float(sum(obj) / len(obj)), "objective_ci": _ci(obj), "objective_values": obj,
-        "terminations": {k: g[k] for k in ("timeout", "fell", "displaced", "unstable", "no_grasp")},
-    })
+    row.update(
+        {
+            "sr": g["sr"],
+            "sr_ci": list(g["sr_ci"]),
+            "rot": g["rot"],
+            "rot_ci": list(g["rot_ci"]),
+            "ttt": g["ttt"],
+            "ttt_ci": list(g["ttt_ci"]),
+            "drift": float(sum(drift) / len(drift)),
+            "drift_ci": _ci(drift),
+            "patch": float(sum(patch) / len(patch)) if patch else math.nan,
+            "patch_ci": _ci(patch),
+            "quality": float(sum(qual) / len(qual)),
+            "quality_ci": _ci(qual),
+            "objective": float(sum(obj) / len(obj)),
+            "objective_ci": _ci(obj),
+            "objective_values": obj,
+            "terminations": {k: g[k] for k in ("timeout", "fell", "displaced", "unstable", "no_grasp")},
+        }
+    )
     return row
 
 
@@ -75,24 +94,44 @@ def verdict(rows: list[dict]) -> dict:
     """The best point, the runner-up and whether the best beats it beyond the CI (see the module docstring)."""
     ranked = ranking(rows)
     if not ranked:
-        return {"best": None, "runner_up": None, "beats": None,
-                "text": "No feasible point has episodes yet: no best design."}
+        return {
+            "best": None,
+            "runner_up": None,
+            "beats": None,
+            "text": "No feasible point has episodes yet: no best design.",
+        }
     best = ranked[0]
     if len(ranked) == 1:
-        return {"best": best["name"], "runner_up": None, "beats": None,
-                "text": f"Best: {best['name']} (the only fully evaluated point; nothing to compare it with)."}
+        return {
+            "best": best["name"],
+            "runner_up": None,
+            "beats": None,
+            "text": f"Best: {best['name']} (the only fully evaluated point; nothing to compare it with).",
+        }
     ru = ranked[1]
     d, lo, hi = diff_ci(best["objective_values"], ru["objective_values"], n_boot=2000, seed=0)
     p = permutation_p(best["objective_values"], ru["objective_values"], n_perm=2000, seed=0)
     beats = bool(lo > 0)
     bl, bh = best["objective_ci"]
     rl, rh = ru["objective_ci"]
-    text = (f"Best: {best['name']} (kx {best['kx']:g}, ky {best['ky']:g} 1/m), objective {best['objective']:.3g} "
-            f"[95 % CI {bl:.3g}, {bh:.3g}], n = {best['n']}; runner-up: {ru['name']} {ru['objective']:.3g} "
-            f"[{rl:.3g}, {rh:.3g}], n = {ru['n']}. Difference {d:+.3g} [95 % CI {lo:+.3g}, {hi:+.3g}], "
-            f"permutation p = {p:.3g}: the best point "
-            + ("beats the runner-up beyond its CI." if beats else
-               "does NOT beat the runner-up beyond its CI (the difference's CI includes 0): more episodes are "
-               "needed to tell them apart."))
-    return {"best": best["name"], "runner_up": ru["name"], "beats": beats, "difference": d,
-            "difference_ci": [lo, hi], "p": p, "text": text}
+    text = (
+        f"Best: {best['name']} (kx {best['kx']:g}, ky {best['ky']:g} 1/m), objective {best['objective']:.3g} "
+        f"[95 % CI {bl:.3g}, {bh:.3g}], n = {best['n']}; runner-up: {ru['name']} {ru['objective']:.3g} "
+        f"[{rl:.3g}, {rh:.3g}], n = {ru['n']}. Difference {d:+.3g} [95 % CI {lo:+.3g}, {hi:+.3g}], "
+        f"permutation p = {p:.3g}: the best point "
+        + (
+            "beats the runner-up beyond its CI."
+            if beats
+            else "does NOT beat the runner-up beyond its CI (the difference's CI includes 0): more episodes are "
+            "needed to tell them apart."
+        )
+    )
+    return {
+        "best": best["name"],
+        "runner_up": ru["name"],
+        "beats": beats,
+        "difference": d,
+        "difference_ci": [lo, hi],
+        "p": p,
+        "text": text,
+    }

@@ -6,6 +6,7 @@ and executors, one :class:`eval.exec.Executor` for the whole sweep), their journ
 every point with all episodes; a search asks points from its study in batches and runs them rung by rung
 (successive halving on episodes). ``--resume`` skips every journaled episode and every cached stage.
 """
+
 from __future__ import annotations
 
 import time
@@ -58,8 +59,9 @@ class SweepRun:
     cache_lines: list[str] = field(default_factory=list)
 
 
-def check_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-                address: str | None = None) -> Path:
+def check_sweep(
+    spec: SweepSpec, out, resume: bool = False, workers: int = 2, executor: str = "process", address: str | None = None
+) -> Path:
     """Every check :func:`run_sweep` needs, before anything is written (EvalError / PathError)."""
     if executor not in ("process", "ray"):
         raise EvalError(f"--executor = {executor!r}; valid: process, ray")
@@ -73,12 +75,20 @@ def check_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, ex
     check_run(spec.grid, out, workers, executor)
     if spec.search is not None:
         from .search import require_optuna
+
         require_optuna(spec.search.sampler)
     return out
 
 
-def run_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-              address: str | None = None, hooks: Hooks | None = None) -> SweepRun:
+def run_sweep(
+    spec: SweepSpec,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    address: str | None = None,
+    hooks: Hooks | None = None,
+) -> SweepRun:
     """Run (or continue, with ``resume``) the sweep into ``out``; returns its :class:`SweepRun`. Checked first
     (:func:`check_sweep`), so a refused sweep writes nothing."""
     hooks = hooks or Hooks()
@@ -94,8 +104,9 @@ def run_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, exec
 
 
 # ---------------------------------------------------------------- shared steps
-def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Executor, run: SweepRun,
-             hooks: Hooks) -> dict[tuple[float, float], dict]:
+def _prepare(
+    spec: SweepSpec, points: list[tuple[float, float]], pool: Executor, run: SweepRun, hooks: Hooks
+) -> dict[tuple[float, float], dict]:
     """Stage-1-3 records of ``points`` (cache hits in this process, the rest as pool jobs)."""
     t0 = time.perf_counter()
     out: dict[tuple[float, float], dict] = {}
@@ -120,8 +131,17 @@ def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Executor,
     return out
 
 
-def _evaluate(spec: SweepSpec, out: Path, recs: list[dict], pool: Executor, run: SweepRun, hooks: Hooks,
-              workers: int, executor: str, upto: int | None = None) -> None:
+def _evaluate(
+    spec: SweepSpec,
+    out: Path,
+    recs: list[dict],
+    pool: Executor,
+    run: SweepRun,
+    hooks: Hooks,
+    workers: int,
+    executor: str,
+    upto: int | None = None,
+) -> None:
     """Episodes of the feasible points among ``recs`` (each its own grid and journal), up to ``upto`` per cell."""
     from ..sim.hands import pair_spec
 
@@ -137,8 +157,18 @@ def _evaluate(spec: SweepSpec, out: Path, recs: list[dict], pool: Executor, run:
         run.cache_lines.append(line)
         hooks.call("cache", line)
 
-    res = run_grids(runs, resume=True, workers=workers, executor=executor, on_episode=hooks.episode,
-                    on_cache=cache, on_start=hooks.start, upto=upto, pool=pool, on_phase=phase)
+    res = run_grids(
+        runs,
+        resume=True,
+        workers=workers,
+        executor=executor,
+        on_episode=hooks.episode,
+        on_cache=cache,
+        on_start=hooks.start,
+        upto=upto,
+        pool=pool,
+        on_phase=phase,
+    )
     run.n_run += sum(r.n_run for r in res)
     if upto is None:
         run.n_skipped += sum(r.n_skipped for r in res)
@@ -162,8 +192,7 @@ def objective_value(spec: SweepSpec, eps: list[dict]) -> float | None:
 
 
 # ---------------------------------------------------------------- grid sweep
-def _grid(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int,
-          executor: str) -> None:
+def _grid(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int, executor: str) -> None:
     points = spec.points()
     hooks.call("points", len(points))
     recs = _prepare(spec, points, pool, run, hooks)
@@ -172,8 +201,9 @@ def _grid(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hook
 
 
 # ---------------------------------------------------------------- search
-def _search(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int,
-            executor: str) -> None:
+def _search(
+    spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int, executor: str
+) -> None:
     from optuna.trial import TrialState
 
     from . import search
@@ -219,16 +249,19 @@ def _search(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Ho
                 t.set_user_attr("episodes", e)
                 if k < len(rungs) - 1 and t.should_prune():
                     study.tell(t, state=TrialState.PRUNED)
-                    hooks.call("trial", {"number": t.number, "name": rec["name"], "state": "pruned",
-                                         "episodes": e, "value": v})
+                    hooks.call(
+                        "trial", {"number": t.number, "name": rec["name"], "state": "pruned", "episodes": e, "value": v}
+                    )
                 else:
                     keep.append((t, rec, v))
             alive = [(t, r) for t, r, _v in keep]
             if k == len(rungs) - 1:
                 for t, rec, v in keep:
                     study.tell(t, v)
-                    hooks.call("trial", {"number": t.number, "name": rec["name"], "state": "complete",
-                                         "episodes": e, "value": v})
+                    hooks.call(
+                        "trial",
+                        {"number": t.number, "name": rec["name"], "state": "complete", "episodes": e, "value": v},
+                    )
     run.records = trial_records(spec, study)
 
 
@@ -248,11 +281,23 @@ def trial_records(spec: SweepSpec, study) -> list[dict]:
             rec = cached_record(kx, ky, spec.molds) or _reprepare(kx, ky, spec)
             rec = {**rec, "trials": []}
             by_point[name] = rec
-        state = {TrialState.COMPLETE: "complete", TrialState.PRUNED: "pruned", TrialState.FAIL: "infeasible",
-                 TrialState.RUNNING: "running", TrialState.WAITING: "waiting"}.get(t.state, str(t.state))
-        rec["trials"].append({"number": t.number, "state": state, "episodes": t.user_attrs.get("episodes"),
-                              "value": t.value if t.state == TrialState.COMPLETE else
-                              (max(t.intermediate_values.items())[1] if t.intermediate_values else None)})
+        state = {
+            TrialState.COMPLETE: "complete",
+            TrialState.PRUNED: "pruned",
+            TrialState.FAIL: "infeasible",
+            TrialState.RUNNING: "running",
+            TrialState.WAITING: "waiting",
+        }.get(t.state, str(t.state))
+        rec["trials"].append(
+            {
+                "number": t.number,
+                "state": state,
+                "episodes": t.user_attrs.get("episodes"),
+                "value": t.value
+                if t.state == TrialState.COMPLETE
+                else (max(t.intermediate_values.items())[1] if t.intermediate_values else None),
+            }
+        )
     return list(by_point.values())
 
 

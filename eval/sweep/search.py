@@ -11,6 +11,7 @@ process id); on resume, trials left running by a process on this host that is go
 "interrupted" and their points asked again first (their finished episodes are in the point journals, so
 nothing is lost).
 """
+
 from __future__ import annotations
 
 import os
@@ -32,8 +33,10 @@ def require_optuna(sampler: str):
         try:
             import cmaes  # noqa: F401
         except Exception as exc:  # noqa: BLE001
-            raise EvalError(f"--sampler = 'cmaes' needs the cmaes package ({type(exc).__name__}); valid: tpe, or "
-                            "cmaes after pip install cmaes") from None
+            raise EvalError(
+                f"--sampler = 'cmaes' needs the cmaes package ({type(exc).__name__}); valid: tpe, or "
+                "cmaes after pip install cmaes"
+            ) from None
     return optuna
 
 
@@ -51,30 +54,43 @@ def open_study(spec, out: Path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         if s.sampler == "tpe":
-            sampler = optuna.samplers.TPESampler(seed=seed, n_startup_trials=max(2, min(10, s.trials // 4)),
-                                                 constant_liar=True, multivariate=True)
+            sampler = optuna.samplers.TPESampler(
+                seed=seed, n_startup_trials=max(2, min(10, s.trials // 4)), constant_liar=True, multivariate=True
+            )
         else:
-            sampler = optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=1, consider_pruned_trials=True,
-                                                   popsize=max(4, s.batch))
-        pruner = optuna.pruners.SuccessiveHalvingPruner(min_resource=s.min_episodes, reduction_factor=s.eta,
-                                                        min_early_stopping_rate=0)
+            sampler = optuna.samplers.CmaEsSampler(
+                seed=seed, n_startup_trials=1, consider_pruned_trials=True, popsize=max(4, s.batch)
+            )
+        pruner = optuna.pruners.SuccessiveHalvingPruner(
+            min_resource=s.min_episodes, reduction_factor=s.eta, min_early_stopping_rate=0
+        )
         storage = JournalStorage(JournalFileBackend(str(Path(out) / STUDY_FILE)))
-        return optuna.create_study(study_name=f"tipcast-sweep-{spec.config_hash()[:16]}", storage=storage,
-                                   sampler=sampler, pruner=pruner, direction="maximize", load_if_exists=True)
+        return optuna.create_study(
+            study_name=f"tipcast-sweep-{spec.config_hash()[:16]}",
+            storage=storage,
+            sampler=sampler,
+            pruner=pruner,
+            direction="maximize",
+            load_if_exists=True,
+        )
 
 
 def distributions(spec) -> dict:
     import optuna
 
-    return {"kx": optuna.distributions.FloatDistribution(spec.kx.lo, spec.kx.hi),
-            "ky": optuna.distributions.FloatDistribution(spec.ky.lo, spec.ky.hi)}
+    return {
+        "kx": optuna.distributions.FloatDistribution(spec.kx.lo, spec.kx.hi),
+        "ky": optuna.distributions.FloatDistribution(spec.ky.lo, spec.ky.hi),
+    }
 
 
 def point_of(params: dict, spec) -> tuple[float, float]:
     """The (kx, ky) point (1/m) a trial's parameters stand for: rounded to SEARCH_STEP, kept in bounds."""
+
     def r(v, rng):
         q = round(round(float(v) / SEARCH_STEP) * SEARCH_STEP, 6)
         return min(max(q, rng.lo), rng.hi)
+
     return r(params["kx"], spec.kx), r(params["ky"], spec.ky)
 
 
@@ -99,12 +115,17 @@ def recover(study) -> int:
 
     host = socket.gethostname()
     n = 0
-    waiting = {(t.params.get("kx"), t.params.get("ky")) for t in study.get_trials(deepcopy=False,
-                                                                                  states=(TrialState.WAITING,))}
+    waiting = {
+        (t.params.get("kx"), t.params.get("ky")) for t in study.get_trials(deepcopy=False, states=(TrialState.WAITING,))
+    }
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         own = t.user_attrs.get("owner") or {}
-        if own.get("host") == host and isinstance(own.get("pid"), int) and not _alive(own["pid"]) \
-                and own["pid"] != os.getpid():
+        if (
+            own.get("host") == host
+            and isinstance(own.get("pid"), int)
+            and not _alive(own["pid"])
+            and own["pid"] != os.getpid()
+        ):
             study.tell(t.number, state=TrialState.FAIL)  # failed without "infeasible": interrupted
             key = (t.params.get("kx"), t.params.get("ky"))
             if None not in key and key not in waiting:

@@ -10,6 +10,7 @@ Layout::
 
 ``report/`` and ``best/`` are replaced only when tipcast wrote them and nothing in them changed.
 """
+
 from __future__ import annotations
 
 import json
@@ -32,8 +33,10 @@ BEST_KIND = "sweep best"
 
 def _regular_or_absent(path: Path, what: str = "--out") -> None:
     if os.path.lexists(path) and not stat.S_ISREG(os.lstat(path).st_mode):
-        raise EvalError(f"{what}: {path} is not a regular file; valid: the {path.name} tipcast sweep writes (move "
-                        "it away or choose another --out)")
+        raise EvalError(
+            f"{what}: {path} is not a regular file; valid: the {path.name} tipcast sweep writes (move "
+            "it away or choose another --out)"
+        )
 
 
 def read_header(out: Path) -> dict | None:
@@ -45,9 +48,15 @@ def read_header(out: Path) -> dict | None:
     try:
         doc = json.loads(path.read_bytes().decode("utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise EvalError(f"{path} is damaged ({type(exc).__name__}); valid: the sweep.json tipcast sweep writes "
-                        "(move it away or choose another --out)") from None
-    if not isinstance(doc, dict) or not isinstance(doc.get("config"), dict) or not isinstance(doc.get("config_hash"), str):
+        raise EvalError(
+            f"{path} is damaged ({type(exc).__name__}); valid: the sweep.json tipcast sweep writes "
+            "(move it away or choose another --out)"
+        ) from None
+    if (
+        not isinstance(doc, dict)
+        or not isinstance(doc.get("config"), dict)
+        or not isinstance(doc.get("config_hash"), str)
+    ):
         raise EvalError(f"{path} is not a tipcast sweep header; valid: the sweep.json tipcast sweep writes")
     return doc
 
@@ -70,19 +79,25 @@ def check_out(spec, out, resume: bool) -> Path:
     header = read_header(out)
     if header is None:
         if resume:
-            raise EvalError(f"--resume: {out} holds no sweep (no {SWEEP_FILE}); valid: the --out of an earlier "
-                            "tipcast sweep, or leave out --resume")
+            raise EvalError(
+                f"--resume: {out} holds no sweep (no {SWEEP_FILE}); valid: the --out of an earlier "
+                "tipcast sweep, or leave out --resume"
+            )
         for name in (POINTS_DIR, STUDY_FILE):
             if os.path.lexists(out / name):
-                raise EvalError(f"--out: {out / name} exists without a {SWEEP_FILE}; valid: a folder without a "
-                                "foreign sweep (move it away or choose another --out)")
+                raise EvalError(
+                    f"--out: {out / name} exists without a {SWEEP_FILE}; valid: a folder without a "
+                    "foreign sweep (move it away or choose another --out)"
+                )
     else:
         if not resume:
             raise EvalError(f"--out: {out} already holds a sweep; pass --resume to continue it or choose another --out")
         if header["config_hash"] != spec.config_hash():
             what = _first_difference(header["config"], json.loads(json_bytes(spec.config())))
-            raise EvalError(f"--resume: {out / SWEEP_FILE} was written by another sweep (its {what} differs); "
-                            "valid: the same options as that sweep, or another --out")
+            raise EvalError(
+                f"--resume: {out / SWEEP_FILE} was written by another sweep (its {what} differs); "
+                "valid: the same options as that sweep, or another --out"
+            )
     points = out / POINTS_DIR
     if os.path.lexists(points) and (os.path.islink(points) or not os.path.isdir(points)):
         raise EvalError(f"--out: {points} is not a folder; valid: the points/ folder tipcast sweep writes")
@@ -98,8 +113,10 @@ def write_header(spec, out: Path) -> None:
     if os.path.lexists(path):
         return
     Path(out).mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(path, json_bytes({"schema": spec.config()["schema"], "config": spec.config(),
-                                         "config_hash": spec.config_hash()}))
+    atomic_write_bytes(
+        path,
+        json_bytes({"schema": spec.config()["schema"], "config": spec.config(), "config_hash": spec.config_hash()}),
+    )
 
 
 def point_dir(out: Path, name: str) -> Path:

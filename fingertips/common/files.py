@@ -4,6 +4,7 @@ Every command writes into a temporary sibling folder and renames it into place o
 written, so a failure never leaves a half-written output; it replaces only folders it wrote itself (marker
 file ``.tipcast``, see :mod:`fingertips.common.paths`).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -19,8 +20,9 @@ import numpy as np
 
 
 @contextlib.contextmanager
-def atomic_dir(target: str | os.PathLike, replace: bool = True, kind: str = "output",
-               what: str = "--out") -> Iterator[Path]:
+def atomic_dir(
+    target: str | os.PathLike, replace: bool = True, kind: str = "output", what: str = "--out"
+) -> Iterator[Path]:
     """Yield a temporary folder next to ``target``; on success it becomes ``target`` (marked as a tipcast
     ``kind`` folder, see :mod:`fingertips.paths`); on any error it is removed and ``target`` is untouched.
 

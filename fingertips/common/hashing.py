@@ -1,4 +1,5 @@
 """Content hashes (cache keys, file digests) and the root of tipcast's on-disk caches."""
+
 from __future__ import annotations
 
 import hashlib

@@ -3,6 +3,7 @@
 Meshes are written without re-processing, so the same inputs give byte-identical files; zero-area
 triangles that float32 coordinates create are closed without opening a crack.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -26,8 +27,10 @@ def degenerate_faces(vertices, faces) -> np.ndarray:
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     t = v[f]
     cross = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
-    longest = np.max(np.stack([np.einsum("ij,ij->i", a, a) for a in (t[:, 1] - t[:, 0], t[:, 2] - t[:, 1],
-                                                                      t[:, 0] - t[:, 2])]), axis=0)
+    longest = np.max(
+        np.stack([np.einsum("ij,ij->i", a, a) for a in (t[:, 1] - t[:, 0], t[:, 2] - t[:, 1], t[:, 0] - t[:, 2])]),
+        axis=0,
+    )
     return cross <= SLIVER_TOL * longest
 
 
@@ -58,7 +61,7 @@ def close_slivers(vertices, faces, rounds: int = 16) -> np.ndarray:
             rel = v[w] - v[a]
             t = rel @ d / length2
             perp = rel - np.outer(t, d)
-            inside = (t > 1e-9) & (t < 1 - 1e-9) & (np.einsum("ij,ij->i", perp, perp) <= (1e-6 ** 2) * length2)
+            inside = (t > 1e-9) & (t < 1 - 1e-9) & (np.einsum("ij,ij->i", perp, perp) <= (1e-6**2) * length2)
             if inside.any():
                 splits[(a, b)] = [int(x) for x in w[inside][np.argsort(t[inside], kind="stable")]]
         if not splits:

@@ -12,6 +12,7 @@ Every check raises :class:`PathError` with one line naming the parameter, the va
   marker does not list, a listed file that changed since, or a tipcast output of another kind.
   There is no ``--force``: move the files away or choose another folder.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -44,7 +45,7 @@ def shown(value, limit: int = 80) -> str:
     """``repr`` of ``value`` cut to ``limit`` characters (long paths stay on one short line)."""
     text = repr(str(value)) if not isinstance(value, str) else repr(value)
     if len(text) > limit:
-        text = f"{text[:limit // 2]}...{text[-limit // 4:]} ({len(str(value))} characters)"
+        text = f"{text[: limit // 2]}...{text[-limit // 4 :]} ({len(str(value))} characters)"
     return text
 
 
@@ -52,8 +53,10 @@ def check_name(name, what: str = "--name") -> str:
     """``name`` if it is one safe path component: 1 to 64 ASCII letters, digits, ``_ . + -``, not starting
     with ``.`` or ``-`` (so never ``.``, ``..``, a hidden file, a separator, a space or a control character)."""
     if not isinstance(name, str) or len(name) > NAME_MAX_CHARS or not _NAME_RE.fullmatch(name):
-        raise PathError(f"{what} = {shown(name)} is not a safe folder name; valid: 1 to {NAME_MAX_CHARS} letters, "
-                        "digits, '_', '.', '+' or '-', not starting with '.' or '-'")
+        raise PathError(
+            f"{what} = {shown(name)} is not a safe folder name; valid: 1 to {NAME_MAX_CHARS} letters, "
+            "digits, '_', '.', '+' or '-', not starting with '.' or '-'"
+        )
     return name
 
 
@@ -61,8 +64,10 @@ def _check_length(text: str, what: str, limit: int = PATH_MAX_BYTES) -> None:
     raw = os.fsencode(text)
     longest = max((len(c) for c in raw.split(b"/")), default=0)
     if len(raw) > limit or longest > COMPONENT_MAX_BYTES:
-        raise PathError(f"{what} = {shown(text)} is too long ({len(raw)} bytes, longest name {longest} bytes); "
-                        f"valid: at most {limit} bytes with names of at most {COMPONENT_MAX_BYTES} bytes")
+        raise PathError(
+            f"{what} = {shown(text)} is too long ({len(raw)} bytes, longest name {longest} bytes); "
+            f"valid: at most {limit} bytes with names of at most {COMPONENT_MAX_BYTES} bytes"
+        )
 
 
 def _system_root(path: Path) -> str | None:
@@ -97,14 +102,17 @@ def check_out_dir(path, what: str = "--out", must_exist: bool = False) -> Path:
     p = Path(text)
     root = _system_root(p)
     if root is not None:
-        raise PathError(f"{what} = {shown(text)} is under {root}, a system folder; valid: a folder on an "
-                        "ordinary file system")
+        raise PathError(
+            f"{what} = {shown(text)} is under {root}, a system folder; valid: a folder on an ordinary file system"
+        )
     if os.path.lexists(p):
         if os.path.islink(p) and not os.path.exists(p):
             raise PathError(f"{what} = {shown(text)} is a broken symbolic link; valid: a folder")
         if not os.path.isdir(p):
-            raise PathError(f"{what} = {shown(text)} is {_what_is(p)}, not a folder; valid: a folder (new or "
-                            "existing); tipcast never replaces a file")
+            raise PathError(
+                f"{what} = {shown(text)} is {_what_is(p)}, not a folder; valid: a folder (new or "
+                "existing); tipcast never replaces a file"
+            )
         if not os.access(p, os.W_OK | os.X_OK):
             raise PathError(f"{what} = {shown(text)} is not writable; valid: a folder you can write to")
         return p
@@ -112,11 +120,15 @@ def check_out_dir(path, what: str = "--out", must_exist: bool = False) -> Path:
         raise PathError(f"{what} = {shown(text)} does not exist; valid: an existing folder")
     anc = _existing_ancestor(p)
     if not os.path.isdir(anc):
-        raise PathError(f"{what} = {shown(text)} lies under {shown(str(anc))}, which is {_what_is(anc)}; valid: "
-                        "a folder path whose parents are folders")
+        raise PathError(
+            f"{what} = {shown(text)} lies under {shown(str(anc))}, which is {_what_is(anc)}; valid: "
+            "a folder path whose parents are folders"
+        )
     if not os.access(anc, os.W_OK | os.X_OK):
-        raise PathError(f"{what} = {shown(text)} cannot be created: {shown(str(anc))} is not writable; valid: a "
-                        "folder you can write to")
+        raise PathError(
+            f"{what} = {shown(text)} cannot be created: {shown(str(anc))} is not writable; valid: a "
+            "folder you can write to"
+        )
     return p
 
 
@@ -130,16 +142,19 @@ def check_out_file(path, what: str = "--out", suffixes: tuple[str, ...] | None =
     p = Path(text)
     root = _system_root(p)
     if root is not None:
-        raise PathError(f"{what} = {shown(text)} is under {root}, a system folder; valid: a file on an ordinary "
-                        "file system")
+        raise PathError(
+            f"{what} = {shown(text)} is under {root}, a system folder; valid: a file on an ordinary file system"
+        )
     if os.path.isdir(p):
         raise PathError(f"{what} = {shown(text)} is a folder; valid: a file path")
     if suffixes and p.suffix.lower() not in suffixes:
         raise PathError(f"{what} = {shown(text)} has suffix {p.suffix!r}; valid: {', '.join(suffixes)}")
     parent = Path(os.path.abspath(p)).parent
     if not os.path.isdir(parent) or not os.access(parent, os.W_OK | os.X_OK):
-        raise PathError(f"{what} = {shown(text)}: its folder {shown(str(parent))} does not exist or is not "
-                        "writable; valid: a file in a writable folder")
+        raise PathError(
+            f"{what} = {shown(text)}: its folder {shown(str(parent))} does not exist or is not "
+            "writable; valid: a file in a writable folder"
+        )
     return p
 
 
@@ -238,8 +253,7 @@ def read_marker(folder) -> dict | None:
         doc = json.loads(p.read_bytes().decode("utf-8"))
     except (OSError, ValueError):
         return None
-    if (not isinstance(doc, dict) or not isinstance(doc.get("tipcast"), str)
-            or not isinstance(doc.get("files"), dict)):
+    if not isinstance(doc, dict) or not isinstance(doc.get("tipcast"), str) or not isinstance(doc.get("files"), dict):
         return None
     return doc
 
@@ -252,30 +266,39 @@ def check_replaceable(target, kind: str, what: str = "--out") -> None:
     if not os.path.lexists(target):
         return
     if os.path.islink(target) or not os.path.isdir(target):
-        raise PathError(f"{what}: {shown(str(target))} is {_what_is(target)}, not a folder tipcast wrote; valid: "
-                        "a new folder (tipcast never replaces a file or a link; move it or choose another "
-                        f"{what})")
+        raise PathError(
+            f"{what}: {shown(str(target))} is {_what_is(target)}, not a folder tipcast wrote; valid: "
+            "a new folder (tipcast never replaces a file or a link; move it or choose another "
+            f"{what})"
+        )
     try:
         doc = read_marker(target)
         if doc is None:
             if not _holds_anything(target):
                 return  # an empty folder (empty sub-folders at most): nothing to lose
             names = sorted(os.listdir(target))
-            raise PathError(f"{what}: {shown(str(target))} already exists and tipcast did not write it (it holds "
-                            f"{_list(names)}); valid: a new or empty folder (move it or choose another {what})")
+            raise PathError(
+                f"{what}: {shown(str(target))} already exists and tipcast did not write it (it holds "
+                f"{_list(names)}); valid: a new or empty folder (move it or choose another {what})"
+            )
         if doc["tipcast"] != kind:
-            raise PathError(f"{what}: {shown(str(target))} holds a tipcast {shown(doc['tipcast'], 40)}, not a "
-                            f"{kind}; valid: a new folder or a {kind} (choose another {what})")
+            raise PathError(
+                f"{what}: {shown(str(target))} holds a tipcast {shown(doc['tipcast'], 40)}, not a "
+                f"{kind}; valid: a new folder or a {kind} (choose another {what})"
+            )
         files, other = folder_entries(target)
         listed = doc["files"]
         foreign = other + [rel for rel, p in files.items() if listed.get(rel) != _sha256(p)]
     except OSError as exc:
-        raise PathError(f"{what}: {shown(str(target))} cannot be read ({exc.strerror}); valid: a folder you can "
-                        "read and write") from None
+        raise PathError(
+            f"{what}: {shown(str(target))} cannot be read ({exc.strerror}); valid: a folder you can read and write"
+        ) from None
     if foreign:
-        raise PathError(f"{what}: {shown(str(target))} holds files tipcast did not write or that changed since "
-                        f"({_list(sorted(foreign))}); valid: a new folder or an unchanged {kind} (move those "
-                        f"files or choose another {what})")
+        raise PathError(
+            f"{what}: {shown(str(target))} holds files tipcast did not write or that changed since "
+            f"({_list(sorted(foreign))}); valid: a new folder or an unchanged {kind} (move those "
+            f"files or choose another {what})"
+        )
 
 
 def _list(names: list[str], n: int = 3) -> str:

@@ -5,6 +5,7 @@ come from :mod:`importlib.metadata` (some modules, manifold3d among them, have n
 Provenance records (``design.json``, ``mold.json``, ``manifest.json``, journal configurations) call
 :func:`tool_versions`; the CLI calls :func:`unsupported` before any command runs.
 """
+
 from __future__ import annotations
 
 from importlib import metadata
@@ -14,8 +15,23 @@ from packaging.requirements import InvalidRequirement, Requirement
 DIST = "tipcast"
 
 #: The scientific dependencies ``tipcast --version`` lists, in pipeline order.
-SCIENTIFIC = ("numpy", "manifold3d", "trimesh", "coacd", "mujoco", "yourdfpy", "xacro", "matplotlib",
-              "onnxruntime", "optuna", "scipy", "ray", "gymnasium", "skrl", "jax")
+SCIENTIFIC = (
+    "numpy",
+    "manifold3d",
+    "trimesh",
+    "coacd",
+    "mujoco",
+    "yourdfpy",
+    "xacro",
+    "matplotlib",
+    "onnxruntime",
+    "optuna",
+    "scipy",
+    "ray",
+    "gymnasium",
+    "skrl",
+    "jax",
+)
 
 
 def version_of(name: str) -> str | None:
@@ -49,8 +65,7 @@ def requirements(extras: tuple[str, ...] = ()) -> list[Requirement]:
     return out
 
 
-def unsupported(reqs: list[Requirement] | None = None,
-                installed: dict[str, str | None] | None = None) -> str | None:
+def unsupported(reqs: list[Requirement] | None = None, installed: dict[str, str | None] | None = None) -> str | None:
     """The first declared core dependency whose installed version lies outside its range, as one line naming
     the package, the installed version and the supported range; None when every one fits.
 
@@ -61,11 +76,15 @@ def unsupported(reqs: list[Requirement] | None = None,
     for req in reqs:
         have = installed.get(req.name) if installed is not None else version_of(req.name)
         if have is None:
-            return (f"{req.name} is not installed; tipcast needs {req.name}{req.specifier} "
-                    f"(install tipcast with pip, see the README)")
+            return (
+                f"{req.name} is not installed; tipcast needs {req.name}{req.specifier} "
+                f"(install tipcast with pip, see the README)"
+            )
         if not req.specifier.contains(have, prereleases=True):
-            return (f"{req.name} {have} is installed; tipcast supports {req.name}{req.specifier} "
-                    f"(reinstall with: python3 -m pip install -c requirements.lock .)")
+            return (
+                f"{req.name} {have} is installed; tipcast supports {req.name}{req.specifier} "
+                f"(reinstall with: python3 -m pip install -c requirements.lock .)"
+            )
     return None
 
 

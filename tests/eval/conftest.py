@@ -1,4 +1,5 @@
 """Shared fixtures for the eval tests: real MuJoCo scenes from hand_models (embedded model)."""
+
 import pytest
 
 from eval.sim.grasp_cache import canonical_grasp

@@ -1,4 +1,5 @@
 """Contact-geometry prior: the paper's mobility table, arc length, Hertz patches."""
+
 import math
 
 import numpy as np

@@ -1,4 +1,5 @@
 """The fingertip and analyze commands end to end: files, determinism, one-line errors, no partial output."""
+
 import json
 import subprocess
 import sys
@@ -28,7 +29,9 @@ def test_custom_pair_and_all_presets(tmp_path, capsys):
     assert (tmp_path / "k25_10" / "design.json").exists()
     code, _, err = run_cli(["fingertip", "--all-presets", "--out", tmp_path / "all"], capsys)
     assert code == 0, err
-    assert sorted(p.name for p in (tmp_path / "all").iterdir()) == sorted(["stock", "flat", "sphere", "aligned", "orth"])
+    assert sorted(p.name for p in (tmp_path / "all").iterdir()) == sorted(
+        ["stock", "flat", "sphere", "aligned", "orth"]
+    )
 
 
 @pytest.mark.slow
@@ -36,21 +39,28 @@ def test_two_runs_in_separate_processes_are_byte_identical(tmp_path):
     outs = []
     for i in range(2):
         out = tmp_path / f"run{i}"
-        subprocess.run([sys.executable, "-m", "cli", "fingertip", "--preset", "sphere", "--out", str(out)],
-                       cwd=REPO, check=True, capture_output=True)
+        subprocess.run(
+            [sys.executable, "-m", "cli", "fingertip", "--preset", "sphere", "--out", str(out)],
+            cwd=REPO,
+            check=True,
+            capture_output=True,
+        )
         outs.append({p.name: p.read_bytes() for p in (out / "sphere").iterdir()})
     assert outs[0] == outs[1]
 
 
-@pytest.mark.parametrize("args,words", [
-    (["--kx", "90", "--ky", "0"], "kx = 90"),
-    (["--kx", "0", "--ky", "70"], "skin"),
-    (["--kx", "nan"], "nan"),
-    (["--preset", "sphere", "--width-mm", "-5"], "--width-mm = -5 mm"),
-    (["--preset", "stock", "--width-mm", "nan"], "--width-mm = nan"),
-    (["--kx", "10", "--ky", "0", "--name", "."], "--name = '.'"),
-    (["--kx", "abc"], "--kx"),
-])
+@pytest.mark.parametrize(
+    "args,words",
+    [
+        (["--kx", "90", "--ky", "0"], "kx = 90"),
+        (["--kx", "0", "--ky", "70"], "skin"),
+        (["--kx", "nan"], "nan"),
+        (["--preset", "sphere", "--width-mm", "-5"], "--width-mm = -5 mm"),
+        (["--preset", "stock", "--width-mm", "nan"], "--width-mm = nan"),
+        (["--kx", "10", "--ky", "0", "--name", "."], "--name = '.'"),
+        (["--kx", "abc"], "--kx"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, args, words):
     out = tmp_path / "out"
     code, stdout, err = run_cli(["fingertip", *args, "--out", out], capsys)
@@ -61,13 +71,19 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, ar
 
 
 def test_subprocess_error_has_no_traceback(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "cli", "fingertip", "--kx", "100", "--out", str(tmp_path / "x")],
-                       cwd=REPO, capture_output=True, text=True)
+    p = subprocess.run(
+        [sys.executable, "-m", "cli", "fingertip", "--kx", "100", "--out", str(tmp_path / "x")],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1
 
 
 def test_analyze_json(capsys):
-    code, out, err = run_cli(["analyze", "--all-presets", "--object", "cylinder", "--radius-mm", "28", "--json"], capsys)
+    code, out, err = run_cli(
+        ["analyze", "--all-presets", "--object", "cylinder", "--radius-mm", "28", "--json"], capsys
+    )
     assert code == 0, err
     rows = {r["fingertip"]: r for r in json.loads(out)}
     assert rows["aligned"]["mobility_x"] == "high" and rows["aligned"]["mobility_y"] == "zero"

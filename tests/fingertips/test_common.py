@@ -1,11 +1,16 @@
 """fingertips.common is the ground floor: it imports no pipeline module, and no stage imports a later one."""
+
 import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ["fingertips", "molds", "hand_models", "eval"]  # pipeline order
-LATER = {"fingertips": {"molds", "hand_models", "eval"}, "molds": {"hand_models", "eval"},
-         "hand_models": {"eval"}, "eval": set()}
+LATER = {
+    "fingertips": {"molds", "hand_models", "eval"},
+    "molds": {"hand_models", "eval"},
+    "hand_models": {"eval"},
+    "eval": set(),
+}
 
 
 def _imports(path: Path):

@@ -1,4 +1,5 @@
 """Fingertip solids: watertight, shared envelope and core, curvature measured back, concave pairs."""
+
 import numpy as np
 import pytest
 

@@ -1,4 +1,5 @@
 """Spec validation: every bad value is refused with one line naming parameter, value and range."""
+
 import math
 
 import pytest
@@ -6,18 +7,21 @@ import pytest
 import fingertips as ft
 
 
-@pytest.mark.parametrize("kwargs,words", [
-    (dict(kx=90.0), ["kx = 90", "valid", "1/m"]),
-    (dict(ky=-90.0), ["ky = -90", "valid"]),
-    (dict(kx=math.nan), ["kx", "nan"]),
-    (dict(ky=math.inf), ["ky", "inf"]),
-    (dict(width=-0.01), ["width = -10 mm", "valid"]),
-    (dict(depth=0.0), ["depth", "valid"]),
-    (dict(length=-0.001), ["length", "valid"]),
-    (dict(skin_min=0.0), ["skin_min", "valid"]),
-    (dict(skin_density=-5.0), ["skin_density", "valid"]),
-    (dict(kind="glass"), ["kind", "valid"]),
-])
+@pytest.mark.parametrize(
+    "kwargs,words",
+    [
+        (dict(kx=90.0), ["kx = 90", "valid", "1/m"]),
+        (dict(ky=-90.0), ["ky = -90", "valid"]),
+        (dict(kx=math.nan), ["kx", "nan"]),
+        (dict(ky=math.inf), ["ky", "inf"]),
+        (dict(width=-0.01), ["width = -10 mm", "valid"]),
+        (dict(depth=0.0), ["depth", "valid"]),
+        (dict(length=-0.001), ["length", "valid"]),
+        (dict(skin_min=0.0), ["skin_min", "valid"]),
+        (dict(skin_density=-5.0), ["skin_density", "valid"]),
+        (dict(kind="glass"), ["kind", "valid"]),
+    ],
+)
 def test_invalid_specs_raise_one_line(kwargs, words):
     with pytest.raises(ft.FingertipError) as err:
         ft.FingertipSpec(**kwargs)

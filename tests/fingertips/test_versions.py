@@ -1,4 +1,5 @@
 """Versions from distribution metadata, the declared ranges, and the CLI's check of them (real installs)."""
+
 from __future__ import annotations
 
 import json
@@ -66,8 +67,14 @@ def test_version_report_lists_the_scientific_dependencies():
 
 
 def _cli(args, env=None, cwd=None):
-    return subprocess.run([sys.executable, "-c", "import cli; cli.main()", *args], capture_output=True, text=True,
-                          env=env, cwd=cwd or REPO, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-c", "import cli; cli.main()", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=cwd or REPO,
+        timeout=300,
+    )
 
 
 def test_cli_version():
@@ -95,8 +102,12 @@ def test_cli_refuses_an_unsupported_release(tmp_path):
 def test_design_json_tools_are_real_versions(tmp_path):
     write_design(ft.build(ft.preset("flat")), tmp_path / "flat")
     tools = json.loads((tmp_path / "flat" / "design.json").read_text())["tools"]
-    assert tools == {"tipcast": metadata.version("tipcast"), "manifold3d": metadata.version("manifold3d"),
-                     "trimesh": metadata.version("trimesh"), "numpy": metadata.version("numpy")}
+    assert tools == {
+        "tipcast": metadata.version("tipcast"),
+        "manifold3d": metadata.version("manifold3d"),
+        "trimesh": metadata.version("trimesh"),
+        "numpy": metadata.version("numpy"),
+    }
 
 
 @pytest.mark.parametrize("name", ["manifold3d", "mujoco", "coacd", "trimesh", "numpy", "xacro"])

@@ -1,4 +1,5 @@
 """Shared fixtures: an isolated CoACD cache, cheap CoACD settings, the upstream Allegro models."""
+
 from __future__ import annotations
 
 import os

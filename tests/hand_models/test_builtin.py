@@ -1,4 +1,5 @@
 """The embedded Allegro model: names, gains, frames, determinism, and FK against Menagerie and its URDF."""
+
 from __future__ import annotations
 
 import mujoco
@@ -8,7 +9,6 @@ import pytest
 import hand_models as hm
 from hand_models import kinematics as kin
 from hand_models.urdf import builtin_urdf
-
 
 
 @pytest.fixture(scope="module")

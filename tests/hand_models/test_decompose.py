@@ -1,4 +1,5 @@
 """CoACD decomposition: convex shortcut, real multi-hull decomposition, determinism, cache, bad meshes."""
+
 from __future__ import annotations
 
 import time
@@ -72,8 +73,11 @@ def test_bad_meshes_and_parameters_are_rejected(tmp_path):
     open_box = trimesh.Trimesh(box.vertices, box.faces[:-2], process=False)
     with pytest.raises(HandModelError, match="not a closed solid"):
         decompose(open_box, cache=tmp_path)
-    bad = trimesh.Trimesh(np.array([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0], [0, 0, 1.0]]),
-                          np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]]), process=False)
+    bad = trimesh.Trimesh(
+        np.array([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0], [0, 0, 1.0]]),
+        np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]]),
+        process=False,
+    )
     with pytest.raises(HandModelError, match="corrupt"):
         decompose(bad, cache=tmp_path)
     with pytest.raises(HandModelError, match="threshold"):

@@ -1,4 +1,5 @@
 """Simulation options are pinned in every model tipcast builds and recorded with the MuJoCo version."""
+
 import mujoco
 import pytest
 

@@ -1,5 +1,6 @@
 """Render copies of hand models (hand_models.render_look, hand_models.camera): visual-only additions, the
 tinted designed patch, Menagerie meshes kept, camera framing. No GL needed."""
+
 import mujoco
 import numpy as np
 
@@ -35,10 +36,13 @@ def test_decoration_is_visual_only_and_adds_no_freedom():
     assert names == [f"tc_{f}_patch" for f in ("ff", "mf", "rf", "th")]
     added = [i for i in range(m.ngeom) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) or "").startswith("tc_")]
     assert len(added) == 5 and all(m.geom_contype[i] == 0 and m.geom_conaffinity[i] == 0 for i in added)
-    colliding = lambda mm: sorted(mujoco.mj_id2name(mm, mujoco.mjtObj.mjOBJ_GEOM, i) or "" for i in range(mm.ngeom)
-                                  if mm.geom_contype[i] or mm.geom_conaffinity[i])  # noqa: E731
+    colliding = lambda mm: sorted(
+        mujoco.mj_id2name(mm, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
+        for i in range(mm.ngeom)
+        if mm.geom_contype[i] or mm.geom_conaffinity[i]
+    )  # noqa: E731
     assert colliding(m) == colliding(ref)
-    assert m.ncam == 3 and all(m.light_active[:m.nlight - 2] == 0)  # the model's own lights off, two added
+    assert m.ncam == 3 and all(m.light_active[: m.nlight - 2] == 0)  # the model's own lights off, two added
     assert m.vis.quality.offsamples == 0
 
 
@@ -47,8 +51,11 @@ def test_menagerie_base_keeps_its_meshes(upstream):
     spec = variant_spec(tip, base=upstream["menagerie"])
     decorate_hand(spec, tip)
     m = spec.compile()
-    links = [i for i in range(m.ngeom) if m.geom_group[i] == 2 and m.geom_bodyid[i] != m.body("ff_tip").id
-             and m.geom_contype[i] == 0]
+    links = [
+        i
+        for i in range(m.ngeom)
+        if m.geom_group[i] == 2 and m.geom_bodyid[i] != m.body("ff_tip").id and m.geom_contype[i] == 0
+    ]
     assert links and all(m.geom_type[i] == mujoco.mjtGeom.mjGEOM_MESH for i in links)
     mats = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_MATERIAL, m.geom_matid[i]) for i in links}
     assert "tc_link" not in mats  # Menagerie's own materials
@@ -66,5 +73,10 @@ def test_frame_camera_fits_the_points():
     tan_v = np.tan(np.radians(20.0))
     assert np.all(np.abs(local[:, 1] / -local[:, 2]) <= tan_v + 1e-9)
     assert np.all(np.abs(local[:, 0] / -local[:, 2]) <= tan_v * 4 / 3 + 1e-9)
-    assert np.isclose(max(np.max(np.abs(local[:, 1] / -local[:, 2])) / tan_v,
-                          np.max(np.abs(local[:, 0] / -local[:, 2])) / (tan_v * 4 / 3)), 1.0)  # as close as fits
+    assert np.isclose(
+        max(
+            np.max(np.abs(local[:, 1] / -local[:, 2])) / tan_v,
+            np.max(np.abs(local[:, 0] / -local[:, 2])) / (tan_v * 4 / 3),
+        ),
+        1.0,
+    )  # as close as fits

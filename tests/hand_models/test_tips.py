@@ -1,4 +1,5 @@
 """Fingertip mass properties and the on-disk tip cache."""
+
 from __future__ import annotations
 
 import numpy as np

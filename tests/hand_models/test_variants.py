@@ -1,4 +1,5 @@
 """Variant folders on the embedded base and on the upstream Menagerie / SimLab / HORA models."""
+
 from __future__ import annotations
 
 import json
@@ -65,8 +66,12 @@ def test_every_variant_folder_compiles_steps_and_loads_as_urdf(builtin_variants,
         np.testing.assert_allclose(model.body_mass[tips], tip_inertial(ft.preset(name)).mass, rtol=1e-5)
         assert not np.allclose(model.body_mass[tips], builtin.body_mass[tips]) or name == "stock"
         np.testing.assert_allclose(_tip_site_palm(model), _tip_site_palm(builtin), atol=1e-6)
-        urdf = yourdfpy.URDF.load(str(folder / hm.URDF_NAME), force_collision_mesh=False,
-                                  build_collision_scene_graph=True, load_collision_meshes=True)
+        urdf = yourdfpy.URDF.load(
+            str(folder / hm.URDF_NAME),
+            force_collision_mesh=False,
+            build_collision_scene_graph=True,
+            load_collision_meshes=True,
+        )
         cols = urdf.link_map["ff_tip"].collisions
         assert [c.name for c in cols] == [f"ff_tip_collision_{i}" for i in range(n)]
         assert all(c.geometry.mesh is not None for c in cols)
@@ -85,7 +90,10 @@ def test_outputs_are_byte_identical(builtin_variants, quick, tmp_path):
     assert files == sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
     for rel in files:
         assert (first / rel).read_bytes() == (again / rel).read_bytes(), rel
-    assert hm.variant_spec(ft.preset("orth"), coacd=quick).to_xml() == hm.variant_spec(ft.preset("orth"), coacd=quick).to_xml()
+    assert (
+        hm.variant_spec(ft.preset("orth"), coacd=quick).to_xml()
+        == hm.variant_spec(ft.preset("orth"), coacd=quick).to_xml()
+    )
 
 
 def test_variant_spec_is_fresh_and_contact_settable(quick):
@@ -128,8 +136,12 @@ def test_upstream_bases_keep_everything_but_the_tips(which, upstream, quick, tmp
         want = dist.xpos + dist.xmat.reshape(3, 3) @ [0, 0, f.tip_offset]
         np.testing.assert_allclose(d.site(f"{f.name}_tip_site").xpos, want, atol=1e-9)
     assert not (tmp_path / which / "meshes" / "base").is_symlink()
-    urdf = yourdfpy.URDF.load(str(folder / hm.URDF_NAME), force_collision_mesh=False,
-                              build_collision_scene_graph=True, load_collision_meshes=True)
+    urdf = yourdfpy.URDF.load(
+        str(folder / hm.URDF_NAME),
+        force_collision_mesh=False,
+        build_collision_scene_graph=True,
+        load_collision_meshes=True,
+    )
     th_tip = "th_tip" if which == "menagerie" else "link_15.0_tip"
     assert [c.name for c in urdf.link_map[th_tip].collisions] == ["th_tip_collision_0"]
     umodel = mujoco.MjModel.from_xml_path(str(folder / hm.URDF_NAME))
@@ -168,10 +180,16 @@ def test_cli_bad_inputs_exit_2_without_output(tmp_path):
     no_tips.write_text('<mujoco><worldbody><body name="palm"><geom size="0.01"/></body></worldbody></mujoco>')
     bad_mesh = tmp_path / "bad_mesh.xml"
     (tmp_path / "junk.stl").write_bytes(b"solid junk\nthis is not a mesh\n")
-    bad_mesh.write_text('<mujoco><asset><mesh file="junk.stl"/></asset><worldbody><body name="ff_tip">'
-                        '<geom type="mesh" mesh="junk"/></body></worldbody></mujoco>')
-    for base, needle in ((tmp_path / "missing.xml", "is not a file"), (no_tips, "no Allegro tip bodies"),
-                         (bad_mesh, "does not load"), (tmp_path / "junk.stl", "suffix")):
+    bad_mesh.write_text(
+        '<mujoco><asset><mesh file="junk.stl"/></asset><worldbody><body name="ff_tip">'
+        '<geom type="mesh" mesh="junk"/></body></worldbody></mujoco>'
+    )
+    for base, needle in (
+        (tmp_path / "missing.xml", "is not a file"),
+        (no_tips, "no Allegro tip bodies"),
+        (bad_mesh, "does not load"),
+        (tmp_path / "junk.stl", "suffix"),
+    ):
         out = tmp_path / f"out_{base.stem}"
         r = _cli("hand", "--preset", "aligned", "--out", str(out), "--base", str(base), cwd=tmp_path)
         assert r.returncode == 2, r.stderr
@@ -185,14 +203,24 @@ def test_cli_bad_inputs_exit_2_without_output(tmp_path):
 
 @pytest.mark.slow
 def test_cli_hand_with_render(tmp_path):
-    r = _cli("hand", "--preset", "sphere", "--out", str(tmp_path / "hands"), "--render", "--coacd-threshold", "0.05",
-             cwd=tmp_path)
+    r = _cli(
+        "hand",
+        "--preset",
+        "sphere",
+        "--out",
+        str(tmp_path / "hands"),
+        "--render",
+        "--coacd-threshold",
+        "0.05",
+        cwd=tmp_path,
+    )
     assert r.returncode == 0, r.stderr
     folder = tmp_path / "hands" / "sphere"
     assert "convex: single hull" in r.stdout
     png = (folder / "hand.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     import imageio.v3 as iio
+
     img = iio.imread(folder / "hand.png")
     assert img.shape == (480, 1280, 3) and img.std() > 5  # full hand + 2 x 2 close-ups; not a blank frame
     assert "render: " in r.stdout and "hand.png (1280x480 px" in r.stdout
@@ -239,8 +267,7 @@ def test_surface_distance_does_not_depend_on_face_order():
     perm_v = rng.permutation(len(hull.vertices))
     inv = np.empty_like(perm_v)
     inv[perm_v] = np.arange(len(perm_v))
-    shuffled = trimesh.Trimesh(hull.vertices[perm_v], inv[hull.faces][rng.permutation(len(hull.faces))],
-                               process=False)
+    shuffled = trimesh.Trimesh(hull.vertices[perm_v], inv[hull.faces][rng.permutation(len(hull.faces))], process=False)
     a, b = canonical_mesh(hull.vertices, hull.faces), canonical_mesh(shuffled.vertices, shuffled.faces)
     assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces)
     reports = [fidelity(mesh, [h]) for h in (hull, shuffled, hull)]

@@ -1,4 +1,5 @@
 """Mold sets built once per test session (real manifold3d geometry, default parameters)."""
+
 from __future__ import annotations
 
 import pytest

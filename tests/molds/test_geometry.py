@@ -1,4 +1,5 @@
 """Geometry of the mold sets: every check the generator runs, re-measured independently where possible."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,7 +24,9 @@ def test_parts_watertight_one_body(mold_sets, name):
         tm = to_trimesh(part)
         assert tm.is_watertight and tm.is_winding_consistent, part_name
         assert tm.volume > 0, part_name
-        assert len(trimesh.graph.connected_components(tm.face_adjacency, nodes=np.arange(len(tm.faces)))) == 1, part_name
+        assert len(trimesh.graph.connected_components(tm.face_adjacency, nodes=np.arange(len(tm.faces)))) == 1, (
+            part_name
+        )
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -38,6 +41,7 @@ def test_min_wall_measured_on_geometry(mold_sets, name):
 
 def test_min_wall_detects_a_thin_plate():
     from molds.geometry import box
+
     plate = box([0, 0, 0], [0.02, 0.02, 0.0008])
     t, _ = min_wall_thickness(plate, 0.0012)
     assert abs(t - 0.0008) < 1e-6
@@ -47,7 +51,7 @@ def test_min_wall_detects_a_thin_plate():
 def test_parts_do_not_overlap(mold_sets, name):
     parts = list(mold_sets[name].parts.items())
     for i, (a, pa) in enumerate(parts):
-        for b, pb in parts[i + 1:]:
+        for b, pb in parts[i + 1 :]:
             inter = pa ^ pb
             vol = 0.0 if inter.is_empty() else inter.volume()
             assert vol < 1e-12, f"{a} & {b}: {vol * 1e9:.4f} mm^3"
@@ -104,6 +108,7 @@ def test_no_trapped_air(mold_sets, name):
 def test_air_test_is_live_on_a_real_void(mold_sets):
     """Without openings every voxel of the aligned void is trapped; with the sprue alone none is."""
     from molds.air import trapped_air
+
     ms = mold_sets["aligned"]
     void = ft.build(ms.spec).skin
     assert trapped_air(void, [], 0.001).trapped_voxels > 0
@@ -115,7 +120,12 @@ def test_air_pocket_found_and_vented():
     """An inverted U (two towers joined at the bottom) poured into one tower traps air in the other."""
     from molds.air import trapped_air
     from molds.geometry import box
-    u = box([0, 0, 0], [0.03, 0.01, 0.005]) + box([0, 0, 0], [0.008, 0.01, 0.02]) + box([0.022, 0, 0], [0.03, 0.01, 0.02])
+
+    u = (
+        box([0, 0, 0], [0.03, 0.01, 0.005])
+        + box([0, 0, 0], [0.008, 0.01, 0.02])
+        + box([0.022, 0, 0], [0.03, 0.01, 0.02])
+    )
     res = trapped_air(u, [(0.004, 0.005, 0.001)], 0.0005)
     assert not res.ok and len(res.pockets) == 1
     x, y, z = res.pockets[0]
@@ -153,7 +163,8 @@ def test_clearance_is_settable(mold_sets):
     x, y, z = ft.insert_positions(ms.spec)[0]
     r_tight, r_loose = mold_sets["flat"].layout.core_pin_radius, ms.layout.core_pin_radius
     ring = molds.geometry.cyl_z(x, y, z + 0.001, z + 0.002, r_tight - 2e-5) - molds.geometry.cyl_z(
-        x, y, z + 0.0009, z + 0.0021, r_loose + 2e-5)
+        x, y, z + 0.0009, z + 0.0021, r_loose + 2e-5
+    )
     assert (ring ^ mold_sets["flat"].parts["base"]).volume() == pytest.approx(ring.volume(), rel=1e-6)
     assert (ring ^ ms.parts["base"]).is_empty()
     # a looser fit opens more designed gap volume
@@ -165,7 +176,7 @@ def test_shrinkage_scales_the_cavity_not_the_core(mold_sets):
     sol = ft.build(ms.spec)
     S = 1 / 0.98
     blank = (sol.outer - sol.skin).volume()
-    assert ms.checks["void"]["volume"] == pytest.approx(sol.outer.volume() * S ** 3 - blank, rel=0.005)
+    assert ms.checks["void"]["volume"] == pytest.approx(sol.outer.volume() * S**3 - blank, rel=0.005)
     ref = mold_sets["sphere"]
     assert mesh_bytes(to_trimesh(ms.parts["core"]), "stl") == mesh_bytes(to_trimesh(ref.parts["core"]), "stl")
     assert ms.parts["cavity_a"].volume() != ref.parts["cavity_a"].volume()
@@ -180,8 +191,14 @@ def test_wall_is_settable(mold_sets):
 
 def test_undemoldable_design_refused():
     from fingertips.spec import CoreSpec, InsertSpec
-    small = CoreSpec(x_min=-0.0068, x_max=-0.002, width=0.010, length=0.008,
-                     inserts=InsertSpec(count=2, spacing=0.005, hole_diameter=0.002, hole_depth=0.004))
+
+    small = CoreSpec(
+        x_min=-0.0068,
+        x_max=-0.002,
+        width=0.010,
+        length=0.008,
+        inserts=InsertSpec(count=2, spacing=0.005, hole_diameter=0.002, hole_depth=0.004),
+    )
     spec = ft.custom(40.0, 0.0, name="bullet", tip_fillet=0.0105, edge_fillet=0.0105, core=small)
     with pytest.raises(molds.MoldError, match="cannot be demolded with two halves"):
         molds.build_mold(spec)

@@ -1,4 +1,5 @@
 """Files of a mold set, the bill of materials, the CLI and the demo stage."""
+
 from __future__ import annotations
 
 import hashlib
@@ -32,6 +33,7 @@ def test_files_and_record(written):
 
 def test_stl_in_mm_in_assembly_position(written, mold_sets):
     import trimesh
+
     folder, _ = written["flat"]
     mesh = trimesh.load(folder / "cavity_a.stl", process=False)
     bb = mold_sets["flat"].parts["cavity_a"].bounding_box()
@@ -61,8 +63,19 @@ def test_bill_of_materials(written, mold_sets):
     assert bom["inserts"]["count"] == 2 and bom["inserts"]["thread"] == "M2"
     assert bom["bolts"] == {"count": 4, "size": "M3", "length": 0.03, "nuts": 4}
     md = (folder / "fabrication.md").read_text()
-    for needle in ("Part A", "Part B", "1:1 by mass", "sand", "release agent", "degas", "5 minutes", "16 hours",
-                   "heat-set", "M3 x 30 mm", f"{sil['part_a_mass'] * 1e3:.1f} g"):
+    for needle in (
+        "Part A",
+        "Part B",
+        "1:1 by mass",
+        "sand",
+        "release agent",
+        "degas",
+        "5 minutes",
+        "16 hours",
+        "heat-set",
+        "M3 x 30 mm",
+        f"{sil['part_a_mass'] * 1e3:.1f} g",
+    ):
         assert needle in md, needle
 
 
@@ -100,8 +113,14 @@ def test_cli_preset_and_errors(tmp_path, capsys):
 def test_refused_design_writes_nothing(tmp_path):
     """A batch with one undemoldable design writes no folder at all (not even the good design's)."""
     from fingertips.spec import CoreSpec, InsertSpec
-    small = CoreSpec(x_min=-0.0068, x_max=-0.002, width=0.010, length=0.008,
-                     inserts=InsertSpec(count=2, spacing=0.005, hole_diameter=0.002, hole_depth=0.004))
+
+    small = CoreSpec(
+        x_min=-0.0068,
+        x_max=-0.002,
+        width=0.010,
+        length=0.008,
+        inserts=InsertSpec(count=2, spacing=0.005, hole_diameter=0.002, hole_depth=0.004),
+    )
     bullet = ft.custom(40.0, 0.0, name="bullet", tip_fillet=0.0105, edge_fillet=0.0105, core=small)
     with pytest.raises(molds.MoldError, match="'bullet' cannot be demolded with two halves"):
         molds.write_molds([ft.preset("flat"), bullet], tmp_path / "out")
@@ -122,6 +141,7 @@ def test_cli_all_presets_skips_stock(tmp_path, capsys, mold_sets):
 @pytest.mark.slow
 def test_demo_stage(tmp_path, mold_sets):
     from eval.demo import STAGES, _molds
+
     assert _molds in STAGES
     lines = _molds(tmp_path, True, None)
     assert sorted(p.name for p in (tmp_path / "molds").iterdir()) == sorted([".tipcast", *ft.CAST_PRESETS])
@@ -146,8 +166,11 @@ def test_byte_identical_across_processes(tmp_path, written):
     import subprocess
     import sys
     from tests.conftest import REPO
-    code = ("import fingertips as ft, molds, sys; "
-            "molds.write_mold(molds.make_mold(ft.preset('flat')), sys.argv[1], picture=False)")
+
+    code = (
+        "import fingertips as ft, molds, sys; "
+        "molds.write_mold(molds.make_mold(ft.preset('flat')), sys.argv[1], picture=False)"
+    )
     subprocess.run([sys.executable, "-c", code, str(tmp_path / "flat")], cwd=REPO, check=True, capture_output=True)
     folder, _ = written["flat"]
     for name in FILES:

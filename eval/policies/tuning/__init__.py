@@ -7,6 +7,7 @@ budget (counted in candidate evaluations, not wall time) are all fixed, and MuJo
 same seed gives the same file on the same build. Modules: :mod:`eval.policies.tuning.coding` (the search space),
 :mod:`eval.policies.tuning.search` (CMA-ES through :func:`eval.sim.runner.run_episode`).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -23,8 +24,9 @@ from ...sim.episode import TASK_AXIS_H  # the axis (hand frame) the built-in gai
 PACKAGES = ("fingertips", "molds", "hand_models", "eval")
 
 
-def check_request(seed: int, evals: Optional[int], workers: int, out: Optional[Path],
-                  base: TuneConfig = TuneConfig()) -> TuneConfig:
+def check_request(
+    seed: int, evals: Optional[int], workers: int, out: Optional[Path], base: TuneConfig = TuneConfig()
+) -> TuneConfig:
     """Validate a tuning request before any work (raises EvalError / PathError); returns its configuration
     (``base`` with the seed, budget and workers of the request). ``out`` is required: a new or tipcast-free
     ``.json`` path outside the installed packages (the shipped policy file is never overwritten)."""
@@ -50,21 +52,32 @@ def check_out_path(out: Optional[Path]) -> None:
     from fingertips.common import check_out_file
 
     if out is None:
-        raise EvalError("--out is missing; valid: a .json path for the tuned policy (the shipped "
-                        "eval/policies/builtin_gait.json is package data and is never overwritten)")
+        raise EvalError(
+            "--out is missing; valid: a .json path for the tuned policy (the shipped "
+            "eval/policies/builtin_gait.json is package data and is never overwritten)"
+        )
     check_out_file(out, "--out", (".json",))
     target = os.path.realpath(out)
     for pkg in PACKAGES:
         for root in find_spec(pkg).submodule_search_locations:
             root = os.path.realpath(root)
             if os.path.commonpath([target, root]) == root:
-                raise EvalError(f"--out = {str(out)!r} is inside the installed {pkg} package; valid: a .json path "
-                                "outside tipcast's packages (the shipped policy file is never overwritten)")
+                raise EvalError(
+                    f"--out = {str(out)!r} is inside the installed {pkg} package; valid: a .json path "
+                    "outside tipcast's packages (the shipped policy file is never overwritten)"
+                )
 
 
-def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None, workers: int = 2,
-         cache_dir: Optional[str] = None, log: Callable[[str], None] = print,
-         tick: Callable[[], None] = lambda: None, base: TuneConfig = TuneConfig()) -> dict:
+def tune(
+    seed: int = 0,
+    out: Optional[Path] = None,
+    evals: Optional[int] = None,
+    workers: int = 2,
+    cache_dir: Optional[str] = None,
+    log: Callable[[str], None] = print,
+    tick: Callable[[], None] = lambda: None,
+    base: TuneConfig = TuneConfig(),
+) -> dict:
     """Tune the built-in policy on the stock fingertip and write the policy JSON to ``out`` (required, checked
     by :func:`check_out_path`: never the shipped file). One gait per direction (``evals`` candidate evaluations
     each); ``base`` holds the rest of the protocol (the shipped one by default). Returns the written dict."""
@@ -80,19 +93,24 @@ def tune(seed: int = 0, out: Optional[Path] = None, evals: Optional[int] = None,
             gaits[direction] = gait
             records.append(rec)
     provenance = {
-        "tool": "tipcast policy tune", "seed": seed, "fingertip": "stock",
+        "tool": "tipcast policy tune",
+        "seed": seed,
+        "fingertip": "stock",
         "hand": "eval.hands.hand_spec(stock) = hand_models.variant_spec(stock, base=builtin)",
-        "mujoco": version_of("mujoco"), "optimizer": "CMA-ES (cma)",
+        "mujoco": version_of("mujoco"),
+        "optimizer": "CMA-ES (cma)",
         "search_space": "pad ellipses (sweep along n x a, press along n) mapped through the pad Jacobians at the "
-                        "episode's grasp (eval/policies/pad_gait.py, eval/tuning/coding.py)",
-        "config": cfg.to_dict(), "evals_per_direction": cfg.evals,
+        "episode's grasp (eval/policies/pad_gait.py, eval/tuning/coding.py)",
+        "config": cfg.to_dict(),
+        "evals_per_direction": cfg.evals,
         "episode_loop": "eval.runner.run_episode (the evaluation's own loop and thresholds)",
         "start_states": f"stock-tip grasp caches built with seed {CACHE_SEED} (the evaluation uses seed 0), "
-                        f"checked at tilts {'/'.join(f'{t:g}' for t in TILTS_DEG)} plus 0/90/180/270",
+        f"checked at tilts {'/'.join(f'{t:g}' for t in TILTS_DEG)} plus 0/90/180/270",
         "randomisation": "object mass x U(0.8, 1.2), friction x U(0.85, 1.15)",
         "fitness": "mean over episodes of turns in the commanded direction (0.5 s mean rate clipped to 0.8 rad/s) "
-                   "+ 0.5 * held fraction - 1 * dropped + 0.5 * stock patch-equivalent landing fraction",
-        "reproducible": True, "directions": records,
+        "+ 0.5 * held fraction - 1 * dropped + 0.5 * stock patch-equivalent landing fraction",
+        "reproducible": True,
+        "directions": records,
     }
     d = policy_dict(gaits, provenance, task_axis_h=TASK_AXIS_H, control_hz=20.0)
     atomic_write_bytes(Path(out), json_bytes(d))

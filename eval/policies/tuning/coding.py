@@ -3,6 +3,7 @@
 Zeros decode to the hand-designed starting gait: 1 Hz, finger phases ff 0, mf pi, rf pi/2, th 3 pi/2 (one
 finger at a time), 6 mm tangential sweeps, 3 mm press strokes and a 4 mm static squeeze along each pad normal.
 """
+
 from __future__ import annotations
 
 import math

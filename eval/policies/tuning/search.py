@@ -16,6 +16,7 @@ the stock tip only (no cast fingertip takes part in tuning). CMA-ES snapshots ar
 re-scored on full 35 s episodes with held-out seeds and the best snapshot is kept (later generations are not
 always better).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -39,10 +40,25 @@ LANDING_WEIGHT = 0.5  # fitness per unit of patch fraction (contact on the pads)
 CACHE_SEED = 1
 #: Palm tilts (deg) the tuning grasp caches are checked at (the paper's grid).
 TILTS_DEG = (0.0, 45.0, 90.0, 180.0)
-TRAIN_CELLS = (("cylinder", 0.0), ("cylinder", 90.0), ("cylinder", 180.0), ("ball", 0.0), ("ball", 180.0),
-               ("cuboid", 0.0))
-SELECT_CELLS = (("cylinder", 0.0), ("cylinder", 0.0), ("cylinder", 45.0), ("cylinder", 90.0), ("cylinder", 180.0),
-                ("ball", 0.0), ("ball", 90.0), ("ball", 180.0), ("cuboid", 0.0))
+TRAIN_CELLS = (
+    ("cylinder", 0.0),
+    ("cylinder", 90.0),
+    ("cylinder", 180.0),
+    ("ball", 0.0),
+    ("ball", 180.0),
+    ("cuboid", 0.0),
+)
+SELECT_CELLS = (
+    ("cylinder", 0.0),
+    ("cylinder", 0.0),
+    ("cylinder", 45.0),
+    ("cylinder", 90.0),
+    ("cylinder", 180.0),
+    ("ball", 0.0),
+    ("ball", 90.0),
+    ("ball", 180.0),
+    ("cuboid", 0.0),
+)
 
 
 @dataclass(frozen=True)
@@ -74,8 +90,13 @@ class TuneConfig:
 
 def randomization(obj) -> Randomization:
     """Mild seeded randomisation of the tuning episodes: object mass x U(0.8, 1.2), friction x U(0.85, 1.15)."""
-    return Randomization(mass=(0.8 * obj.mass, 1.2 * obj.mass), friction=(0.85 * obj.friction, 1.15 * obj.friction),
-                         com_offset=None, kp=None, kd=None)
+    return Randomization(
+        mass=(0.8 * obj.mass, 1.2 * obj.mass),
+        friction=(0.85 * obj.friction, 1.15 * obj.friction),
+        com_offset=None,
+        kp=None,
+        kd=None,
+    )
 
 
 def clipped_turns(cum_turns: np.ndarray, dt: float) -> float:
@@ -93,8 +114,12 @@ def episode_fitness(result, horizon_s: float) -> float:
     s = result.summary
     dt = 1.0 / CONTROL_HZ
     landing = (s.get("landing") or {}).get("patch_fraction") or 0.0
-    return (clipped_turns(result.cum_turns, dt) + 0.5 * s["duration"] / horizon_s
-            - 1.0 * (s["termination"] != "timeout") + LANDING_WEIGHT * landing)
+    return (
+        clipped_turns(result.cum_turns, dt)
+        + 0.5 * s["duration"] / horizon_s
+        - 1.0 * (s["termination"] != "timeout")
+        + LANDING_WEIGHT * landing
+    )
 
 
 # ---------------------------------------------------------------- worker side
@@ -108,8 +133,12 @@ def _stock_cells(setup: tuple):
     from ...sim.scene import PhysicsSpec
 
     axis, cache_dir, n_candidates = setup
-    return process_state(("tune", *setup), lambda: Cells({"stock": "stock"}, PRESET_OBJECTS, PhysicsSpec(),
-                                                         TILTS_DEG, axis, n_candidates, CACHE_SEED, cache_dir))
+    return process_state(
+        ("tune", *setup),
+        lambda: Cells(
+            {"stock": "stock"}, PRESET_OBJECTS, PhysicsSpec(), TILTS_DEG, axis, n_candidates, CACHE_SEED, cache_dir
+        ),
+    )
 
 
 def score(job) -> Tuple[float, List[float]]:
@@ -130,8 +159,9 @@ def score(job) -> Tuple[float, List[float]]:
             continue
         rng = np.random.default_rng(seed)
         grasp = grasps[int(rng.integers(0, len(grasps)))]
-        spec = EpisodeSpec(cap_s=horizon_s, task_axis_h=axis, direction=direction,
-                           randomization=randomization(scene.obj))
+        spec = EpisodeSpec(
+            cap_s=horizon_s, task_axis_h=axis, direction=direction, randomization=randomization(scene.obj)
+        )
         res = run_episode(scene, policy, grasp, int(rng.integers(0, 2**31 - 1)), spec)
         fits.append(episode_fitness(res, horizon_s))
         turns.append(float(res.summary["rot_turns"]))
@@ -174,16 +204,24 @@ class Snapshots:
         return uniq
 
 
-def tune_direction(cfg: TuneConfig, direction: int, task_axis_h: tuple, cache_dir: Optional[str] = None,
-                   log: Callable[[str], None] = print, tick: Callable[[], None] = lambda: None,
-                   pool: Optional[Executor] = None) -> Tuple[PadGait, dict]:
+def tune_direction(
+    cfg: TuneConfig,
+    direction: int,
+    task_axis_h: tuple,
+    cache_dir: Optional[str] = None,
+    log: Callable[[str], None] = print,
+    tick: Callable[[], None] = lambda: None,
+    pool: Optional[Executor] = None,
+) -> Tuple[PadGait, dict]:
     """CMA-ES for one direction; returns the selected pad gait and its provenance record. Candidates are
     scored on ``pool`` (an open :class:`eval.exec.Executor`; else ``cfg.workers`` processes for this call)."""
     import cma
 
-    es = cma.CMAEvolutionStrategy(np.zeros(N_CODE), cfg.sigma0,
-                                  {"seed": 1 + cfg.seed * 2 + (direction < 0), "popsize": cfg.popsize,
-                                   "verbose": -9, "maxfevals": cfg.evals})
+    es = cma.CMAEvolutionStrategy(
+        np.zeros(N_CODE),
+        cfg.sigma0,
+        {"seed": 1 + cfg.seed * 2 + (direction < 0), "popsize": cfg.popsize, "verbose": -9, "maxfevals": cfg.evals},
+    )
     rng = np.random.default_rng([cfg.seed, 1 if direction > 0 else 2])
     snaps = Snapshots(N_CODE, cfg.snapshot_every)
     gen, t0 = 0, time.time()
@@ -193,14 +231,17 @@ def tune_direction(cfg: TuneConfig, direction: int, task_axis_h: tuple, cache_di
         while gen * cfg.popsize < cfg.evals:
             cells = _cells(rng, cfg.train_cells)
             xs = es.ask()
-            scored = pool.map(score, [(x, direction, cells, cfg.horizon_s, setup) for x in xs],
-                              on_result=lambda _r: tick())
+            scored = pool.map(
+                score, [(x, direction, cells, cfg.horizon_s, setup) for x in xs], on_result=lambda _r: tick()
+            )
             fs = [f for f, _ in scored]
             es.tell(xs, [-f for f in fs])
             gen += 1
             i = snaps.update(gen, xs, fs, es.mean)
-            log(f"dir {direction:+d} gen {gen:3d}: best {fs[i]:+.3f} mean {np.mean(fs):+.3f} "
-                f"f {decode(es.mean).frequency_hz:.2f} Hz  [{time.time() - t0:.0f} s]")
+            log(
+                f"dir {direction:+d} gen {gen:3d}: best {fs[i]:+.3f} mean {np.mean(fs):+.3f} "
+                f"f {decode(es.mean).frequency_hz:.2f} Hz  [{time.time() - t0:.0f} s]"
+            )
         uniq = snaps.final(gen, es.mean)
         # selection on full-length episodes with held-out seeds (the same for every snapshot)
         sel = _cells(np.random.default_rng([cfg.seed, 3 if direction > 0 else 4]), cfg.select_cells)
@@ -209,11 +250,26 @@ def tune_direction(cfg: TuneConfig, direction: int, task_axis_h: tuple, cache_di
         log(f"dir {direction:+d} select {tag:9s}: {f:+.3f}  turns {' '.join(f'{t:+.2f}' for t in turns)}")
     k = int(np.argmax([f for f, _ in scored]))
     tag, x = list(uniq.items())[k]
-    record = {"direction": direction, "generations": gen, "evaluations": gen * cfg.popsize,
-              "episodes_per_eval": len(cfg.train_cells), "selected": tag, "selection_fitness": round(scored[k][0], 6),
-              "selection_turns": [round(t, 4) for t in scored[k][1]], "code": [round(float(v), 9) for v in x]}
+    record = {
+        "direction": direction,
+        "generations": gen,
+        "evaluations": gen * cfg.popsize,
+        "episodes_per_eval": len(cfg.train_cells),
+        "selected": tag,
+        "selection_fitness": round(scored[k][0], 6),
+        "selection_turns": [round(t, 4) for t in scored[k][1]],
+        "code": [round(float(v), 9) for v in x],
+    }
     return decode(x), record
 
 
-__all__ = ["CACHE_SEED", "SELECT_CELLS", "TRAIN_CELLS", "TuneConfig", "clipped_turns", "episode_fitness",
-           "score", "tune_direction"]
+__all__ = [
+    "CACHE_SEED",
+    "SELECT_CELLS",
+    "TRAIN_CELLS",
+    "TuneConfig",
+    "clipped_turns",
+    "episode_fitness",
+    "score",
+    "tune_direction",
+]

@@ -1,4 +1,5 @@
 """The generic executor (eval.exec): job order, completion order, per-process state, refusals."""
+
 import math
 
 import pytest

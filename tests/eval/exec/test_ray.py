@@ -1,4 +1,5 @@
 """Ray executor on a local Ray runtime: same journal entries as the process pool."""
+
 import pytest
 import ray  # noqa: F401  (the CI installs tipcast[ray]; this test is never skipped)
 
@@ -9,8 +10,17 @@ from eval.experiment.journal import read_journal
 
 @pytest.mark.slow
 def test_ray_matches_local_processes(tmp_path):
-    g = make_grid("stock", "cylinder", "0", 3, seed=11, policy="hold", cap_s=0.5, cache_candidates=2,
-                  cache_dir=str(tmp_path / "cache"))
+    g = make_grid(
+        "stock",
+        "cylinder",
+        "0",
+        3,
+        seed=11,
+        policy="hold",
+        cap_s=0.5,
+        cache_candidates=2,
+        cache_dir=str(tmp_path / "cache"),
+    )
     run_grid(g, tmp_path / "local", workers=1)
     run = run_grid(g, tmp_path / "ray", workers=2, executor="ray")
     assert run.n_run == 3

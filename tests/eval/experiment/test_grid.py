@@ -1,4 +1,5 @@
 """Grid: seeding independent of worker order, journal + resume after a killed run, CLI errors."""
+
 import json
 import os
 import signal
@@ -20,8 +21,18 @@ ROOT = Path(__file__).resolve().parents[3]
 
 
 def small(cache_dir, episodes=2, tilts="0,90", cap=1.0, policy="hold", **kw):
-    return make_grid("stock", "cylinder", tilts, episodes, seed=3, policy=policy, cap_s=cap,
-                     cache_candidates=3, cache_dir=str(cache_dir), **kw)
+    return make_grid(
+        "stock",
+        "cylinder",
+        tilts,
+        episodes,
+        seed=3,
+        policy=policy,
+        cap_s=cap,
+        cache_candidates=3,
+        cache_dir=str(cache_dir),
+        **kw,
+    )
 
 
 def summaries(out):
@@ -31,15 +42,35 @@ def summaries(out):
 def test_episode_seed_depends_on_key_only():
     s = episode_seed(0, "cylinder", 90, 3)
     assert s == episode_seed(0, "cylinder", 90.0, 3)
-    assert len({s, episode_seed(1, "cylinder", 90, 3), episode_seed(0, "ball", 90, 3),
-                episode_seed(0, "cylinder", 45, 3), episode_seed(0, "cylinder", 90, 4)}) == 5
+    assert (
+        len(
+            {
+                s,
+                episode_seed(1, "cylinder", 90, 3),
+                episode_seed(0, "ball", 90, 3),
+                episode_seed(0, "cylinder", 45, 3),
+                episode_seed(0, "cylinder", 90, 4),
+            }
+        )
+        == 5
+    )
 
 
 def test_every_fingertip_meets_the_same_draws(tmp_path):
     """Common random numbers: a preset and its KX:KY twin (the same solid under another name) give identical
     episodes, randomisation included; another tip gets the same randomisation draws."""
-    g = make_grid("aligned,25:0,flat", "cylinder", "0", 2, seed=3, policy="builtin", cap_s=1.0,
-                  cache_candidates=3, cache_dir=str(tmp_path / "cache"), randomize=True)
+    g = make_grid(
+        "aligned,25:0,flat",
+        "cylinder",
+        "0",
+        2,
+        seed=3,
+        policy="builtin",
+        cap_s=1.0,
+        cache_candidates=3,
+        cache_dir=str(tmp_path / "cache"),
+        randomize=True,
+    )
     run_grid(g, tmp_path / "a", workers=1)
     by_tip = {}
     for key, summary in summaries(tmp_path / "a").items():
@@ -65,16 +96,43 @@ def test_one_and_two_processes_give_identical_episodes(tmp_path):
 @pytest.mark.slow
 def test_resume_after_kill_gives_the_same_table(tmp_path):
     cache = tmp_path / "cache"
-    args = ["--fingertips", "stock", "--objects", "cylinder", "--tilts", "0,90", "--episodes", "6",
-            "--cap-s", "3", "--policy", "hold", "--seed", "5", "--cache-candidates", "3", "--cache-dir", str(cache),
-            "--workers", "1"]
+    args = [
+        "--fingertips",
+        "stock",
+        "--objects",
+        "cylinder",
+        "--tilts",
+        "0,90",
+        "--episodes",
+        "6",
+        "--cap-s",
+        "3",
+        "--policy",
+        "hold",
+        "--seed",
+        "5",
+        "--cache-candidates",
+        "3",
+        "--cache-dir",
+        str(cache),
+        "--workers",
+        "1",
+    ]
     full = tmp_path / "full"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    subprocess.run([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(full), *args], check=True, env=env,
-                   capture_output=True)
+    subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(full), *args],
+        check=True,
+        env=env,
+        capture_output=True,
+    )
     part = tmp_path / "part"
-    proc = subprocess.Popen([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(part), *args], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(part), *args],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     journal = part / "journal.jsonl"
     deadline = time.time() + 120
     n_at_kill = 0
@@ -88,8 +146,12 @@ def test_resume_after_kill_gives_the_same_table(tmp_path):
     proc.wait()
     n_done = len(read_journal(part)[1])
     assert 3 <= n_done < 12, "the run must have been killed mid-grid"
-    res = subprocess.run([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(part), *args, "--resume"],
-                         env=env, capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(part), *args, "--resume"],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stderr
     assert f"{12 - n_done} episodes run, {n_done} already in the journal" in res.stdout
     assert summaries(part) == summaries(full)
@@ -104,26 +166,33 @@ def test_partial_last_line_is_ignored_and_repaired(tmp_path):
     j = tmp_path / "r" / "journal.jsonl"
     data = j.read_bytes()
     last = data.rstrip(b"\n").rfind(b"\n") + 1
-    j.write_bytes(data[:last] + data[last:last + 40])  # killed while writing the only episode
+    j.write_bytes(data[:last] + data[last : last + 40])  # killed while writing the only episode
     assert read_journal(j)[1] == []
     run = run_grid(g, tmp_path / "r", resume=True)
     assert run.n_run == 1 and len(read_journal(j)[1]) == 1
     assert all(json.loads(line) for line in j.read_text().splitlines())
 
 
-@pytest.mark.parametrize("argv,msg", [
-    (["--fingertips", "spiky"], "fingertip = 'spiky'"),
-    (["--objects", "donut"], "object = 'donut'"),
-    (["--tilts", "0,abc"], "tilt = 'abc'"),
-    (["--episodes", "0"], "episodes = 0"),
-    (["--cap-s", "0"], "cap_s = 0.0"),
-    (["--policy", "nope.pt"], "neither a registered name"),
-    (["--direction", "2"], "direction = 2"),
-])
+@pytest.mark.parametrize(
+    "argv,msg",
+    [
+        (["--fingertips", "spiky"], "fingertip = 'spiky'"),
+        (["--objects", "donut"], "object = 'donut'"),
+        (["--tilts", "0,abc"], "tilt = 'abc'"),
+        (["--episodes", "0"], "episodes = 0"),
+        (["--cap-s", "0"], "cap_s = 0.0"),
+        (["--policy", "nope.pt"], "neither a registered name"),
+        (["--direction", "2"], "direction = 2"),
+    ],
+)
 def test_cli_bad_input_is_one_line_exit_2(tmp_path, argv, msg):
     out = tmp_path / "o"
-    res = subprocess.run([sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(out), *argv],
-                         capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "eval", "--out", str(out), *argv],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
     assert res.returncode == 2
     assert res.stderr.startswith("tipcast: error:") and msg in res.stderr
     assert "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
@@ -135,8 +204,9 @@ def test_trajectories(tmp_path):
 
     from eval.api import evaluate
 
-    g = make_grid("stock", "ball", "0", 1, seed=0, policy="hold", cap_s=0.5, cache_candidates=3,
-                  cache_dir=str(tmp_path / "cache"))
+    g = make_grid(
+        "stock", "ball", "0", 1, seed=0, policy="hold", cap_s=0.5, cache_candidates=3, cache_dir=str(tmp_path / "cache")
+    )
     evaluate(g, tmp_path / "run", workers=1, save_trajectories=True, plots=False)
     z = np.load(tmp_path / "run" / "trajectories" / "stock__ball__0__0.npz")
     assert z["tip_points"].shape == (11, 4, 3) and z["cum_turns"].shape == (11,)

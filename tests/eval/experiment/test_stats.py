@@ -1,4 +1,5 @@
 """Bootstrap CIs, difference CIs and permutation tests (eval.experiment.stats): seeded, with known answers."""
+
 import numpy as np
 
 from eval.experiment.stats import bootstrap_ci, diff_ci, permutation_p
@@ -13,8 +14,8 @@ def test_bootstrap():
 def test_difference_ci_and_permutation_p():
     a, b = [1.0, 1.2, 0.9, 1.1, 1.0, 1.05], [0.2, 0.1, 0.3, 0.15, 0.25, 0.2]
     d, lo, hi = diff_ci(a, b)
-    assert lo < d < hi and lo > 0.5                        # clearly positive
+    assert lo < d < hi and lo > 0.5  # clearly positive
     assert permutation_p(a, b) < 0.01
-    assert permutation_p(a, a) > 0.5                       # no difference
-    assert diff_ci(a, b) == (d, lo, hi)                    # seeded
+    assert permutation_p(a, a) > 0.5  # no difference
+    assert diff_ci(a, b) == (d, lo, hi)  # seeded
     assert np.isnan(permutation_p([], b))

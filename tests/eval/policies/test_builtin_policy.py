@@ -1,6 +1,7 @@
 """The shipped built-in pad-gait policy: it loads, is one code path for every tip and object, respects the joint
 limits, and rotates the can palm up both ways. Real MuJoCo episodes through the eval runner on the embedded hand,
 started from the evaluation's own grasp cache (seed 0; the policy was tuned on seed 1)."""
+
 from __future__ import annotations
 
 import json
@@ -63,8 +64,9 @@ def test_actions_ignore_the_observation_and_stay_in_range():
 
 def test_pad_frames_follow_the_grasp():
     """Sweep directions are perpendicular to the pad normal and the task axis; the Jacobian maps back."""
-    g = np.array(grasp_set("stock", PRESET_OBJECTS["cylinder"], (0.0, 45.0, 90.0, 180.0), n_candidates=6)
-                 .stable_grasps()[0].ctrl)
+    g = np.array(
+        grasp_set("stock", PRESET_OBJECTS["cylinder"], (0.0, 45.0, 90.0, 180.0), n_candidates=6).stable_grasps()[0].ctrl
+    )
     for n, t, pinv in pad_frames(g, (0.0, -1.0, 0.0)):
         assert abs(np.linalg.norm(n) - 1) < 1e-9 and abs(t @ n) < 1e-9 and abs(t[1]) < 1e-9  # t across -y
         assert pinv.shape == (4, 3)
@@ -75,8 +77,9 @@ def test_act_is_the_documented_pad_gait():
     import math
 
     pol = builtin.load()
-    g = np.array(grasp_set("stock", PRESET_OBJECTS["cylinder"], (0.0, 45.0, 90.0, 180.0), n_candidates=6)
-                 .stable_grasps()[0].ctrl)
+    g = np.array(
+        grasp_set("stock", PRESET_OBJECTS["cylinder"], (0.0, 45.0, 90.0, 180.0), n_candidates=6).stable_grasps()[0].ctrl
+    )
     pol.reset(0, g)
     frames, gait = pad_frames(np.clip(g, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1]), pol.task_axis_h), pol.gait
     for step in range(30):
@@ -86,7 +89,7 @@ def test_act_is_the_documented_pad_gait():
         for k, (n, tang, pinv) in enumerate(frames):
             psi = 2.0 * math.pi * gait.frequency_hz * t + gait.phase[k]
             dp = ramp * (gait.a_t[k] * math.sin(psi) * tang + gait.a_r[k] * math.cos(psi) * n) + gait.d_r[k] * n
-            q[4 * k:4 * k + 4] += pinv @ dp
+            q[4 * k : 4 * k + 4] += pinv @ dp
         ref, got = np.clip(q, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1]), pol.act()
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13)
 
@@ -97,8 +100,10 @@ def test_rotates_the_can_palm_up_and_the_reverse_gait_holds_it(cylinder):
     sc, grasps = cylinder
     for direction in (1, -1):
         pol = load_policy("builtin", direction=direction)
-        turns = [run_episode(sc, pol, grasps[i], 10 + i, EpisodeSpec(cap_s=CAP_S, direction=direction)).summary
-                 for i in range(3)]
+        turns = [
+            run_episode(sc, pol, grasps[i], 10 + i, EpisodeSpec(cap_s=CAP_S, direction=direction)).summary
+            for i in range(3)
+        ]
         mean = float(np.mean([s["rot_turns"] for s in turns]))  # in the commanded direction
         if direction == 1:
             assert mean > MIN_TURNS_10S, (direction, [s["rot_turns"] for s in turns])

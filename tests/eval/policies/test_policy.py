@@ -1,4 +1,5 @@
 """Policy interface, loaders (numpy MLP, ONNX) and the refusal of mismatched policies."""
+
 import json
 
 import numpy as np
@@ -9,8 +10,15 @@ from onnx import TensorProto, helper, numpy_helper
 from eval import EvalError
 from eval.policies import load_policy
 from eval.policies.mlp import MlpPolicy, save_mlp
-from eval.sim.interface import (JOINT_NAMES, HoldPolicy, ObsBuilder, PolicySpec, TargetMap, action_to_targets,
-                         check_policy)
+from eval.sim.interface import (
+    JOINT_NAMES,
+    HoldPolicy,
+    ObsBuilder,
+    PolicySpec,
+    TargetMap,
+    action_to_targets,
+    check_policy,
+)
 
 LOW, HIGH = -np.ones(16), 2 * np.ones(16)
 
@@ -18,8 +26,13 @@ LOW, HIGH = -np.ones(16), 2 * np.ones(16)
 def mlp(spec, n_in=None, n_out=16, seed=0):
     rng = np.random.default_rng(seed)
     n_in = spec.n_obs if n_in is None else n_in
-    return MlpPolicy(spec, [rng.normal(size=(n_in, 8)) * 0.1, rng.normal(size=(8, n_out)) * 0.1],
-                     [np.zeros(8), np.zeros(n_out)], "elu", "tanh")
+    return MlpPolicy(
+        spec,
+        [rng.normal(size=(n_in, 8)) * 0.1, rng.normal(size=(8, n_out)) * 0.1],
+        [np.zeros(8), np.zeros(n_out)],
+        "elu",
+        "tanh",
+    )
 
 
 def onnx_model(path, n_in, n_out=16, spec=None, rank3=None):
@@ -34,8 +47,9 @@ def onnx_model(path, n_in, n_out=16, spec=None, rank3=None):
         src = "flat"
     nodes += [helper.make_node("MatMul", [src, "W"], ["mm"]), helper.make_node("Add", ["mm", "B"], ["act"])]
     out = helper.make_tensor_value_info("act", TensorProto.FLOAT, ["N", n_out])
-    model = helper.make_model(helper.make_graph(nodes, "p", [inp], [out], [w, b]),
-                              opset_imports=[helper.make_opsetid("", 13)])
+    model = helper.make_model(
+        helper.make_graph(nodes, "p", [inp], [out], [w, b]), opset_imports=[helper.make_opsetid("", 13)]
+    )
     model.ir_version = 8
     if spec is not None:
         helper.set_model_props(model, {"tipcast_policy_spec": json.dumps(spec.to_dict())})
@@ -68,7 +82,9 @@ def test_observation_layout_history_and_joint_order():
     assert o1[-1] == 1.0 and o1[32] == 0.0
 
 
-@pytest.mark.parametrize("mode,scale,expect", [("absolute", 1.0, 0.3), ("delta", 0.5, 0.25), ("default_plus_scaled", 2.0, 1.6)])
+@pytest.mark.parametrize(
+    "mode,scale,expect", [("absolute", 1.0, 0.3), ("delta", 0.5, 0.25), ("default_plus_scaled", 2.0, 1.6)]
+)
 def test_action_modes(mode, scale, expect):
     s = PolicySpec("p", action_mode=mode, action_scale=scale)
     prev, grasp = np.full(16, 0.1), np.full(16, 1.0)
@@ -137,8 +153,11 @@ def test_observation_and_targets_follow_the_documented_formulas():
     base + scale * action in runner order, clipped to the joint ranges."""
     rng = np.random.default_rng(3)
     order = tuple(reversed(JOINT_NAMES))
-    s = PolicySpec("p", obs_fields=("joint_pos_normalised", "prev_targets_normalised", "joint_pos", "grasp_q",
-                                    "time", "step"), joint_order=order)
+    s = PolicySpec(
+        "p",
+        obs_fields=("joint_pos_normalised", "prev_targets_normalised", "joint_pos", "grasp_q", "time", "step"),
+        joint_order=order,
+    )
     q, prev, grasp = (rng.uniform(LOW, HIGH) for _ in range(3))
     o = ObsBuilder(s, LOW, HIGH, grasp)(q, prev, 0.35, 7)
     norm = lambda v: 2.0 * (v - LOW) / (HIGH - LOW) - 1.0  # noqa: E731
@@ -150,8 +169,9 @@ def test_observation_and_targets_follow_the_documented_formulas():
         sp = PolicySpec("p", action_mode=mode, action_scale=0.37, joint_order=order)
         full = np.empty(16)
         full[sp.perm] = a
-        np.testing.assert_allclose(action_to_targets(sp, a, prev, grasp, LOW, HIGH),
-                                   np.clip(base + 0.37 * full, LOW, HIGH), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(
+            action_to_targets(sp, a, prev, grasp, LOW, HIGH), np.clip(base + 0.37 * full, LOW, HIGH), rtol=0, atol=1e-15
+        )
 
 
 def test_target_map_in_both_joint_orders_and_every_action_mode():

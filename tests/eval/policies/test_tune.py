@@ -1,5 +1,6 @@
 """The policy tuner (eval/policies/tuning): its search space, fitness and a tiny deterministic CMA-ES run through the
 evaluation's own episode loop, on real MuJoCo scenes of the embedded stock-fingertip hand."""
+
 from __future__ import annotations
 
 import json
@@ -16,9 +17,17 @@ from eval.policies.tuning import search
 from eval.policies.tuning.coding import N_CODE, decode
 from tests.conftest import run_cli
 
-TINY = replace(tuning.TuneConfig(), evals=4, popsize=4, horizon_s=0.6, select_horizon_s=0.6, snapshot_every=1,
-               train_cells=(("cylinder", 0.0), ("ball", 180.0)), select_cells=(("cylinder", 90.0),),
-               cache_candidates=3)
+TINY = replace(
+    tuning.TuneConfig(),
+    evals=4,
+    popsize=4,
+    horizon_s=0.6,
+    select_horizon_s=0.6,
+    snapshot_every=1,
+    train_cells=(("cylinder", 0.0), ("ball", 180.0)),
+    select_cells=(("cylinder", 90.0),),
+    cache_candidates=3,
+)
 
 
 def test_zero_code_is_the_documented_starting_gait():
@@ -35,9 +44,9 @@ def test_zero_code_is_the_documented_starting_gait():
 
 def test_clipped_turns_caps_the_rate_per_window():
     dt = 0.05
-    steady = np.arange(41) * dt * 0.5 / (2 * math.pi)   # 0.5 rad/s for 2 s: under the 0.8 rad/s cap
+    steady = np.arange(41) * dt * 0.5 / (2 * math.pi)  # 0.5 rad/s for 2 s: under the 0.8 rad/s cap
     assert search.clipped_turns(steady, dt) == pytest.approx(steady[-1])
-    flick = np.r_[np.zeros(20), np.full(21, 3.0)]         # 3 turns in one step: counted as one capped window
+    flick = np.r_[np.zeros(20), np.full(21, 3.0)]  # 3 turns in one step: counted as one capped window
     assert search.clipped_turns(flick, dt) == pytest.approx(search.OMEGA_CLIP * dt * 10 / (2 * math.pi))
 
 
@@ -55,8 +64,12 @@ def test_fitness_rewards_turning_holding_and_pad_contact():
 
 
 def test_tiny_tune_is_deterministic_and_loads(tmp_path):
-    a = tuning.tune(seed=3, out=tmp_path / "a.json", workers=1, base=TINY, cache_dir=str(tmp_path / "c"), log=lambda s: None)
-    b = tuning.tune(seed=3, out=tmp_path / "b.json", workers=2, base=TINY, cache_dir=str(tmp_path / "c"), log=lambda s: None)
+    a = tuning.tune(
+        seed=3, out=tmp_path / "a.json", workers=1, base=TINY, cache_dir=str(tmp_path / "c"), log=lambda s: None
+    )
+    b = tuning.tune(
+        seed=3, out=tmp_path / "b.json", workers=2, base=TINY, cache_dir=str(tmp_path / "c"), log=lambda s: None
+    )
     assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()  # worker count does not matter
     prov = a["provenance"]
     assert prov["seed"] == 3 and prov["fingertip"] == "stock" and prov["reproducible"] is True
@@ -70,9 +83,14 @@ def test_tiny_tune_is_deterministic_and_loads(tmp_path):
 
 def test_bad_requests_fail_before_any_work(tmp_path, capsys):
     good = ["--out", str(tmp_path / "gait.json")]
-    for args, words in ((["--evals", "3", *good], "--evals = 3"), (["--seed", "-1", *good], "--seed"),
-                        (["--workers", "0", *good], "--workers"), (["--out", "/proc/gait.json"], "--out"),
-                        (["--out", str(tmp_path)], "folder"), ([], "--out")):
+    for args, words in (
+        (["--evals", "3", *good], "--evals = 3"),
+        (["--seed", "-1", *good], "--seed"),
+        (["--workers", "0", *good], "--workers"),
+        (["--out", "/proc/gait.json"], "--out"),
+        (["--out", str(tmp_path)], "folder"),
+        ([], "--out"),
+    ):
         code, _, err = run_cli(["policy", "tune", *args], capsys)
         assert code == 2 and words in err and len(err.strip().splitlines()) == 1, (args, err)
     assert not (tmp_path / "gait.json").exists()

@@ -1,6 +1,7 @@
 """Videos, time-lapse strips and frames (issue #15): rendering never changes an episode, frames are
 deterministic, they change when the object turns and stay still when it is held, and the report's strips need
 no GL. Offscreen rendering runs in child processes with MUJOCO_GL=egl (the GL backend is fixed at import)."""
+
 import json
 import os
 import subprocess
@@ -28,8 +29,13 @@ def _env(**kw):
 def probe():
     """Measurements of tests/eval/render/video_probe.py: a 3 s episode of the built-in policy and of `hold` on the
     cylinder (stock tip, palm up, canonical grasp), 160 x 120 px frames."""
-    res = subprocess.run([sys.executable, str(ROOT / "tests" / "eval" / "render" / "video_probe.py"), "3", "160", "120"],
-                         capture_output=True, text=True, env=_env(), cwd=str(ROOT))
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "tests" / "eval" / "render" / "video_probe.py"), "3", "160", "120"],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        cwd=str(ROOT),
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -57,8 +63,9 @@ def test_frames_change_as_the_object_turns_and_not_when_held(probe):
 
 def test_overlay_and_strip_without_gl():
     img = np.full((120, 320, 3), 90, np.uint8)
-    ov = Overlay(Caption("stock · cylinder", ((0.0, 1.0), (0.5, 0.5)), ("palm view", "end view"), True, "10 mm/N"),
-                 320, 120, 160)
+    ov = Overlay(
+        Caption("stock · cylinder", ((0.0, 1.0), (0.5, 0.5)), ("palm view", "end view"), True, "10 mm/N"), 320, 120, 160
+    )
     a, b = ov(img, FrameInfo(0.0, 0.0, 1e-4)), ov(img, FrameInfo(12.5, 1.25, 2e-4, ended="fell"))
     assert a.shape == img.shape and a.dtype == np.uint8 and not np.array_equal(a, img)
     assert np.abs(a.astype(int) - b).mean() > 0.5  # the numbers and the banner differ
@@ -81,14 +88,37 @@ def test_settings_are_checked():
         VideoSettings(strip_frames=0)
 
 
-@pytest.mark.parametrize("argv,msg", [(["--fps", "7"], "--fps = 7"), (["--views", "top"], "--views = 'top'"),
-                                      (["--width-px", "8"], "--width-px = 8"), (["--strip-frames", "99"], "--strip-frames")])
+@pytest.mark.parametrize(
+    "argv,msg",
+    [
+        (["--fps", "7"], "--fps = 7"),
+        (["--views", "top"], "--views = 'top'"),
+        (["--width-px", "8"], "--width-px = 8"),
+        (["--strip-frames", "99"], "--strip-frames"),
+    ],
+)
 def test_cli_video_flags_are_one_line_exit_2(tmp_path, capsys, argv, msg):
     from tests.conftest import run_cli
 
     out = tmp_path / "o"
-    code, _out, err = run_cli(["eval", "--out", out, "--fingertips", "stock", "--objects", "ball", "--tilts", "0",
-                               "--episodes", "1", "--video", *argv], capsys)
+    code, _out, err = run_cli(
+        [
+            "eval",
+            "--out",
+            out,
+            "--fingertips",
+            "stock",
+            "--objects",
+            "ball",
+            "--tilts",
+            "0",
+            "--episodes",
+            "1",
+            "--video",
+            *argv,
+        ],
+        capsys,
+    )
     assert code == 2, err
     assert err.startswith("tipcast: error:") and msg in err and len(err.strip().splitlines()) == 1
     assert not (out / "journal.jsonl").exists()
@@ -98,10 +128,20 @@ def test_cli_video_flags_are_one_line_exit_2(tmp_path, capsys, argv, msg):
 def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     import imageio.v2 as imageio
 
-    g = make_grid("stock,aligned", "ball", "90", 1, seed=0, policy="hold", cap_s=0.5, cache_candidates=3,
-                  cache_dir=str(tmp_path / "cache"))
-    settings = VideoSettings(FrameSettings(width_px=128, height_px=96, views=("palm", "end")), strip_frames=3,
-                             hold_end_s=0.5)
+    g = make_grid(
+        "stock,aligned",
+        "ball",
+        "90",
+        1,
+        seed=0,
+        policy="hold",
+        cap_s=0.5,
+        cache_candidates=3,
+        cache_dir=str(tmp_path / "cache"),
+    )
+    settings = VideoSettings(
+        FrameSettings(width_px=128, height_px=96, views=("palm", "end")), strip_frames=3, hold_end_s=0.5
+    )
     lines, files = evaluate(g, tmp_path / "run", workers=1, video=settings, plots=False)
     from eval.experiment.journal import read_journal
 
@@ -128,15 +168,24 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     assert len(list(strips.glob("*.png"))) == 3
     assert "strips/compare_ball_90_grasp0.png" in (tmp_path / "run" / "report" / "report.md").read_text()
     # the report again with GL disabled (MUJOCO_GL=disable): strips are decoded from the MP4 files
-    res = subprocess.run([sys.executable, str(ROOT / "cli.py"), "report", str(tmp_path / "run"), "--no-plots",
-                          "--strip-frames", "2"], capture_output=True, text=True, env=_env(MUJOCO_GL="disable"))
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "report", str(tmp_path / "run"), "--no-plots", "--strip-frames", "2"],
+        capture_output=True,
+        text=True,
+        env=_env(MUJOCO_GL="disable"),
+    )
     assert res.returncode == 0, res.stderr
     assert imageio.imread(strips / "compare_ball_90_grasp0.png").shape[1] == 2 * 128 + 4
     # tipcast video: a journal episode of the finished run again, exactly
     from eval.api import render_run
 
-    lines = render_run(tmp_path / "run", VideoSettings(FrameSettings(width_px=96, height_px=72), strip_frames=2),
-                       fingertips="aligned", episode=0, cache_dir=str(tmp_path / "cache"))
+    lines = render_run(
+        tmp_path / "run",
+        VideoSettings(FrameSettings(width_px=96, height_px=72), strip_frames=2),
+        fingertips="aligned",
+        episode=0,
+        cache_dir=str(tmp_path / "cache"),
+    )
     rec = json.loads((vids / "aligned__ball__90__0.json").read_text())
     assert rec["in_journal"] and rec["matches_journal"] is True
     assert rec["summary"] == journal["aligned|ball|90|0"]["summary"]
@@ -146,8 +195,9 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
 
 
 def test_report_without_videos_writes_no_strips(tmp_path):
-    g = make_grid("stock", "ball", "0", 1, seed=0, policy="hold", cap_s=0.3, cache_candidates=3,
-                  cache_dir=str(tmp_path / "cache"))
+    g = make_grid(
+        "stock", "ball", "0", 1, seed=0, policy="hold", cap_s=0.3, cache_candidates=3, cache_dir=str(tmp_path / "cache")
+    )
     evaluate(g, tmp_path / "run", workers=1, plots=False)
     _table, files = report(tmp_path / "run", plots=False)
     assert not (tmp_path / "run" / "report" / "strips").exists()

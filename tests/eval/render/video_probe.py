@@ -1,5 +1,6 @@
 """Child-process probe for tests/eval/render/test_video.py: renders short episodes offscreen (MUJOCO_GL set by the
 caller) and prints one JSON line of measurements. Not a test module itself (no test_ prefix)."""
+
 from __future__ import annotations
 
 import json
@@ -40,9 +41,14 @@ def main(cap_s: float, width: int, height: int) -> dict:
         dt = time.perf_counter() - t0
         fr.close()
         frames = shown.frames
-        out[name] = {"same_summary": plain.summary == shown.summary, "turns": plain.summary["rot_turns"],
-                     "n_frames": len(frames), "n_steps": len(plain.t), "diff_first_last": mad(frames[0], frames[-1]),
-                     "ms_per_frame": 1e3 * dt / len(frames)}
+        out[name] = {
+            "same_summary": plain.summary == shown.summary,
+            "turns": plain.summary["rot_turns"],
+            "n_frames": len(frames),
+            "n_steps": len(plain.t),
+            "diff_first_last": mad(frames[0], frames[-1]),
+            "ms_per_frame": 1e3 * dt / len(frames),
+        }
         if name == "builtin":
             again = FrameRenderer(render_model("stock", obj, 0.0), settings)
             rerun = run_episode(scene, policy, grasp, 7, spec, renderer=again)
@@ -54,12 +60,12 @@ def main(cap_s: float, width: int, height: int) -> dict:
     for marked in (True, False):
         fr = FrameRenderer(render_model("stock", obj, 0.0, look=SceneLook(markings=marked)), settings)
         a = fr(scene.model, d).copy()
-        q = d.qpos[scene.obj_qadr + 3:scene.obj_qadr + 7].copy()
+        q = d.qpos[scene.obj_qadr + 3 : scene.obj_qadr + 7].copy()
         turn = np.zeros(4)
         mujoco.mju_axisAngle2Quat(turn, np.array([0.0, 0.0, 1.0]), np.radians(30.0))  # the cylinder's axis (z)
         d2 = mujoco.MjData(scene.model)
         d2.qpos[:] = d.qpos
-        mujoco.mju_mulQuat(d2.qpos[scene.obj_qadr + 3:scene.obj_qadr + 7], q, turn)
+        mujoco.mju_mulQuat(d2.qpos[scene.obj_qadr + 3 : scene.obj_qadr + 7], q, turn)
         mujoco.mj_forward(scene.model, d2)
         b = fr(scene.model, d2)
         fr.close()

@@ -1,4 +1,5 @@
 """Report tables (Markdown, CSV, LaTeX booktabs) and plots from a hand-written journal."""
+
 import csv
 import io
 import json
@@ -12,34 +13,68 @@ TIPS = ["aligned", "flat"]
 
 def _landing(patch):
     """A landing record: every finger touched 1 s, ``patch`` of it on the patch and the rest on the end."""
-    return {"regions": ["patch", "end", "side", "back"], "fractions": [[patch, 1 - patch, 0.0, 0.0]] * 4,
-            "contact_time": [1.0] * 4, "normal": [[1.0, 0.0, 0.0]] * 4, "patch_fraction": patch,
-            "samples": [[0, 12.0, 0.0, 0.0], [1, 11.0, 0.0, 10.0]]}
+    return {
+        "regions": ["patch", "end", "side", "back"],
+        "fractions": [[patch, 1 - patch, 0.0, 0.0]] * 4,
+        "contact_time": [1.0] * 4,
+        "normal": [[1.0, 0.0, 0.0]] * 4,
+        "patch_fraction": patch,
+        "samples": [[0, 12.0, 0.0, 0.0], [1, 11.0, 0.0, 10.0]],
+    }
 
 
 def journal(path, rows, tips=TIPS):
     import fingertips as ft
 
-    cfg = {"fingertips": [ft.preset(t).to_dict() for t in tips], "objects": [{"name": "cylinder"}, {"name": "ball"}],
-           "tilts": [0.0, 180.0], "episode": {"cap_s": 35.0}, "policy": "hold", "seed": 0}
+    cfg = {
+        "fingertips": [ft.preset(t).to_dict() for t in tips],
+        "objects": [{"name": "cylinder"}, {"name": "ball"}],
+        "tilts": [0.0, 180.0],
+        "episode": {"cap_s": 35.0},
+        "policy": "hold",
+        "seed": 0,
+    }
     lines = [{"type": "header", "config": cfg, "config_hash": "x"}]
     for i, (tip, obj, tilt, rot, dur, term) in enumerate(rows):
-        lines.append({"type": "episode", "key": f"{tip}|{obj}|{tilt:g}|{i}", "tip": tip, "object": obj, "tilt": tilt,
-                      "index": i, "seed": i, "n_grasps": 3, "summary": {
-                          "rot_turns": rot, "duration": dur, "termination": term,
-                          "success": dur >= 10 and abs(rot) >= 0.15, "ttft": 10.0 if abs(rot) >= 1 else None,
-                          "drift": 0.1, "q_mean": 1e-3, "migration": [0.001, 0.002, 0.0, 0.0],
-                          "landing": _landing(0.8 if tip == "aligned" else 0.25)}})
+        lines.append(
+            {
+                "type": "episode",
+                "key": f"{tip}|{obj}|{tilt:g}|{i}",
+                "tip": tip,
+                "object": obj,
+                "tilt": tilt,
+                "index": i,
+                "seed": i,
+                "n_grasps": 3,
+                "summary": {
+                    "rot_turns": rot,
+                    "duration": dur,
+                    "termination": term,
+                    "success": dur >= 10 and abs(rot) >= 0.15,
+                    "ttft": 10.0 if abs(rot) >= 1 else None,
+                    "drift": 0.1,
+                    "q_mean": 1e-3,
+                    "migration": [0.001, 0.002, 0.0, 0.0],
+                    "landing": _landing(0.8 if tip == "aligned" else 0.25),
+                },
+            }
+        )
     path.mkdir(parents=True, exist_ok=True)
     (path / "journal.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
 
 
 def test_tables_in_the_papers_formats(tmp_path):
-    journal(tmp_path, [
-        ("aligned", "cylinder", 0.0, 2.5, 35.0, "timeout"), ("aligned", "cylinder", 0.0, 2.7, 35.0, "timeout"),
-        ("aligned", "ball", 180.0, 0.5, 20.0, "fell"), ("flat", "cylinder", 0.0, 1.0, 12.0, "fell"),
-        ("flat", "ball", 180.0, 0.1, 5.0, "fell"), ("flat", "ball", 180.0, 0.0, 35.0, "timeout"),
-    ])
+    journal(
+        tmp_path,
+        [
+            ("aligned", "cylinder", 0.0, 2.5, 35.0, "timeout"),
+            ("aligned", "cylinder", 0.0, 2.7, 35.0, "timeout"),
+            ("aligned", "ball", 180.0, 0.5, 20.0, "fell"),
+            ("flat", "cylinder", 0.0, 1.0, 12.0, "fell"),
+            ("flat", "ball", 180.0, 0.1, 5.0, "fell"),
+            ("flat", "ball", 180.0, 0.0, 35.0, "timeout"),
+        ],
+    )
     swap, per_tilt, extra, landing, differs, *cells = tables(tmp_path)
     assert swap.columns == ["Rot", "Std", "Best", "TTT", "TTFT", "SR"]
     md = swap.markdown()
@@ -78,7 +113,7 @@ def test_compare_against_a_reference(tmp_path):
     rows += [("aligned", "cylinder", 0.0, 2.0 + 0.1 * i, 35.0, "timeout") for i in range(6)]
     journal(tmp_path, rows, tips=["stock", "aligned"])
     cmp = next(t for t in tables(tmp_path) if t.name == "compare")
-    (label, vals), = cmp.rows
+    ((label, vals),) = cmp.rows
     assert label == ["aligned"]
     d_rot, lo, hi, p = vals[:4]
     assert d_rot == pytest.approx(1.8) and lo < 1.8 < hi and p < 0.01
@@ -89,8 +124,19 @@ def test_compare_against_a_reference(tmp_path):
 def test_write_report_files(tmp_path):
     journal(tmp_path, [("aligned", "cylinder", 0.0, 1.5, 35.0, "timeout"), ("flat", "cylinder", 0.0, 0.2, 8.0, "fell")])
     files = {p.name for p in write_report(tmp_path)}
-    assert {"swap.md", "swap.csv", "swap.tex", "per_tilt.tex", "report.md", "episodes.csv", "sr_rot.png",
-            "per_tilt.png", "landing.png", "landing.md", "differs.md"} <= files
+    assert {
+        "swap.md",
+        "swap.csv",
+        "swap.tex",
+        "per_tilt.tex",
+        "report.md",
+        "episodes.csv",
+        "sr_rot.png",
+        "per_tilt.png",
+        "landing.png",
+        "landing.md",
+        "differs.md",
+    } <= files
     assert (tmp_path / "report" / "sr_rot.png").read_bytes()[:4] == b"\x89PNG"
     first = (tmp_path / "report" / "swap.tex").read_bytes()
     write_report(tmp_path)

@@ -1,4 +1,5 @@
 """Fixtures of the RL tests: a small training grasp set (cache seed 1, few candidates) shared by the session."""
+
 import pytest
 
 from eval.rl.settings import EnvSettings

@@ -1,4 +1,5 @@
 """Hand-orientation curriculum: stage advance by EMA and cap, orientation sampling, gravity equivalence."""
+
 import numpy as np
 import pytest
 
@@ -12,11 +13,11 @@ from eval.sim.scene import R_WH0, palm_rotation
 def test_advances_on_ema_after_min_steps_then_on_cap_and_stays_at_the_last_stage():
     c = Curriculum(CurriculumSettings(targets=(0.5, 0.5, 0.5), beta=0.5, min_steps=100, cap_steps=1000))
     assert c.max_angle_deg == 0.0
-    assert not c.update(50, 10, 10)          # EMA 1.0 > 0.5 but too few steps in the stage
-    assert c.update(60, 10, 10)              # 110 steps: advance
+    assert not c.update(50, 10, 10)  # EMA 1.0 > 0.5 but too few steps in the stage
+    assert c.update(60, 10, 10)  # 110 steps: advance
     assert c.stage == 1 and c.max_angle_deg == 45.0 and c.ema is None and c.stage_steps == 0
-    assert not c.update(200, 0, 10)          # EMA 0: stays
-    assert not c.update(200, 10, 10)         # EMA 0.5, not above the target
+    assert not c.update(200, 0, 10)  # EMA 0: stays
+    assert not c.update(200, 10, 10)  # EMA 0.5, not above the target
     assert c.ema == pytest.approx(0.5)
     assert c.update(700, 0, 0) and c.stage == 2  # the per-stage cap
     c.update(1000, 0, 1)
@@ -43,6 +44,7 @@ def test_turning_gravity_equals_the_palm_tilt_of_the_grasp_cache():
 
 def test_bad_curriculum_settings_are_refused():
     from eval import EvalError
+
     with pytest.raises(EvalError, match="targets"):
         CurriculumSettings(targets=(0.5,))
     with pytest.raises(EvalError, match="angles"):

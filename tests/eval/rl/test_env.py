@@ -1,4 +1,5 @@
 """The Gymnasium environment over the evaluation's episode loop: checker, spaces, determinism, vector forms."""
+
 from dataclasses import replace
 
 import numpy as np
@@ -21,9 +22,9 @@ def test_observations_rewards_and_determinism(small_settings, grasps):
     env = RotationEnv(small_settings, grasps)
     obs, info = env.reset(seed=3)
     assert obs["policy"].shape == (32,) and obs["privileged"].shape == (N_PRIVILEGED,)
-    assert np.all(np.abs(obs["policy"]) <= 1.05)          # normalised joints and targets
+    assert np.all(np.abs(obs["policy"]) <= 1.05)  # normalised joints and targets
     mass = obs["privileged"][19]
-    assert 0.01 <= mass <= 0.25                            # the paper's mass range, seen by the critic only
+    assert 0.01 <= mass <= 0.25  # the paper's mass range, seen by the critic only
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (20, 16))
     rewards = []
@@ -36,8 +37,8 @@ def test_observations_rewards_and_determinism(small_settings, grasps):
             assert info["episode"]["termination"] in ("timeout", "fell", "displaced", "unstable")
             break
     env.reset(seed=3)
-    again = [env.step(a)[1] for a in acts[:len(rewards)]]
-    assert again == rewards                                # same seed, same actions: same rewards
+    again = [env.step(a)[1] for a in acts[: len(rewards)]]
+    assert again == rewards  # same seed, same actions: same rewards
 
 
 def test_orientation_bound_turns_gravity(small_settings, grasps):
@@ -53,6 +54,7 @@ def test_orientation_bound_turns_gravity(small_settings, grasps):
 def test_the_episode_loop_without_recording_steps_the_same(grasps):
     scene = Scene.create("stock", PRESET_OBJECTS["cylinder"], 0.0)
     from eval.rl.env import policy_spec
+
     pspec = policy_spec(EnvSettings())[0]
     acts = np.random.default_rng(1).uniform(-1, 1, (10, 16))
     finals = []
@@ -113,16 +115,21 @@ def test_reward_terms_are_the_papers_formulas_on_the_simulated_state(small_setti
         if "vel" not in t:  # an unstable step: the drop penalty only
             break
         b, k = sc.obj_body, sc.obj_dofadr
-        vel = d.qvel[k:k + 6]
+        vel = d.qvel[k : k + 6]
         omega = d.xmat[b].reshape(3, 3) @ vel[3:]
         on = float(omega @ env.axis_w)
         task = w.alpha_par * max(0.0, on) ** 2 - w.alpha_perp * max(0.0, float(omega @ omega) - on * on)
         mask, cp = sc.tip_contacts(d)
         lam = grasp_quality((cp[mask] - d.xipos[b]) @ sc.R_wh) if mask.sum() > 2 else 0.0
         tau, dq = d.actuator_force[sc.act_ids], d.qpos[sc.qadr] - np.asarray(env._q_cache)
-        ref = {"task": task, "lambda": lam, "vel": -w.lambda_vel * float(vel[:3] @ vel[:3]),
-               "pose": -w.lambda_pose * float(dq @ dq), "tau": -w.lambda_tau * float(tau @ tau),
-               "work": -w.lambda_work * float(np.abs(tau) @ np.abs(d.qvel[sc.dofadr])) * env.episode.dt}
+        ref = {
+            "task": task,
+            "lambda": lam,
+            "vel": -w.lambda_vel * float(vel[:3] @ vel[:3]),
+            "pose": -w.lambda_pose * float(dq @ dq),
+            "tau": -w.lambda_tau * float(tau @ tau),
+            "work": -w.lambda_work * float(np.abs(tau) @ np.abs(d.qvel[sc.dofadr])) * env.episode.dt,
+        }
         for key, value in ref.items():
             assert t[key] == pytest.approx(value, rel=1e-9, abs=1e-15), key
         lams.append(lam)

@@ -1,4 +1,5 @@
 """The paper's reward terms against hand-computed values."""
+
 import math
 
 import numpy as np
@@ -11,8 +12,8 @@ from eval.rl.settings import RewardWeights
 
 
 def test_psi_is_the_clipped_scaled_margin():
-    assert psi(3e-4, 20.0, 1e-4, 0.5) == pytest.approx(20 * 2e-4)     # 0.004
-    assert psi(0.0, 20.0, 1e-4, 0.5) == pytest.approx(-0.002)          # degenerate grasps are penalised
+    assert psi(3e-4, 20.0, 1e-4, 0.5) == pytest.approx(20 * 2e-4)  # 0.004
+    assert psi(0.0, 20.0, 1e-4, 0.5) == pytest.approx(-0.002)  # degenerate grasps are penalised
     assert psi(1.0, 20.0, 1e-4, 0.5) == 0.5 and psi(-1.0, 1.0, 1e-4, 0.5) == -0.5  # bounded by r_max
 
 
@@ -23,7 +24,7 @@ def test_ema_scale_bounds_and_value():
 
 def test_gq_scale_ema_by_hand():
     s = GqScale(beta=0.97, eps=1e-4, m_star=0.1)
-    assert s.update(2e-4) == 20.0 and s.m_bar == pytest.approx(1e-4)       # starts at the first value
+    assert s.update(2e-4) == 20.0 and s.m_bar == pytest.approx(1e-4)  # starts at the first value
     got = s.update(1.0001)
     m = 0.97 * 1e-4 + 0.03 * 1.0
     assert s.m_bar == pytest.approx(m) and got == pytest.approx(0.1 / (1e-6 + m))  # 3.3225
@@ -31,9 +32,9 @@ def test_gq_scale_ema_by_hand():
 
 def test_task_term_signs():
     n = np.array([0.0, -1.0, 0.0])
-    assert task_term(2.0 * n, n, 1.0, 0.3) == pytest.approx(4.0)            # the commanded way: + alpha w^2
-    assert task_term(-2.0 * n, n, 1.0, 0.3) == 0.0                          # the wrong way: no reward
-    assert task_term([1.0, 0.0, 0.0], n, 1.0, 0.3) == pytest.approx(-0.3)   # off axis: - alpha_perp |w|^2
+    assert task_term(2.0 * n, n, 1.0, 0.3) == pytest.approx(4.0)  # the commanded way: + alpha w^2
+    assert task_term(-2.0 * n, n, 1.0, 0.3) == 0.0  # the wrong way: no reward
+    assert task_term([1.0, 0.0, 0.0], n, 1.0, 0.3) == pytest.approx(-0.3)  # off axis: - alpha_perp |w|^2
     assert task_term([1.0, -2.0, 0.0], n, 1.0, 0.3) == pytest.approx(4.0 - 0.3)
 
 

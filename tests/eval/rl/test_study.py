@@ -1,4 +1,5 @@
 """The study's settings checks and its summary from learning curves (no simulation)."""
+
 import math
 
 import pytest
@@ -25,8 +26,17 @@ def test_summary_from_curves(tmp_path):
     cfg = StudyConfig(steps=300, seeds=(0, 1), fingertips=("stock",))
     for arm in ("vanilla", "gq"):
         for s in (0, 1):
-            rows = [{k: 0.0 for k in CURVE_FIELDS} | {"iteration": i, "env_steps": 100 * i, "return_mean": float(i + s),
-                     "turns_mean": 0.5 * i, "success_rate": 0.1 * i} for i in (1, 2, 3)]
+            rows = [
+                {k: 0.0 for k in CURVE_FIELDS}
+                | {
+                    "iteration": i,
+                    "env_steps": 100 * i,
+                    "return_mean": float(i + s),
+                    "turns_mean": 0.5 * i,
+                    "success_rate": 0.1 * i,
+                }
+                for i in (1, 2, 3)
+            ]
             d = tmp_path / "runs" / f"{arm}-s{s}"
             d.mkdir(parents=True)
             _write_csv_rows(d / "curves.csv", rows)
@@ -52,11 +62,28 @@ def test_summary_swap_table_with_the_base_gait(tmp_path):
         arm = name.split("-")[0]
         with Journal(tmp_path / "eval" / name, grid.config(), grid.config_hash(), False) as j:
             for t in grid.tasks():
-                summ = {**no_grasp_summary(), "rot_turns": rot[arm] + 0.1 * t.index, "success": arm != "base",
-                        "termination": "timeout", "duration": 35.0}
-                j.append({"key": t.key, "tip": t.tip, "object": t.obj, "tilt": t.tilt, "index": t.index,
-                          "seed": t.seed, "grasp_source": "cache", "n_grasps": 1, "policy": "hold",
-                          "grasp_index": 0, "summary": summ})
+                summ = {
+                    **no_grasp_summary(),
+                    "rot_turns": rot[arm] + 0.1 * t.index,
+                    "success": arm != "base",
+                    "termination": "timeout",
+                    "duration": 35.0,
+                }
+                j.append(
+                    {
+                        "key": t.key,
+                        "tip": t.tip,
+                        "object": t.obj,
+                        "tilt": t.tilt,
+                        "index": t.index,
+                        "seed": t.seed,
+                        "grasp_source": "cache",
+                        "n_grasps": 1,
+                        "policy": "hold",
+                        "grasp_index": 0,
+                        "summary": summ,
+                    }
+                )
     text = write_summary(cfg, tmp_path).read_text()
     row = [l for l in text.splitlines() if l.startswith("| orth |")][0].split("|")
     assert "base gait Rot" in text and row[3].strip().startswith("100 %")

@@ -1,4 +1,5 @@
 """A tiny PPO run end to end (train, resume, export, tipcast eval) and the trainer's refusals of bad input."""
+
 import json
 import os
 
@@ -11,8 +12,9 @@ from eval.rl.ppo import PPOSettings
 from eval.rl.settings import EnvSettings
 from eval.rl.train import TrainConfig, read_curves, train
 
-TINY_PPO = PPOSettings(workers=0, envs_per_worker=2, rollout=4, epochs=1, minibatches=1, policy_hidden=(16,),
-                       value_hidden=(16,))
+TINY_PPO = PPOSettings(
+    workers=0, envs_per_worker=2, rollout=4, epochs=1, minibatches=1, policy_hidden=(16,), value_hidden=(16,)
+)
 
 
 def tiny(steps: int, **env) -> TrainConfig:
@@ -35,9 +37,29 @@ def test_tiny_training_writes_curves_checkpoint_and_a_policy_eval_loads(tiny_run
     prov = json.loads((out / "provenance.json").read_text())
     assert prov["seed"] == 0 and prov["env_steps"] == 8 and prov["reward_weights"]["beta_gq"] == 10.0
     assert prov["versions"]["skrl"] and prov["versions"]["jax"] and prov["gq"] is True
-    code, stdout, err = run_cli(["eval", "--policy", out / "policy.npz", "--fingertips", "stock", "--objects",
-                                 "cylinder", "--tilts", "0", "--episodes", "1", "--cap-s", "1", "--workers", "1",
-                                 "--no-grasp-cache", "--out", tmp_path / "ev"], capsys)
+    code, stdout, err = run_cli(
+        [
+            "eval",
+            "--policy",
+            out / "policy.npz",
+            "--fingertips",
+            "stock",
+            "--objects",
+            "cylinder",
+            "--tilts",
+            "0",
+            "--episodes",
+            "1",
+            "--cap-s",
+            "1",
+            "--workers",
+            "1",
+            "--no-grasp-cache",
+            "--out",
+            tmp_path / "ev",
+        ],
+        capsys,
+    )
     assert code == 0, err
     assert "1 episodes run" in stdout and (tmp_path / "ev" / "journal.jsonl").is_file()
 
@@ -70,14 +92,17 @@ def test_residual_policy_file_composes_the_builtin_gait(tmp_path):
     np.testing.assert_allclose(pol.act(obs), base.act(obs[32:]))  # a zero residual leaves the gait as it is
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["--fingertip", "nope"], "--fingertip"),
-    (["--steps", "0"], "--steps"),
-    (["--steps", "-3"], "--steps"),
-    (["--beta-gq", "nan"], "--beta-gq"),
-    (["--lambda-tau", "nan"], "--lambda-tau"),
-    (["--residual", "missing_gait.json"], "--residual"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--fingertip", "nope"], "--fingertip"),
+        (["--steps", "0"], "--steps"),
+        (["--steps", "-3"], "--steps"),
+        (["--beta-gq", "nan"], "--beta-gq"),
+        (["--lambda-tau", "nan"], "--lambda-tau"),
+        (["--residual", "missing_gait.json"], "--residual"),
+    ],
+)
 def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, args, needle):
     out = tmp_path / "run"
     code, _, err = run_cli(["policy", "train", "--out", out, "--workers", "0", *args], capsys)

@@ -1,4 +1,5 @@
 """Initial grasp cache: filters with rejection counts, disk cache keyed by a hash of the inputs."""
+
 import json
 
 import numpy as np
@@ -15,11 +16,20 @@ def test_cache_builds_filters_and_reloads(tmp_path):
     gs = grasp_set("stock", cyl, (0, 45), n_candidates=5, cache_dir=tmp_path)
     assert not gs.from_disk and gs.n_candidates == 5
     # the grid's tilts plus the paper's 90 deg steps
-    assert set(gs.rejected) == {"far", "contacts", "height", "tip_palm", "unstable@0", "unstable@45", "unstable@90",
-                                "unstable@180", "unstable@270"}
+    assert set(gs.rejected) == {
+        "far",
+        "contacts",
+        "height",
+        "tip_palm",
+        "unstable@0",
+        "unstable@45",
+        "unstable@90",
+        "unstable@180",
+        "unstable@270",
+    }
     n_static_rejects = sum(v for k, v in gs.rejected.items() if not k.startswith("unstable"))
-    assert len(gs.grasps) + n_static_rejects == 5      # every candidate is kept or counted once
-    assert len(gs.all_stable()) >= 1                    # the canonical claw holds the can at every checked tilt
+    assert len(gs.grasps) + n_static_rejects == 5  # every candidate is kept or counted once
+    assert len(gs.all_stable()) >= 1  # the canonical claw holds the can at every checked tilt
     assert len(gs.all_stable()) == len(gs.grasps) - sum(v for k, v in gs.rejected.items() if k.startswith("unstable"))
     files = list(tmp_path.glob("grasps-cylinder-*.json"))  # keyed by geometry, not by the tip name (issue 13)
     assert len(files) == 1

@@ -1,5 +1,6 @@
 """Metric functions on hand-made trajectories with known answers (per episode; the group metrics of the
 same episodes by eval.experiment.aggregate)."""
+
 import math
 
 import numpy as np
@@ -19,8 +20,16 @@ def spin(turns: float, n: int, axis=X, start=np.eye(3)) -> np.ndarray:
 
 def summary(quats, t, dur, term):
     cum = cumulative_rotation(quats, X)
-    return {"rot_turns": cum[-1], "duration": dur, "termination": term, "success": is_success(dur, cum[-1], term),
-            "ttft": time_to_first_turn(t, cum), "drift": axis_drift(quats, X), "q_mean": 0.0, "migration": [0] * 4}
+    return {
+        "rot_turns": cum[-1],
+        "duration": dur,
+        "termination": term,
+        "success": is_success(dur, cum[-1], term),
+        "ttft": time_to_first_turn(t, cum),
+        "drift": axis_drift(quats, X),
+        "q_mean": 0.0,
+        "migration": [0] * 4,
+    }
 
 
 def test_one_and_a_half_turns_integrated_not_wrapped():
@@ -47,8 +56,8 @@ def test_drop_at_8s_and_hold_without_rotation():
     hold = summary(spin(0.0, 701), t_hold, 35.0, "timeout")
     t_ok = np.linspace(0, 35, 701)
     ok = summary(spin(1.5, 701), t_ok, 35.0, "timeout")
-    assert not drop["success"]          # rotated 0.5 turns but dropped before 10 s
-    assert not hold["success"]          # held 35 s without rotating
+    assert not drop["success"]  # rotated 0.5 turns but dropped before 10 s
+    assert not hold["success"]  # held 35 s without rotating
     assert ok["success"]
     g = group_metrics([ok, drop, hold])
     assert g["rot"] == pytest.approx((1.5 + 0.5 + 0.0) / 3)
@@ -65,7 +74,7 @@ def test_success_gate_edges_and_cap():
     assert is_success(10.0, 0.15)
     assert not is_success(9.99, 1.0)
     assert not is_success(35.0, 0.149)
-    assert is_success(35.0, -0.2)           # magnitude
+    assert is_success(35.0, -0.2)  # magnitude
     assert not is_success(35.0, 2.0, "unstable")
     g = group_metrics([{"rot_turns": 0.0, "duration": 40.0, "termination": "timeout", "success": False, "ttft": None}])
     assert g["ttt"] == 35.0 and math.isnan(g["ttft"])
@@ -74,7 +83,7 @@ def test_success_gate_edges_and_cap():
 def test_contact_migration():
     p = np.full((4, 4, 3), np.nan)
     p[:, 0] = [[0, 0, 0], [0.001, 0, 0], [0.002, 0, 0], [0.002, 0.003, 0]]
-    p[:2, 1] = [[0, 0, 0], [0, 0, 0.005]]   # tip 1 loses contact after two samples
+    p[:2, 1] = [[0, 0, 0], [0, 0, 0.005]]  # tip 1 loses contact after two samples
     mig = contact_migration(p)
     assert mig == pytest.approx([0.005, 0.005, 0.0, 0.0])
     flicker = np.zeros((40, 4, 3))
@@ -90,5 +99,5 @@ def test_ttft_counts_only_turns_in_the_task_direction():
     from eval.sim.metrics import time_to_first_turn
 
     t = np.linspace(0, 10, 201)
-    assert time_to_first_turn(t, -0.2 * t) is None        # two turns the wrong way: no first turn
+    assert time_to_first_turn(t, -0.2 * t) is None  # two turns the wrong way: no first turn
     assert time_to_first_turn(t, 0.2 * t) == pytest.approx(5.0, abs=0.05)

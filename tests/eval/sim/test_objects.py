@@ -1,4 +1,5 @@
 """Objects: the paper's set, custom primitives and meshes (mass, friction) in real scenes."""
+
 import numpy as np
 import pytest
 import trimesh
@@ -23,9 +24,13 @@ def test_parse_custom_primitives():
     assert o.size == pytest.approx((0.02, 0.05)) and o.mass == pytest.approx(0.025) and o.friction == 1.5
     assert parse_object("box:50x40x30:30").size == pytest.approx((0.025, 0.02, 0.015))
     assert parse_object("sphere:60:20").size == pytest.approx((0.03,))
-    for bad, msg in (("cone:1:2", "object = 'cone:1:2'"), ("box:50x40:30", "need 3 values"),
-                     ("sphere:60:heavy", "must be numbers"), ("sphere:6000:20", "size ="),
-                     ("cylinder:40x100:9000", "mass =")):
+    for bad, msg in (
+        ("cone:1:2", "object = 'cone:1:2'"),
+        ("box:50x40:30", "need 3 values"),
+        ("sphere:60:heavy", "must be numbers"),
+        ("sphere:6000:20", "size ="),
+        ("cylinder:40x100:9000", "mass ="),
+    ):
         with pytest.raises(EvalError, match=msg):
             parse_object(bad)
 

@@ -1,4 +1,5 @@
 """The scripted rolling probe (`tipcast analyze --sim`): MuJoCo against the contact-geometry prior."""
+
 import json
 import math
 
@@ -9,11 +10,14 @@ from eval.sim.probe import ProbeSettings, probe
 from tests.conftest import run_cli
 
 
-@pytest.mark.parametrize("tip,obj,radius,mobility_y", [
-    ("aligned", "cylinder", 0.028, "zero"),     # flat along Y_c on a can: no off-axis rolling
-    ("sphere", "cylinder", 0.028, "nonzero"),
-    ("flat", "sphere", 0.025, "nonzero"),       # the ball supplies the curvature
-])
+@pytest.mark.parametrize(
+    "tip,obj,radius,mobility_y",
+    [
+        ("aligned", "cylinder", 0.028, "zero"),  # flat along Y_c on a can: no off-axis rolling
+        ("sphere", "cylinder", 0.028, "nonzero"),
+        ("flat", "sphere", 0.025, "nonzero"),  # the ball supplies the curvature
+    ],
+)
 def test_contact_travel_follows_montana_and_the_mobility_table(tip, obj, radius, mobility_y):
     r = probe(ft.preset(tip), obj, radius)
     x = r["x"]

@@ -1,4 +1,5 @@
 """Grasp quality q = lambda_min(G G^T) on known contact layouts (paper Eq. (1)-(3))."""
+
 import numpy as np
 import pytest
 
@@ -20,7 +21,7 @@ def test_gramian_is_g_gt():
     np.testing.assert_allclose(grasp_gramian(r), g @ g.T, atol=1e-15)
     f = np.random.default_rng(2).normal(size=12)
     w = g @ f
-    np.testing.assert_allclose(w[3:], sum(np.cross(r[i], f[3 * i:3 * i + 3]) for i in range(4)), atol=1e-15)
+    np.testing.assert_allclose(w[3:], sum(np.cross(r[i], f[3 * i : 3 * i + 3]) for i in range(4)), atol=1e-15)
 
 
 @pytest.mark.parametrize("k", [2, 3, 4, 6])

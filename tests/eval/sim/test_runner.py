@@ -1,4 +1,5 @@
 """Real MuJoCo rollouts: terminations, determinism, recorded quantities, randomisation."""
+
 import numpy as np
 import pytest
 
@@ -25,9 +26,9 @@ class SinePolicy:
 
 
 def test_palm_tilt_frames():
-    np.testing.assert_allclose(palm_rotation(0) @ [1, 0, 0], [0, 0, 1], atol=1e-12)    # palm up
+    np.testing.assert_allclose(palm_rotation(0) @ [1, 0, 0], [0, 0, 1], atol=1e-12)  # palm up
     np.testing.assert_allclose(palm_rotation(180) @ [1, 0, 0], [0, 0, -1], atol=1e-12)  # palm down
-    assert abs((palm_rotation(90) @ [1, 0, 0])[2]) < 1e-12                              # palm sideways
+    assert abs((palm_rotation(90) @ [1, 0, 0])[2]) < 1e-12  # palm sideways
     np.testing.assert_allclose(palm_rotation(37) @ [0, 0, 1], palm_rotation(0) @ [0, 0, 1], atol=1e-12)  # tilt axis
     # at 90 deg gravity pulls along the task axis (+y of the hand): the paper's off-axis load
     np.testing.assert_allclose(palm_rotation(90).T @ [0, 0, -1], [0, 1, 0], atol=1e-12)
@@ -41,7 +42,7 @@ def test_hold_episode_records_everything(cyl_scene, cyl_grasp):
     assert n == 41 and r.t[1] == pytest.approx(0.05)  # 20 Hz control
     assert r.obj_quat_h.shape == (n, 4) and r.tip_points.shape == (n, 4, 3) and r.quality.shape == (n,)
     assert abs(s["rot_turns"]) < 0.05 and not s["success"]  # holding is not rotating
-    assert r.tip_mask.sum(axis=1).min() >= 3                # the claw grasp touches with >= 3 tips
+    assert r.tip_mask.sum(axis=1).min() >= 3  # the claw grasp touches with >= 3 tips
     assert s["q_mean"] > 0
     # contact points lie on the fingertip, near the tip-frame origin (stock tip radius 12 mm)
     pts = r.tip_points[r.tip_mask]

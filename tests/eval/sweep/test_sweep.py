@@ -1,6 +1,7 @@
 """tipcast sweep (issue 13) with real MuJoCo, manifold3d and CoACD at small settings: options, fingertip items and
 hand folders for tipcast eval, shared caches, a 2 x 1 grid sweep end to end (one point infeasible), resume, a
 small Optuna search with successive halving and its recovery, and the Ray executor on the same sweep."""
+
 from __future__ import annotations
 
 import json
@@ -25,9 +26,18 @@ def test_ranges_objectives_and_names():
     assert parse_range("-10:50:5", "--kx").values() == [-10.0, 5.0, 20.0, 35.0, 50.0]
     assert parse_range("25", "--ky").values() == [25.0]
     assert parse_range("-10:40", "--kx", search=True).lo == -10.0
-    for bad, needle in (("", "empty"), ("10:0:3", "reversed"), ("0:10:0", "N = 0"), ("nan:1:2", "not finite"),
-                        ("0:90:3", "|kx| < 83.3"), ("0:1:x", "whole number"), ("5:5:3", "empty range"),
-                        ("0:1:1", "N = 1"), ("a:b:2", "not a number"), ("1:2:3:4", "MIN:MAX:N")):
+    for bad, needle in (
+        ("", "empty"),
+        ("10:0:3", "reversed"),
+        ("0:10:0", "N = 0"),
+        ("nan:1:2", "not finite"),
+        ("0:90:3", "|kx| < 83.3"),
+        ("0:1:x", "whole number"),
+        ("5:5:3", "empty range"),
+        ("0:1:1", "N = 1"),
+        ("a:b:2", "not a number"),
+        ("1:2:3:4", "MIN:MAX:N"),
+    ):
         with pytest.raises(EvalError, match="--kx"):
             parse_range(bad, "--kx")
         with pytest.raises(EvalError, match=needle.replace("|", r"\|")):
@@ -52,11 +62,17 @@ def test_fingertip_items(tmp_path):
     assert fingertip_spec(" -10 : 25 ").name == "kx-10_ky25"
     assert fingertip_spec("aligned") == ft.preset("aligned")
     from fingertips.design import write_designs
+
     write_designs([ft.custom(12.0, -4.0, name="mine")], tmp_path / "tips")
     assert fingertip_spec(str(tmp_path / "tips" / "mine")) == ft.custom(12.0, -4.0, name="mine")
     assert fingertip_spec(str(tmp_path / "tips" / "mine" / "design.json")).name == "mine"
-    for bad, needle in (("90:5", "too curved"), ("nan:5", "not a finite"), ("1:2:3", "not a curvature pair"),
-                        ("foo", "not known"), (str(tmp_path), "not a fingertip design")):
+    for bad, needle in (
+        ("90:5", "too curved"),
+        ("nan:5", "not a finite"),
+        ("1:2:3", "not a curvature pair"),
+        ("foo", "not known"),
+        (str(tmp_path), "not a fingertip design"),
+    ):
         with pytest.raises(EvalError, match=needle):
             fingertip_spec(bad)
     (tmp_path / "bad.json").write_text(json.dumps({"schema": "tipcast.fingertip/1", "spec": {"kx": "x"}}))
@@ -86,8 +102,17 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
     from hand_models.variant import write_variant
 
     folder = write_variant(ft.preset("aligned"), tmp_path / "hands" / "aligned")
-    grid = make_grid("aligned", "cylinder", "0", 1, policy="hold", cap_s=0.5, cache_candidates=2,
-                     cache_dir=str(tmp_path / "grasps"), hands=[str(folder)])
+    grid = make_grid(
+        "aligned",
+        "cylinder",
+        "0",
+        1,
+        policy="hold",
+        cap_s=0.5,
+        cache_candidates=2,
+        cache_dir=str(tmp_path / "grasps"),
+        hands=[str(folder)],
+    )
     assert [s.name for s in grid.fingertips] == ["aligned", "aligned-builtin"]
     cfg = grid.config()
     assert cfg["hands"][0]["tip"] == "aligned-builtin" and len(cfg["hands"][0]["digest"]) == 64
@@ -100,6 +125,7 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
     assert set(eps) == {"aligned", "aligned-builtin"}
     # the folder's model is the embedded hand with the same tip (its own mesh names and files)
     from eval.sim.hands import hand_spec
+
     ref, _spec = hand_ref(folder)
     a, b = hand_spec("aligned").compile(), ref.mjspec().compile()
     assert (a.nq, a.ngeom, a.nmesh) == (b.nq, b.ngeom, b.nmesh)
@@ -109,6 +135,7 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
     with pytest.raises(EvalError, match="changed since tipcast wrote it"):
         hand_ref(folder)
     from eval.sim.variants import _load
+
     with pytest.raises(EvalError, match="changed since the evaluation was configured"):
         _load.__wrapped__(str(folder), cfg["hands"][0]["digest"])
     for bad, needle in ((tmp_path / "nothing", "does not exist"), (tmp_path, "no .tipcast marker")):
@@ -116,8 +143,10 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
             hand_ref(bad)
 
 
-@pytest.mark.parametrize("base", ["simlab_allegro_hand_description/allegro_hand_description_right.urdf",
-                                  "menagerie_wonik_allegro/right_hand.xml"])
+@pytest.mark.parametrize(
+    "base",
+    ["simlab_allegro_hand_description/allegro_hand_description_right.urdf", "menagerie_wonik_allegro/right_hand.xml"],
+)
 def test_hand_folder_of_an_upstream_base_runs_under_the_evaluation_physics(tmp_path, shared_allegro, base):
     """A variant built on an upstream model keeps its base's geometry, but the evaluation pins the joint dynamics
     and the link contacts: the SimLab URDF's friction loss (5-12 N m) would otherwise lock the 0.5 N m motors."""
@@ -139,12 +168,15 @@ def test_hand_folder_of_an_upstream_base_runs_under_the_evaluation_physics(tmp_p
         assert raw.dof_frictionloss.max() > 1.0  # what the file says
     assert np.all(m.dof_frictionloss[sc.dofadr] == ph.frictionloss) and np.all(m.dof_armature[sc.dofadr] == ph.armature)
     assert np.all(m.dof_damping[sc.dofadr] == ph.damping)
-    assert np.all(m.actuator_gainprm[sc.act_ids, 0] == ph.kp) and np.all(m.actuator_forcerange[sc.act_ids, 1] == ph.force_limit)
+    assert np.all(m.actuator_gainprm[sc.act_ids, 0] == ph.kp) and np.all(
+        m.actuator_forcerange[sc.act_ids, 1] == ph.force_limit
+    )
     links = [g for g in range(m.ngeom) if m.geom_priority[g] == 10]
     assert links and np.allclose(m.geom_solref[links], ph.solref)
     # and it is evaluated end to end (its own grasp cache, one short episode of the built-in gait)
-    grid = make_grid(None, "cylinder", "0", 1, cap_s=1.0, cache_candidates=2, cache_dir=str(tmp_path / "grasps"),
-                     hands=[str(folder)])
+    grid = make_grid(
+        None, "cylinder", "0", 1, cap_s=1.0, cache_candidates=2, cache_dir=str(tmp_path / "grasps"), hands=[str(folder)]
+    )
     run = run_grid(grid, tmp_path / "run", workers=1)
     assert run.n_run == 1 and read_journal(tmp_path / "run")[1][0]["tip"].startswith("aligned-")
 
@@ -154,8 +186,20 @@ def test_hand_folder_of_an_upstream_base_runs_under_the_evaluation_physics(tmp_p
 def grid_sweep(tmp_path_factory):
     """A 2 x 1 grid: (0, 50) is castable, (50, 50) leaves too little skin over the core (infeasible)."""
     root = tmp_path_factory.mktemp("sweep")
-    args = ["sweep", "--kx", "0:50:2", "--ky", "50", *TINY, "--cache-dir", str(root / "grasps"), "--workers", "2",
-            "--out", str(root / "out")]
+    args = [
+        "sweep",
+        "--kx",
+        "0:50:2",
+        "--ky",
+        "50",
+        *TINY,
+        "--cache-dir",
+        str(root / "grasps"),
+        "--workers",
+        "2",
+        "--out",
+        str(root / "out"),
+    ]
     code = run_cli(args)[0]
     assert code == 0
     return root, args
@@ -187,10 +231,19 @@ def test_grid_sweep_writes_report_best_and_keeps_the_infeasible_point(grid_sweep
         assert (out / "report" / png).stat().st_size > 10000
     best = out / "best"
     assert json.loads((best / "best.json").read_text())["point"]["name"] == "kx0_ky50"
-    for f in ("fingertip/design.json", "fingertip/outer.stl", "molds/fabrication.md", "molds/cavity_a.stl",
-              "molds/base.stl", "hand/hand.xml", "hand/hand.urdf", "hand/manifest.json"):
+    for f in (
+        "fingertip/design.json",
+        "fingertip/outer.stl",
+        "molds/fabrication.md",
+        "molds/cavity_a.stl",
+        "molds/base.stl",
+        "hand/hand.xml",
+        "hand/hand.urdf",
+        "hand/manifest.json",
+    ):
         assert (best / f).is_file(), f
     from eval.sim.variants import hand_ref
+
     ref, spec = hand_ref(best / "hand")  # the best hand is a tipcast variant folder tipcast eval --hand accepts
     assert spec.kx == 0.0 and spec.ky == 50.0 and ref.tip == "kx0_ky50-builtin"
 
@@ -236,15 +289,56 @@ def test_search_with_successive_halving_and_resume(tmp_path, capsys):
     from eval.sweep import search
 
     out = tmp_path / "s"
-    args = ["sweep", "--search", "--kx", "0:30", "--ky", "0:30", "--objects", "cylinder", "--tilts", "0",
-            "--episodes", "2", "--min-episodes", "1", "--cap-s", "1", "--cache-candidates", "3", "--trials", "2",
-            "--batch", "2", "--workers", "1", "--cache-dir", str(tmp_path / "grasps"), "--objective", "rot",
-            "--no-plots", "--out", str(out)]
+    args = [
+        "sweep",
+        "--search",
+        "--kx",
+        "0:30",
+        "--ky",
+        "0:30",
+        "--objects",
+        "cylinder",
+        "--tilts",
+        "0",
+        "--episodes",
+        "2",
+        "--min-episodes",
+        "1",
+        "--cap-s",
+        "1",
+        "--cache-candidates",
+        "3",
+        "--trials",
+        "2",
+        "--batch",
+        "2",
+        "--workers",
+        "1",
+        "--cache-dir",
+        str(tmp_path / "grasps"),
+        "--objective",
+        "rot",
+        "--no-plots",
+        "--out",
+        str(out),
+    ]
     code, stdout, err = run_cli(args, capsys)
     assert code == 0, err
     assert (out / "study.journal").is_file()
-    spec = make_sweep("0:30", "0:30", "cylinder", "0", 2, cap_s=1.0, cache_candidates=3,
-                      cache_dir=str(tmp_path / "grasps"), objective="rot", search=True, trials=2, batch=2)
+    spec = make_sweep(
+        "0:30",
+        "0:30",
+        "cylinder",
+        "0",
+        2,
+        cap_s=1.0,
+        cache_candidates=3,
+        cache_dir=str(tmp_path / "grasps"),
+        objective="rot",
+        search=True,
+        trials=2,
+        batch=2,
+    )
     study = search.open_study(spec, out)
     trials = study.get_trials()
     assert len(trials) == 2 and all(t.state in (TrialState.COMPLETE, TrialState.PRUNED) for t in trials)
@@ -290,12 +384,16 @@ def test_prior_maps_agree_with_the_analysis():
     from eval.sweep.plots import MOBILITY, prior_maps
 
     gx, gy = np.array([-10.0, 0.0, 25.0]), np.array([-20.0, 0.0, 30.0])
-    for surf in (ObjectSurface.named("cylinder", 0.028), ObjectSurface.named("sphere", 0.025),
-                 ObjectSurface.named("cuboid")):
+    for surf in (
+        ObjectSurface.named("cylinder", 0.028),
+        ObjectSurface.named("sphere", 0.025),
+        ObjectSurface.named("cuboid"),
+    ):
         mx, my, sf = prior_maps(surf, gx, gy)
         for j, ky in enumerate(gy):
             for i, kx in enumerate(gx):
                 a = analyze(ft.custom(float(kx), float(ky)), surf)
                 assert MOBILITY[int(mx[j, i])] == a.mobility_x and MOBILITY[int(my[j, i])] == a.mobility_y
-                assert (math.isnan(sf[j, i]) and a.arc_per_turn is None) or \
-                    sf[j, i] == pytest.approx(a.arc_per_turn * 1e3)
+                assert (math.isnan(sf[j, i]) and a.arc_per_turn is None) or sf[j, i] == pytest.approx(
+                    a.arc_per_turn * 1e3
+                )

@@ -1,6 +1,7 @@
 """Bad input to ``tipcast sweep`` and to the new ``tipcast eval --fingertips`` / ``--hand`` forms (issue 13), as
 tests/test_cli_edges.py checks every command: exit code 2, one stderr line ``tipcast: error: ...`` naming the
 parameter (and the valid range), no traceback, nothing on disk changed."""
+
 from __future__ import annotations
 
 import subprocess
@@ -31,6 +32,7 @@ def sandbox(tmp_path_factory):
     (b / "afile").write_text("precious\n")
     import fingertips as ft
     from fingertips.design import write_designs
+
     write_designs([ft.preset("flat")], b / "DESIGN")
     return b
 
@@ -52,8 +54,11 @@ CASES = [
     ("search-one-value", ["sweep", "--search", "--kx", "5", "--ky", "0:5"], "--kx"),
     ("sampler", ["sweep", "--search", "--kx", "0:10", "--ky", "0:5", "--sampler", "random"], "--sampler"),
     ("trials-zero", ["sweep", "--search", "--kx", "0:10", "--ky", "0:5", "--trials", "0"], "--trials = 0"),
-    ("min-episodes", ["sweep", "--search", "--kx", "0:10", "--ky", "0:5", "--episodes", "2", "--min-episodes", "3"],
-     "--min-episodes = 3; valid: 1..2"),
+    (
+        "min-episodes",
+        ["sweep", "--search", "--kx", "0:10", "--ky", "0:5", "--episodes", "2", "--min-episodes", "3"],
+        "--min-episodes = 3; valid: 1..2",
+    ),
     ("eta", ["sweep", "--search", "--kx", "0:10", "--ky", "0:5", "--eta", "1"], "--eta = 1"),
     ("episodes-zero", [*SW[:7], "--episodes", "0"], "--episodes = 0"),
     ("bed", [*SW, "--bed-mm", "180,,"], "--bed-mm"),
@@ -74,11 +79,17 @@ CASES = [
     ("eval-pair-nan", ["eval", "--fingertips", "nan:5", "--out", "{BOX}/new"], "kx = nan is not a finite"),
     ("eval-pair-three", ["eval", "--fingertips", "1:2:3", "--out", "{BOX}/new"], "not a curvature pair"),
     ("eval-item-unknown", ["eval", "--fingertips", "round", "--out", "{BOX}/new"], "valid: a preset"),
-    ("eval-design-missing", ["eval", "--fingertips", "{BOX}/nothing/design.json", "--out", "{BOX}/new"],
-     "not a fingertip design"),
+    (
+        "eval-design-missing",
+        ["eval", "--fingertips", "{BOX}/nothing/design.json", "--out", "{BOX}/new"],
+        "not a fingertip design",
+    ),
     ("eval-hand-plain", ["eval", "--hand", "{BOX}/OUT", "--out", "{BOX}/new"], "not a tipcast hand variant"),
-    ("eval-hand-design", ["eval", "--hand", "{BOX}/DESIGN/flat", "--out", "{BOX}/new"],
-     "holds a tipcast 'fingertip design', not a hand variant"),
+    (
+        "eval-hand-design",
+        ["eval", "--hand", "{BOX}/DESIGN/flat", "--out", "{BOX}/new"],
+        "holds a tipcast 'fingertip design', not a hand variant",
+    ),
     ("eval-hand-missing", ["eval", "--hand", "{BOX}/nothing", "--out", "{BOX}/new"], "--hand"),
     ("eval-hand-file", ["eval", "--hand", "{BOX}/afile", "--out", "{BOX}/new"], "is not a folder"),
     ("eval-hand-empty", ["eval", "--hand", "", "--out", "{BOX}/new"], "--hand = '' is empty"),
@@ -97,7 +108,11 @@ def test_refused(sandbox, capsys, args, needle):
 
 def test_as_a_user_would(tmp_path):  # noqa: D103
     """One case as a separate process, as a user types it."""
-    proc = subprocess.run([sys.executable, "-m", "cli", "sweep", "--kx", "10:0:3", "--ky", "0", "--out",
-                           str(tmp_path / "o")], cwd=REPO, capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "cli", "sweep", "--kx", "10:0:3", "--ky", "0", "--out", str(tmp_path / "o")],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2 and proc.stderr.startswith("tipcast: error: --kx = '10:0:3' is reversed")
     assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
