@@ -11,7 +11,6 @@ from __future__ import annotations
 import signal
 import sys
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 from rich.console import Console
@@ -147,18 +146,18 @@ def fingertip_cmd(
     out: str = typer.Option(
         ..., "--out", help="Output folder; one sub-folder per design (replaced only if tipcast wrote it)."
     ),
-    preset_name: Optional[str] = PresetOpt,
-    kx: Optional[float] = KxOpt,
-    ky: Optional[float] = KyOpt,
+    preset_name: str | None = PresetOpt,
+    kx: float | None = KxOpt,
+    ky: float | None = KyOpt,
     all_presets: bool = AllOpt,
-    name: Optional[str] = NameOpt,
-    width_mm: Optional[float] = WidthOpt,
-    depth_mm: Optional[float] = DepthOpt,
-    length_mm: Optional[float] = LengthOpt,
-    skin_min_mm: Optional[float] = SkinOpt,
-    rolling_axis: Optional[str] = RollOpt,
-    skin_density: Optional[float] = SkinRhoOpt,
-    core_density: Optional[float] = CoreRhoOpt,
+    name: str | None = NameOpt,
+    width_mm: float | None = WidthOpt,
+    depth_mm: float | None = DepthOpt,
+    length_mm: float | None = LengthOpt,
+    skin_min_mm: float | None = SkinOpt,
+    rolling_axis: str | None = RollOpt,
+    skin_density: float | None = SkinRhoOpt,
+    core_density: float | None = CoreRhoOpt,
 ) -> None:
     """Generate fingertip meshes (outer, skin, core; STL and OBJ in mm) and design.json."""
     from fingertips.design import write_designs
@@ -196,18 +195,18 @@ def fingertip_cmd(
 
 @app.command("analyze")
 def analyze_cmd(
-    preset_name: Optional[str] = PresetOpt,
-    kx: Optional[float] = KxOpt,
-    ky: Optional[float] = KyOpt,
+    preset_name: str | None = PresetOpt,
+    kx: float | None = KxOpt,
+    ky: float | None = KyOpt,
     all_presets: bool = AllOpt,
-    name: Optional[str] = NameOpt,
+    name: str | None = NameOpt,
     obj: str = typer.Option(
         "cylinder", "--object", help="Object: cylinder (axis along Y_c), sphere, cuboid (flat face)."
     ),
     radius_mm: float = typer.Option(
         28.0, "--radius-mm", help="Cylinder or sphere radius (mm; default 28, the paper's can)."
     ),
-    load_n: Optional[float] = typer.Option(None, "--load-n", help="Normal load for Hertz contact-patch semi-axes (N)."),
+    load_n: float | None = typer.Option(None, "--load-n", help="Normal load for Hertz contact-patch semi-axes (N)."),
     modulus_mpa: float = typer.Option(
         0.593, "--modulus-mpa", help="Silicone Young's modulus (MPa; default 0.593, Dragon Skin 30)."
     ),
@@ -267,20 +266,20 @@ def mold_cmd(
     out: str = typer.Option(
         ..., "--out", help="Output folder; one sub-folder per design (replaced only if tipcast wrote it)."
     ),
-    preset_name: Optional[str] = PresetOpt,
-    kx: Optional[float] = KxOpt,
-    ky: Optional[float] = KyOpt,
+    preset_name: str | None = PresetOpt,
+    kx: float | None = KxOpt,
+    ky: float | None = KyOpt,
     all_presets: bool = typer.Option(
         False, "--all-presets", help="The four cast presets (stock is skipped with a note)."
     ),
-    name: Optional[str] = NameOpt,
-    width_mm: Optional[float] = WidthOpt,
-    depth_mm: Optional[float] = DepthOpt,
-    length_mm: Optional[float] = LengthOpt,
-    skin_min_mm: Optional[float] = SkinOpt,
-    rolling_axis: Optional[str] = RollOpt,
-    skin_density: Optional[float] = SkinRhoOpt,
-    core_density: Optional[float] = CoreRhoOpt,
+    name: str | None = NameOpt,
+    width_mm: float | None = WidthOpt,
+    depth_mm: float | None = DepthOpt,
+    length_mm: float | None = LengthOpt,
+    skin_min_mm: float | None = SkinOpt,
+    rolling_axis: str | None = RollOpt,
+    skin_density: float | None = SkinRhoOpt,
+    core_density: float | None = CoreRhoOpt,
     clearance_mm: float = typer.Option(
         0.2, "--clearance-mm", help="Printing clearance of pins in sockets and core pins (mm, radial; default 0.2)."
     ),
@@ -352,11 +351,11 @@ def hand_cmd(
         "--out",
         help="Output folder; one self-contained variant folder per fingertip (replaced only if tipcast wrote it).",
     ),
-    preset_name: Optional[str] = PresetOpt,
-    kx: Optional[float] = KxOpt,
-    ky: Optional[float] = KyOpt,
+    preset_name: str | None = PresetOpt,
+    kx: float | None = KxOpt,
+    ky: float | None = KyOpt,
     all_presets: bool = AllOpt,
-    name: Optional[str] = NameOpt,
+    name: str | None = NameOpt,
     base: str = typer.Option(
         "builtin",
         "--base",
@@ -370,16 +369,20 @@ def hand_cmd(
     friction: float = typer.Option(
         1.0, "--friction", help="Sliding friction coefficient of the tip collision geoms (-)."
     ),
-    cache_dir: Optional[str] = typer.Option(
+    cache_dir: str | None = typer.Option(
         None, "--cache-dir", help="CoACD cache folder (default $TIPCAST_CACHE/coacd or ~/.cache/tipcast/coacd)."
     ),
     render: bool = typer.Option(
         False,
         "--render",
-        help="Also write hand.png: the full hand next to close-ups of the index fingertip (designed patch tinted, profiles with 10 mm scale bars; MuJoCo offscreen, headless).",
+        help=(
+            "Also write hand.png: the full hand next to close-ups of the index fingertip (designed patch tinted, "
+            "profiles with 10 mm scale bars; MuJoCo offscreen, headless)."
+        ),
     ),
 ) -> None:
-    """Splice fingertips into Allegro hand models: per variant hand.xml (MJCF), hand.urdf, meshes/ (m), manifest.json."""
+    """Splice fingertips into Allegro hand models: per variant hand.xml (MJCF), hand.urdf, meshes/ (m),
+    manifest.json."""
     from hand_models import CoacdParams, TipContact
     from hand_models.variant import write_variants
 
@@ -424,7 +427,10 @@ VideoHeightOpt = typer.Option(360, "--height-px", help="Video frame height (px; 
 VideoFpsOpt = typer.Option(
     20.0,
     "--fps",
-    help="Video frames per simulated second, played in real time: the control rate (20 Hz) divided by a whole number (20, 10, 5, ...).",
+    help=(
+        "Video frames per simulated second, played in real time: the control rate (20 Hz) divided by a whole "
+        "number (20, 10, 5, ...)."
+    ),
 )
 VideoViewsOpt = typer.Option(
     "palm", "--views", help="Camera views, following the hand frame: one or two of palm, end, side (e.g. palm,end)."
@@ -453,7 +459,7 @@ def eval_cmd(
         "--out",
         help="Output folder: journal.jsonl, report/, videos/ (a report/ is replaced only if tipcast wrote it).",
     ),
-    fingertips: Optional[str] = typer.Option(
+    fingertips: str | None = typer.Option(
         None,
         "--fingertips",
         help="Comma-separated fingertips: presets (stock, flat, sphere, aligned, "
@@ -461,7 +467,7 @@ def eval_cmd(
         "or tipcast fingertip design folders / design.json (default: the "
         "five presets, none when --hand is given).",
     ),
-    hand: Optional[List[str]] = typer.Option(
+    hand: list[str] | None = typer.Option(
         None,
         "--hand",
         help="A variant folder written by tipcast hand (any "
@@ -476,7 +482,10 @@ def eval_cmd(
     tilts: str = typer.Option(
         "0,45,90,180",
         "--tilts",
-        help="Comma-separated palm tilts (degrees): the hand rolls about its own z axis, the forearm axis (0 = palm up, 90 = palm sideways, 180 = palm down).",
+        help=(
+            "Comma-separated palm tilts (degrees): the hand rolls about its own z axis, the forearm axis "
+            "(0 = palm up, 90 = palm sideways, 180 = palm down)."
+        ),
     ),
     episodes: int = typer.Option(10, "--episodes", help="Episodes per (fingertip, object, tilt)."),
     policy: str = typer.Option("builtin", "--policy", help="Policy: builtin, hold, zero, or a .onnx / .npz file."),
@@ -492,7 +501,10 @@ def eval_cmd(
     task_axis: str = typer.Option(
         "0,-1,0",
         "--task-axis",
-        help="Task axis in the hand frame (unitless x,y,z; default -y, across the finger row: palm up, the object's top rolls toward the fingertips; the built-in policy turns about it).",
+        help=(
+            "Task axis in the hand frame (unitless x,y,z; default -y, across the finger row: "
+            "palm up, the object's top rolls toward the fingertips; the built-in policy turns about it)."
+        ),
     ),
     randomize: bool = typer.Option(
         False, "--randomize", help="Domain randomisation (mass, friction, CoM, PD gains; paper ranges)."
@@ -503,7 +515,7 @@ def eval_cmd(
     cache_candidates: int = typer.Option(
         24, "--cache-candidates", help="Grasp-cache candidates per (fingertip, object)."
     ),
-    cache_dir: Optional[str] = typer.Option(
+    cache_dir: str | None = typer.Option(
         None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps, else ~/.cache/tipcast/grasps)."
     ),
     executor: str = typer.Option(
@@ -512,7 +524,10 @@ def eval_cmd(
     video: bool = typer.Option(
         False,
         "--video",
-        help="Also render, per fingertip, the episode of the first object and tilt that starts from grasp index --video-grasp: MP4, time-lapse strip PNG and JSON in OUT/videos/ (headless), strips in the report.",
+        help=(
+            "Also render, per fingertip, the episode of the first object and tilt that starts from grasp index "
+            "--video-grasp: MP4, time-lapse strip PNG and JSON in OUT/videos/ (headless), strips in the report."
+        ),
     ),
     video_grasp: int = typer.Option(
         0,
@@ -604,7 +619,10 @@ def sweep_cmd(
     kx: str = typer.Option(
         ...,
         "--kx",
-        help="kx range along X_c (1/m): MIN:MAX:N for a grid (one value V = V:V:1), MIN:MAX with --search; negative = concave.",
+        help=(
+            "kx range along X_c (1/m): MIN:MAX:N for a grid (one value V = V:V:1), "
+            "MIN:MAX with --search; negative = concave."
+        ),
     ),
     ky: str = typer.Option(..., "--ky", help="ky range along Y_c (1/m), as --kx."),
     objects: str = typer.Option("cylinder", "--objects", help="Comma-separated objects, as tipcast eval --objects."),
@@ -642,7 +660,7 @@ def sweep_cmd(
     task_axis: str = typer.Option("0,-1,0", "--task-axis", help="Task axis in the hand frame (x,y,z)."),
     randomize: bool = typer.Option(False, "--randomize", help="Domain randomisation (paper ranges)."),
     cache_candidates: int = typer.Option(8, "--cache-candidates", help="Grasp-cache candidates per (point, object)."),
-    cache_dir: Optional[str] = typer.Option(
+    cache_dir: str | None = typer.Option(
         None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps)."
     ),
     bed_mm: str = typer.Option(
@@ -650,7 +668,7 @@ def sweep_cmd(
     ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
     executor: str = typer.Option("process", "--executor", help="process (local processes) or ray."),
-    address: Optional[str] = typer.Option(
+    address: str | None = typer.Option(
         None, "--address", help="--executor ray: address of a running Ray cluster (default: a local runtime)."
     ),
     resume: bool = typer.Option(
@@ -747,18 +765,18 @@ def video_cmd(
     out: str = typer.Argument(
         ..., help="Folder of a `tipcast eval` run (holds journal.jsonl); videos go to OUT/videos/."
     ),
-    fingertips: Optional[str] = typer.Option(
+    fingertips: str | None = typer.Option(
         None, "--fingertips", help="Comma-separated fingertips of the run (default: all of them)."
     ),
-    obj: Optional[str] = typer.Option(None, "--object", help="Object of the run (default: its first)."),
-    tilt: Optional[float] = typer.Option(None, "--tilt", help="Palm tilt of the run (degrees; default: its first)."),
-    episode: Optional[int] = typer.Option(
+    obj: str | None = typer.Option(None, "--object", help="Object of the run (default: its first)."),
+    tilt: float | None = typer.Option(None, "--tilt", help="Palm tilt of the run (degrees; default: its first)."),
+    episode: int | None = typer.Option(
         None, "--episode", help="Episode index to render (default: the one from grasp index --grasp)."
     ),
     grasp: int = typer.Option(
         0, "--grasp", help="Grasp index the rendered episodes start from, per fingertip (default 0)."
     ),
-    cache_dir: Optional[str] = typer.Option(
+    cache_dir: str | None = typer.Option(
         None, "--cache-dir", help="Grasp-cache folder the run used (default $TIPCAST_CACHE/grasps)."
     ),
     width_px: int = VideoWidthOpt,
@@ -790,7 +808,7 @@ def policy_tune_cmd(
     seed: int = typer.Option(
         0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file's gaits."
     ),
-    evals: Optional[int] = typer.Option(
+    evals: int | None = typer.Option(
         None, "--evals", help="Candidate evaluations per direction (default: the shipped budget)."
     ),
     workers: int = typer.Option(
@@ -799,7 +817,10 @@ def policy_tune_cmd(
     out: Path = typer.Option(
         ...,
         "--out",
-        help="Output policy JSON (required; the shipped eval/policies/builtin_gait.json is package data and never overwritten).",
+        help=(
+            "Output policy JSON (required; the shipped eval/policies/builtin_gait.json "
+            "is package data and never overwritten)."
+        ),
     ),
 ) -> None:
     """Tune the built-in policy with CMA-ES on the stock fingertip (one gait per direction, scored through the
@@ -880,7 +901,7 @@ def policy_train_cmd(
         1_000_000, "--steps", help="Env-step budget, summed over all environments (20 steps = 1 simulated s)."
     ),
     seed: int = typer.Option(0, "--seed", help="Training seed (0..4294967295)."),
-    residual: Optional[str] = typer.Option(
+    residual: str | None = typer.Option(
         None, "--residual", help="Learn a residual on a base gait: builtin or a pad-gait JSON file."
     ),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out (same options; --steps may grow)."),
@@ -895,20 +916,16 @@ def policy_train_cmd(
     residual_scale: float = typer.Option(
         0.1, "--residual-scale", help="rad per unit action of the residual (with --residual)."
     ),
-    alpha_par: Optional[float] = WeightOpt(
-        "--alpha-par", "Task reward weight on max(0, w.n)^2 (s^2/rad^2; default 1)."
-    ),
-    alpha_perp: Optional[float] = WeightOpt(
+    alpha_par: float | None = WeightOpt("--alpha-par", "Task reward weight on max(0, w.n)^2 (s^2/rad^2; default 1)."),
+    alpha_perp: float | None = WeightOpt(
         "--alpha-perp", "Off-axis rotation penalty on |w_perp|^2 (s^2/rad^2; default 0.3)."
     ),
-    beta_gq: Optional[float] = WeightOpt("--beta-gq", "Grasp-quality term weight beta_gq (default 10)."),
-    lambda_vel: Optional[float] = WeightOpt("--lambda-vel", "Object velocity penalty on |v|^2 (s^2/m^2; default 1)."),
-    lambda_pose: Optional[float] = WeightOpt(
-        "--lambda-pose", "Pose penalty on |q - q_cache|^2 (1/rad^2; default 0.3)."
-    ),
-    lambda_tau: Optional[float] = WeightOpt("--lambda-tau", "Torque penalty on |tau|^2 (1/(N m)^2; default 0.1)."),
-    lambda_work: Optional[float] = WeightOpt("--lambda-work", "Mechanical work penalty (1/J; default 1)."),
-    drop_penalty: Optional[float] = WeightOpt("--drop-penalty", "Penalty at a drop (not in the paper; default 0)."),
+    beta_gq: float | None = WeightOpt("--beta-gq", "Grasp-quality term weight beta_gq (default 10)."),
+    lambda_vel: float | None = WeightOpt("--lambda-vel", "Object velocity penalty on |v|^2 (s^2/m^2; default 1)."),
+    lambda_pose: float | None = WeightOpt("--lambda-pose", "Pose penalty on |q - q_cache|^2 (1/rad^2; default 0.3)."),
+    lambda_tau: float | None = WeightOpt("--lambda-tau", "Torque penalty on |tau|^2 (1/(N m)^2; default 0.1)."),
+    lambda_work: float | None = WeightOpt("--lambda-work", "Mechanical work penalty (1/J; default 1)."),
+    drop_penalty: float | None = WeightOpt("--drop-penalty", "Penalty at a drop (not in the paper; default 0)."),
 ) -> None:
     """Train a fixed rotation policy with PPO (skrl, JAX, CPU) on the Gymnasium environment over the
     evaluation's own episode loop, with or without the paper's grasp-quality prior; export it for tipcast eval."""
@@ -966,7 +983,8 @@ def policy_train_cmd(
     last = res.last
     out_console.print(
         f"trained {res.steps} env steps ({res.steps / 20 / 3600:.2f} simulated h) in "
-        f"{res.timing['train_s']:.0f} s; PPO updates {100 * res.timing['update_s'] / max(res.timing['train_s'], 1e-9):.0f} % "
+        f"{res.timing['train_s']:.0f} s; PPO updates "
+        f"{100 * res.timing['update_s'] / max(res.timing['train_s'], 1e-9):.0f} % "
         f"of the time; last update: return {last.get('return_mean', float('nan')):.2f}, "
         f"turns {last.get('turns_mean', float('nan')):.2f}, success {last.get('success_rate', float('nan')):.2f}"
     )
@@ -1028,7 +1046,10 @@ def policy_study_cmd(
 def demo_cmd(
     out: str = typer.Argument(
         ...,
-        help="Output folder for the whole pipeline on embedded defaults (its stage folders are replaced only if a demo wrote them).",
+        help=(
+            "Output folder for the whole pipeline on embedded defaults "
+            "(its stage folders are replaced only if a demo wrote them)."
+        ),
     ),
     quick: bool = typer.Option(False, "--quick", help="Smallest settings (for smoke tests)."),
 ) -> None:
@@ -1049,7 +1070,7 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).splitlines())
 
 
-def main(argv: Optional[List[str]] = None) -> None:
+def main(argv: list[str] | None = None) -> None:
     """Entry point: one-line errors and exit 2 for bad input, no traceback; SIGINT: ``tipcast: aborted``, 130."""
     command = typer.main.get_command(app)
     import threading

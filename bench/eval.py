@@ -96,8 +96,8 @@ def landing_cost(policy_ref: str, cap_s: float = 35.0, repeats: int = 5) -> tupl
     """(episode wall with contact landing, without it), best of ``repeats`` (s): the runner with its landing
     post-processing switched off for the second figure (the raw contacts are recorded either way: the
     in-contact masks, mean contact points and grasp quality are computed from them)."""
-    from eval.sim import runner
     from eval.policies import load_policy
+    from eval.sim import runner
     from eval.sim.runner import EpisodeSpec, run_episode
 
     scene, grasp = _scene_and_grasp()

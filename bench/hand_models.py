@@ -62,7 +62,8 @@ def main() -> None:
     print(f"five preset variants (base {args.base}), goal cached <= {GOAL_CACHED_S:g} s total")
     print(f"  cold   {cold:7.2f} s  = {cold / GOAL_CACHED_S:5.2f} x goal")
     print(
-        f"  cached {cached:7.2f} s  = {cached / GOAL_CACHED_S:5.2f} x goal  ({'meets' if cached <= GOAL_CACHED_S else 'misses'} the goal;"
+        f"  cached {cached:7.2f} s  = {cached / GOAL_CACHED_S:5.2f} x goal  "
+        f"({'meets' if cached <= GOAL_CACHED_S else 'misses'} the goal;"
         f" speed-up {cold / cached:.1f}x)"
     )
     print(

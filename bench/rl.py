@@ -208,9 +208,7 @@ def bare_ceiling(seconds: float = 8.0, rounds: int = 3) -> float:
 
 def update_share(steps: int = 8192) -> dict:
     """Run a short training at the default settings; returns its timing record."""
-    from eval.rl.train import TrainConfig, train
-
-    from eval.rl.train import read_curves
+    from eval.rl.train import TrainConfig, read_curves, train
 
     with tempfile.TemporaryDirectory() as tmp:
         res = train(TrainConfig(steps=steps), Path(tmp) / "run")

@@ -7,19 +7,18 @@ CLI flag, the value and the valid range (EvalError / fingertips.common.PathError
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from .errors import EvalError
 from .experiment.checks import check_run
 from .experiment.driver import run_grid
-from .experiment.spec import SEED_MAX, GridSpec
 from .experiment.options import parse_axis, parse_list, parse_tilts
+from .experiment.spec import SEED_MAX, GridSpec
 from .sim.hands import fingertip_spec
 from .sim.objects import parse_object
 from .sim.runner import EpisodeSpec, Randomization
 from .sim.scene import PhysicsSpec
-
 
 #: The fingertips ``tipcast eval`` evaluates when neither ``--fingertips`` nor ``--hand`` is given.
 DEFAULT_FINGERTIPS = "stock,aligned,orth,sphere,flat"
@@ -212,10 +211,10 @@ def render_run(
     ``grasp``. Returns the output lines."""
     from fingertips.common import check_out_dir, check_replaceable
 
-    from .experiment.spec import grid_from_config
     from .experiment.journal import read_journal
-    from .report import REPORT_KIND
+    from .experiment.spec import grid_from_config
     from .render.video import VideoSettings, render_videos
+    from .report import REPORT_KIND
 
     settings = settings or VideoSettings()
     out = check_out_dir(out, "OUT")

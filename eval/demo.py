@@ -74,7 +74,6 @@ def _molds(out: Path, quick: bool, progress) -> list[str]:
 def _eval(out: Path, quick: bool, progress) -> list[str]:
     """Small fixed-policy swap evaluation (5 fingertips x cylinder) and its report -> out/eval/."""
     import fingertips as ft
-
     from eval.api import evaluate, make_grid
 
     grid = make_grid(

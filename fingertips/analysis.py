@@ -30,7 +30,7 @@ class ObjectSurface:
     radius: float | None = None  # m, for cylinder/sphere
 
     @staticmethod
-    def named(kind: str, radius: float = 0.028) -> "ObjectSurface":
+    def named(kind: str, radius: float = 0.028) -> ObjectSurface:
         """``cylinder`` (radius m, axis along Y_c, so curved along X_c), ``sphere`` (radius m) or
         ``cuboid`` (a flat face)."""
         if kind not in ("cylinder", "sphere", "cuboid"):
@@ -271,7 +271,8 @@ def markdown(specs, load: float = 1.0) -> str:
         lines += [
             f"## {o.name}" + (f" (r = {o.radius * 1e3:g} mm)" if o.radius else " (flat face)"),
             "",
-            "| fingertip | K_f | K = K_o + K_f | X_c mobility | Y_c mobility | s_f per turn (mm) | turn / usable | Hertz a_x x a_y (mm) |",
+            "| fingertip | K_f | K = K_o + K_f | X_c mobility | Y_c mobility | s_f per turn (mm) | turn / usable "
+            "| Hertz a_x x a_y (mm) |",
             "|---|---|---|---|---|---|---|---|",
         ]
         for s in specs:

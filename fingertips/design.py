@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Callable, Iterable
-
 
 from . import analysis
+from .common import (
+    FILE_SCALE_MM,
+    atomic_dir,
+    check_name,
+    check_out_dir,
+    check_replaceable,
+    tool_versions,
+    write_json,
+    write_mesh,
+)
 from .measure import fit_curvature
 from .patch import designed_patch
-from .common import FILE_SCALE_MM, atomic_dir, tool_versions, write_json, write_mesh
-from .common import check_name, check_out_dir, check_replaceable
 from .solid import FingertipSolid, build, insert_positions
 from .spec import FingertipSpec
 

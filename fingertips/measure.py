@@ -36,8 +36,8 @@ class MeasuredCurvature:
 
 def fit_curvature(spec: FingertipSpec, outer: trimesh.Trimesh, radius: float | None = None) -> MeasuredCurvature:
     """Fit h = a + b u + c v + (A u^2 + 2 B u v + C v^2)/2 to outer-surface vertices within
-    ``radius`` (m, in the tangent plane; default min(4 mm, 0.2/max|k|)) of the nominal contact point, in contact coordinates
-    (u along X_c, v along Y_c, h along Z_c toward the object). Curvature is positive for a
+    ``radius`` (m, in the tangent plane; default min(4 mm, 0.2/max|k|)) of the nominal contact point, in contact
+    coordinates (u along X_c, v along Y_c, h along Z_c toward the object). Curvature is positive for a
     convex surface: kx = -A, ky = -C. For the stock tip only the hemisphere (z >= 0) is used."""
     if radius is None:  # small enough that the quartic term of the sag biases the fit < 1 %
         radius = min(0.004, 0.2 / max(abs(spec.kx), abs(spec.ky), 1e-9))

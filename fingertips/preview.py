@@ -3,8 +3,8 @@ contact face toward the viewer, coloured by depth below the envelope's palmar fa
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

@@ -74,7 +74,7 @@ class ContactMapping:
         return tip_R_contact(self.rolling_axis, self.offaxis_axis, self.normal_axis)
 
     @classmethod
-    def for_rolling_axis(cls, axis: str) -> "ContactMapping":
+    def for_rolling_axis(cls, axis: str) -> ContactMapping:
         """The mapping whose X_c is the tip axis ``axis`` (+z, -z, +y, -y; Y_c follows, right-handed)."""
         key = axis if axis[:1] in "+-" else "+" + axis
         if key not in OFFAXIS_FOR:
@@ -146,7 +146,7 @@ class FingertipSpec:
         """K_f = diag(kx, ky) in the contact frame (1/m)."""
         return np.diag([self.kx, self.ky])
 
-    def with_(self, **changes) -> "FingertipSpec":
+    def with_(self, **changes) -> FingertipSpec:
         """A copy with fields replaced (validated again)."""
         return dataclasses.replace(self, **changes)
 
@@ -155,7 +155,7 @@ class FingertipSpec:
         return dataclasses.asdict(self)
 
     @staticmethod
-    def from_dict(d: dict) -> "FingertipSpec":
+    def from_dict(d: dict) -> FingertipSpec:
         """Inverse of :meth:`to_dict`."""
         d = dict(d)
         core = dict(d.pop("core", {}))

@@ -17,9 +17,9 @@ from pathlib import Path
 import mujoco
 from lxml import etree
 
-from .errors import HandModelError
 from . import kinematics as kin
 from .builtin import TipContact, builtin_spec
+from .errors import HandModelError
 
 BUILTIN = "builtin"
 MENAGERIE = "menagerie"

@@ -12,10 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+
 import fingertips as ft
 
-from .errors import HandModelError
 from . import kinematics as kin
+from .errors import HandModelError
 from .inertia import Inertial, tip_inertial
 from .physics import SimOptions
 
@@ -41,7 +42,7 @@ class TipContact:
         if not (0 < self.solimp[0] <= self.solimp[1] < 1 and self.solimp[2] > 0):
             raise HandModelError(f"solimp = {self.solimp!r} is invalid; valid: 0 < dmin <= dmax < 1, width > 0 m")
 
-    def with_friction(self, mu: float) -> "TipContact":
+    def with_friction(self, mu: float) -> TipContact:
         """A copy with sliding friction ``mu`` (-)."""
         return TipContact((float(mu), *self.friction[1:]), self.condim, self.solref, self.solimp)
 

@@ -64,7 +64,7 @@ class CoacdParams:
         return dataclasses.asdict(self)
 
     @staticmethod
-    def quick() -> "CoacdParams":
+    def quick() -> CoacdParams:
         """Cheap settings for tests and ``demo --quick``."""
         return CoacdParams(
             threshold=0.05, max_convex_hull=8, resolution=500, mcts_nodes=10, mcts_iterations=30, mcts_max_depth=2
@@ -247,7 +247,7 @@ def _coacd(mesh: trimesh.Trimesh, p: CoacdParams) -> list[trimesh.Trimesh]:
         seed=p.seed,
     )
     hulls = []
-    for v, f in parts:
+    for v, _faces in parts:
         hulls.append(watertight_hull(np.asarray(v, dtype=float)))
     if not hulls:
         raise HandModelError("CoACD returned no hulls for the fingertip outer mesh; valid: a closed solid mesh")

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import HandModelError
 from .camera import View, frame_camera, geom_corners, mat2quat, set_camera
+from .errors import HandModelError
 from .render_look import RenderLook, decorate_hand
 
 #: The full-hand view in F_h (palm side, from the thumb side, fingers up in the image).

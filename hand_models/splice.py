@@ -16,9 +16,9 @@ import numpy as np
 
 from fingertips.common import mesh_bytes
 
-from .errors import HandModelError
 from . import kinematics as kin
 from .builtin import TipContact, add_tip_collision_default
+from .errors import HandModelError
 from .tips import TipGeometry
 
 MESH_PREFIX = "tipcast"

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import fingertips as ft
 
-from .errors import HandModelError
 from . import kinematics as kin
+from .errors import HandModelError
 from .inertia import tip_inertial
 
 XACRO = Path(__file__).with_name("allegro.urdf.xacro")

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from .errors import HandModelError
 from . import kinematics as kin
 from .bases import URDF_TIP_LINKS
+from .errors import HandModelError
 
 
 def _rpy_xyz(t: np.ndarray) -> tuple[str, str]:

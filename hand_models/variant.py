@@ -10,14 +10,13 @@ from pathlib import Path
 import mujoco
 
 import fingertips as ft
+from fingertips.common import atomic_dir, check_out_dir, check_replaceable, json_bytes, sha256_json
 from fingertips.design import check_targets
-from fingertips.common import atomic_dir, json_bytes, sha256_json
-from fingertips.common import check_out_dir, check_replaceable
 
-from .errors import HandModelError
 from .bases import BUILTIN, BaseInfo, base_spec, resolve_base
 from .builtin import TipContact
 from .decompose import CoacdParams
+from .errors import HandModelError
 from .physics import SimOptions
 from .splice import splice, tip_mesh_files
 from .tips import TipGeometry, tip_geometry

@@ -116,7 +116,8 @@ def fabrication_md(ms: MoldSet, bom: dict) -> str:
         f"and vents {sil['sprue_and_vents_volume'] * 1e9 / 1e3:.2f} cm^3, density {sil['density']:g} kg/m^3, "
         f"waste margin {sil['waste'] * 100:g} %.",
         f"- PLA: {_g(pla['total_mass'])} for the four parts (less with partial infill).",
-        f"- {ins['count']} x brass heat-set threaded insert, {ins['thread']}, for a Ø{ins['hole_diameter'] * 1e3:g} mm x "
+        f"- {ins['count']} x brass heat-set threaded insert, {ins['thread']}, "
+        f"for a Ø{ins['hole_diameter'] * 1e3:g} mm x "
         f"{ins['hole_depth'] * 1e3:g} mm hole (pressed into the core after curing).",
         f"- {bolts['count']} x {bolts['size']} x {bolts['length'] * 1e3:g} mm bolt + {bolts['nuts']} x {bolts['size']} "
         f"hex nut (clamp the halves; nuts sit in the traps on `cavity_a`).",

@@ -17,9 +17,9 @@ import numpy as np
 
 from fingertips.solid import to_trimesh
 
-from .errors import MoldError
 from .air import trapped_air
 from .assembly import PULL, MoldSet
+from .errors import MoldError
 from .geometry import box
 from .parting import NORMAL_TOL, UNDERCUT_TOL, contact_patch_clearance, face_normal_check, undercut_areas
 

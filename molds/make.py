@@ -6,9 +6,9 @@ import functools
 
 import fingertips as ft
 
-from .errors import MoldError
 from .assembly import MoldSet, build_mold
 from .checks import TrappedAirError, run_checks
+from .errors import MoldError
 from .params import MoldParams
 
 MAX_VENT_ROUNDS = 4

@@ -7,18 +7,17 @@ folder is written atomically, so a refused design leaves no file behind.
 from __future__ import annotations
 
 import platform
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Callable, Iterable
-
 
 import fingertips as ft
-from fingertips.design import check_targets
 from fingertips.common import atomic_dir, json_bytes, sha256_file, tool_versions, write_mesh
+from fingertips.design import check_targets
 from fingertips.solid import to_trimesh
 
-from .errors import MoldError
 from .assembly import PART_NAMES, MoldSet
 from .bom import bill_of_materials, fabrication_md
+from .errors import MoldError
 from .layout import shared_fields
 from .make import make_mold
 from .params import MoldParams

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import os
 import signal
-from typing import Any, Callable, Iterable
+from collections.abc import Callable, Iterable
+from typing import Any
 
 from ..errors import EvalError
 
@@ -91,7 +92,7 @@ class Executor:
             self._ray.close()
             self._ray = None
 
-    def __enter__(self) -> "Executor":
+    def __enter__(self) -> Executor:
         return self
 
     def __exit__(self, *exc) -> None:

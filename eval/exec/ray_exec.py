@@ -10,7 +10,7 @@ stays connected across calls (a sweep runs many batches).
 from __future__ import annotations
 
 import os
-from typing import Callable
+from collections.abc import Callable
 
 from ..errors import EvalError
 
@@ -38,7 +38,7 @@ class RaySession:
         self._started = False
         self._remotes: dict = {}
 
-    def open(self) -> "RaySession":
+    def open(self) -> RaySession:
         ray = require_ray()
         if not ray.is_initialized():
             address = self.address or os.environ.get("RAY_ADDRESS")

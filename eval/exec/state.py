@@ -8,7 +8,8 @@ result never depends on whether its state was built for it or reused.
 
 from __future__ import annotations
 
-from typing import Any, Callable, Hashable
+from collections.abc import Callable, Hashable
+from typing import Any
 
 #: States kept aside besides the current one.
 KEEP = 8

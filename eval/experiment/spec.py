@@ -100,7 +100,7 @@ class GridSpec:
     def config_hash(self) -> str:
         return sha256_json(self.config())
 
-    def tasks(self) -> list["EpisodeTask"]:
+    def tasks(self) -> list[EpisodeTask]:
         """All episodes, in table order (fingertip, object, tilt, index)."""
         return [
             self.task(s.name, o.name, t, i)
@@ -110,7 +110,7 @@ class GridSpec:
             for i in range(self.episodes)
         ]
 
-    def task(self, tip: str, obj: str, tilt: float, index: int) -> "EpisodeTask":
+    def task(self, tip: str, obj: str, tilt: float, index: int) -> EpisodeTask:
         """Episode ``index`` of cell (``tip``, ``obj``, ``tilt`` in deg), with its seed (:mod:`.seeding`)."""
         return EpisodeTask(tip, obj, float(tilt), index, episode_seed(self.seed, obj, tilt, index))
 

@@ -4,7 +4,8 @@
   present the registry returns the clearly labelled ``hold (builtin missing)`` fallback.
 - ``hold``: holds the initial grasp (no rotation; a baseline). ``zero``: zero actions around the grasp.
 - ``*.npz``: a plain numpy MLP (:mod:`eval.policies.mlp`), or a learned residual on a base gait when the file
-  holds ``residual_base`` (:mod:`eval.policies.residual`, written by ``tipcast policy train --residual``). ``*.onnx``: an ONNX network (:mod:`eval.policies.onnx_policy`).
+  holds ``residual_base`` (:mod:`eval.policies.residual`, written by ``tipcast policy train --residual``).
+- ``*.onnx``: an ONNX network (:mod:`eval.policies.onnx_policy`).
 
 Every loaded policy is shape-checked (:func:`eval.sim.interface.check_policy`) before it is returned.
 """
@@ -13,8 +14,8 @@ from __future__ import annotations
 
 import importlib
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from ..errors import EvalError
 from ..sim.interface import HoldPolicy, ZeroPolicy, check_policy

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Optional
 
 from ..errors import EvalError
 from .pad_gait import PadGait, PadGaitPolicy, policy_dict, policy_from_dict  # noqa: F401
@@ -16,7 +15,7 @@ from .pad_gait import PadGait, PadGaitPolicy, policy_dict, policy_from_dict  # n
 DEFAULT_PATH = Path(__file__).with_name("builtin_gait.json")
 
 
-def load(path: Optional[Path] = None, direction: int = 1) -> PadGaitPolicy:
+def load(path: Path | None = None, direction: int = 1) -> PadGaitPolicy:
     """Load the frozen built-in policy (default: the shipped ``builtin_gait.json``)."""
     path = Path(path) if path is not None else DEFAULT_PATH
     try:

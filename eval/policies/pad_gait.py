@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Optional, Sequence
 
 import mujoco
 import numpy as np
@@ -71,7 +71,7 @@ class PadGait:
         }
 
     @classmethod
-    def from_dict(cls, d: Mapping) -> "PadGait":
+    def from_dict(cls, d: Mapping) -> PadGait:
         try:
             t = lambda k: tuple(float(v) for v in d[k])  # noqa: E731
             return cls(float(d["frequency_hz"]), t("phase_rad"), t("a_t_m"), t("a_r_m"), t("d_r_m"))
@@ -129,7 +129,7 @@ class PadGaitPolicy:
         control_hz: float = 20.0,
         ramp_s: float = 1.0,
         direction: int = 1,
-        meta: Optional[dict] = None,
+        meta: dict | None = None,
     ):
         from ..sim.interface import PolicySpec
 
@@ -163,11 +163,11 @@ class PadGaitPolicy:
         """The gait of the current direction."""
         return self.gaits[self.direction]
 
-    def with_direction(self, direction: int) -> "PadGaitPolicy":
+    def with_direction(self, direction: int) -> PadGaitPolicy:
         """The same policy turning the other way (its own gait for that direction)."""
         return PadGaitPolicy(self.gaits, self.task_axis_h, self.control_hz, self.ramp_s, direction, self.meta)
 
-    def reset(self, seed: int = 0, q_grasp: Optional[np.ndarray] = None) -> None:
+    def reset(self, seed: int = 0, q_grasp: np.ndarray | None = None) -> None:
         """Start a new episode around the grasp targets ``q_grasp`` (16, rad, THE joint order); ``seed`` unused."""
         self._step = 0
         q = np.zeros(16) if q_grasp is None else np.asarray(q_grasp, float).reshape(16)
@@ -179,7 +179,7 @@ class PadGaitPolicy:
         self._t = np.array([t for _, t, _ in frames])  # (4, 3) sweep directions, F_h
         self._pinv = np.array([p for _, _, p in frames])  # (4, 4, 3) rad/m
 
-    def act(self, obs: Optional[np.ndarray] = None) -> np.ndarray:
+    def act(self, obs: np.ndarray | None = None) -> np.ndarray:
         """Joint position targets (rad, THE joint order, within the joint ranges) for the next control step."""
         g = self.gait
         t = self._step / self.control_hz

@@ -60,7 +60,7 @@ class RenderScene:
 
 
 def render_model(
-    tip: "str | ft.FingertipSpec",
+    tip: str | ft.FingertipSpec,
     obj: ObjectSpec,
     tilt_deg: float,
     physics=None,

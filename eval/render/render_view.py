@@ -15,7 +15,6 @@ from hand_models.camera import View, frame_camera, set_camera  # noqa: F401  (th
 
 from ..errors import EvalError
 
-
 #: Named views (all from the palm side, x > 0, palm normal up in the image). ``palm``: three-quarter view from
 #: the -y end of the task axis, above the palm and toward the fingertips (the object's end face, the palm and
 #: the fingertips). ``end``: along the task axis from its -y end (a turn about -y, the default positive

@@ -4,7 +4,8 @@ Each episode is re-run exactly as the grid runs it (:func:`eval.experiment.worke
 same seed) twice in a child process (the GL backend is fixed when MuJoCo is first imported): once without
 rendering, which gives the recorded time, cumulative turns and grasp quality the overlay shows (as the grid's
 ``trajectories/`` would hold them), and once with the :class:`eval.render.render_frames.FrameRenderer`; the two
-summaries must be equal (rendering changes nothing) or the video is refused. Frames are written as they are drawn (memory stays flat).
+summaries must be equal (rendering changes nothing) or the video is refused. Frames are written as they are
+drawn (memory stays flat).
 
 Files per episode, in ``out_dir``: ``<tip>__<object>__<tilt>__<index>.mp4`` (H.264, real time at ``fps``
 frames per simulated second, the last frame held ``hold_end_s`` with the termination banner), ``<stem>.png``
@@ -76,7 +77,7 @@ class VideoSettings:
         }
 
     @classmethod
-    def from_dict(cls, d: dict) -> "VideoSettings":
+    def from_dict(cls, d: dict) -> VideoSettings:
         fr = dict(d["frames"])
         fr["views"] = tuple(fr["views"])
         return cls(FrameSettings(**fr), d["fps"], d["strip_frames"], d["hold_end_s"], SceneLook(**d["look"]))
@@ -133,7 +134,7 @@ def render_videos(
     settings: VideoSettings = VideoSettings(),
     gl: str | None = None,
     journal: dict | None = None,
-) -> list["VideoResult | str"]:
+) -> list[VideoResult | str]:
     """Render every request ``{"tip", "obj", "tilt", and "index" or "grasp"}`` of ``grid`` into ``out_dir``
     in one child process (``MUJOCO_GL`` = ``gl``, else the environment's, else ``egl``). Returns per request a
     :class:`VideoResult`, or a one-line note (``video: ...``) when that episode cannot be rendered (e.g. its

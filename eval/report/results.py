@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from ..errors import EvalError
-from ..experiment.journal import read_journal
 from ..experiment.aggregate import group_metrics
+from ..experiment.journal import read_journal
 from ..sim.metrics import DURATION_CAP_S
 
 

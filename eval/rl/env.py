@@ -28,10 +28,10 @@ import mujoco
 import numpy as np
 
 from ..errors import EvalError
+from ..policies.residual import N_RESIDUAL_OBS, RESIDUAL_OBS, compose, composite_spec, load_base
 from ..sim.episode import EpisodeSpec, GraspState, Randomization
-from ..sim.objects import parse_object
 from ..sim.interface import PolicySpec
-from ..policies.residual import RESIDUAL_OBS, N_RESIDUAL_OBS, composite_spec, compose, load_base
+from ..sim.objects import parse_object
 from ..sim.quality import grasp_quality
 from ..sim.runner import Episode, muted_warnings
 from ..sim.scene import PhysicsSpec, Scene

@@ -6,8 +6,8 @@ evaluation grid of each policy, ``tipcast eval``'s journal and report; ``eval/ba
 alone on the same cells, for reference), ``summary/``: ``curves.csv`` (per arm:
 mean episode return, turns and success over seeds with a 95 % bootstrap CI, on a common env-step grid),
 ``curves.png``, ``swap.csv`` and ``summary.md`` (per arm and fingertip: SR and Rot pooled over seeds, tilts and
-episodes with bootstrap CIs, the GQ - vanilla difference, and the base gait's SR and Rot). Everything resumes: an interrupted study
-continues each run and each grid where it stopped.
+episodes with bootstrap CIs, the GQ - vanilla difference, and the base gait's SR and Rot). Everything resumes:
+an interrupted study continues each run and each grid where it stopped.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from __future__ import annotations
 import csv
 import io
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -222,7 +222,8 @@ def write_summary(cfg: StudyConfig, out) -> Path:
     lines += _seed_lines(cfg, per_seed) + _transfer_lines(cfg, outcomes)
     lines += [
         "",
-        "Learning curves: `summary/curves.csv` (mean over seeds, 95 % bootstrap CI over seeds) and `summary/curves.png` (mean, band = range over seeds).",
+        "Learning curves: `summary/curves.csv` (mean over seeds, 95 % bootstrap CI over seeds) and "
+        "`summary/curves.png` (mean, band = range over seeds).",
     ]
     path = summ / "summary.md"
     atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())

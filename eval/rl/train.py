@@ -23,9 +23,9 @@ import io
 import json
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -33,8 +33,8 @@ from fingertips.common import atomic_write_bytes, json_bytes, sha256_json
 
 from ..errors import EvalError
 from .curriculum import Curriculum
-from .settings import CurriculumSettings, EnvSettings
 from .ppo import PPOSettings
+from .settings import CurriculumSettings, EnvSettings
 
 KIND = "policy-training"
 RUN_FILE, CURVES, CKPT, CKPT_META, POLICY = (
@@ -266,7 +266,7 @@ def train(
         while steps_done < cfg.steps:
             t0 = time.perf_counter()
             episodes, term_sums = [], {}
-            for t in range(ppo.rollout):
+            for _step in range(ppo.rollout):
                 actions, _ = agent.act(obs["policy"], obs["privileged"], timestep=steps_done, timesteps=cfg.steps)
                 actions = np.asarray(actions)
                 nxt, rew, term, trunc, info = venv.step(actions)

@@ -1,10 +1,10 @@
 """The canonical grasp: the hand and object poses every grasp-cache candidate is perturbed from (hand frame F_h).
 
-The task turns the object about a hand-fixed axis that lies across the finger row (default: -y of F_h,
-perpendicular to every finger's flexion plane; the grasp does not depend on the axis' sign). The object lies across the palm at the knuckle line with its
-own axis along the task axis, and the fingertip *pads* (the palmar face of the tip, where a cast fingertip
-carries its designed (kx, ky) surface) press it onto the palm: a "claw". Only an axis across the flexion
-planes lets all four pads face a cylinder (the Allegro's three fingers flex in parallel planes 45 mm apart):
+The task turns the object about a hand-fixed axis that lies across the finger row (default: -y of F_h, perpendicular
+to every finger's flexion plane; the grasp does not depend on the axis' sign). The object lies across the palm at
+the knuckle line with its own axis along the task axis, and the fingertip *pads* (the palmar face of the tip, where
+a cast fingertip carries its designed (kx, ky) surface) press it onto the palm: a "claw". Only an axis across the
+flexion planes lets all four pads face a cylinder (the Allegro's three fingers flex in parallel planes 45 mm apart):
 see docs/eval.md.
 
 The hand pose is solved by inverse kinematics (:func:`claw_pose`, ``mujoco.minimize.least_squares``) from the
@@ -227,7 +227,7 @@ def claw_pose(scene, task_axis_h=TASK_AXIS_H) -> ClawPose:
     d.qpos[scene.qadr] = q_all
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
-    for k, f in enumerate(FINGERS):
+    for k in range(len(FINGERS)):
         r, P, N, n_h, gap = finger_residual(k, q_all[4 * k : 4 * k + 4], q_all)
         angle = math.degrees(math.acos(float(np.clip(-N[k] @ n_h, -1.0, 1.0))))
         ok = angle <= MAX_MISALIGN_DEG and abs(gap - GAP) <= MAX_GAP_ERROR

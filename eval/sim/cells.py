@@ -8,7 +8,7 @@ starts from ``mj_resetData`` and a seed of its own.
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 from .episode import TASK_AXIS_H
 from .grasp_cache import GraspSet, grasp_set

@@ -28,7 +28,7 @@ class GraspState:
         return [*self.q, *self.obj_pos, *self.obj_quat]
 
     @classmethod
-    def from_list(cls, v) -> "GraspState":
+    def from_list(cls, v) -> GraspState:
         v = [float(x) for x in v]
         return cls(tuple(v[:16]), tuple(v[16:19]), tuple(v[19:23]))
 
@@ -114,7 +114,7 @@ class EpisodeSpec:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "EpisodeSpec":
+    def from_dict(cls, d: dict) -> EpisodeSpec:
         """Inverse of :meth:`to_dict`."""
         d = dict(d)
         rnd = d.pop("randomization", None)

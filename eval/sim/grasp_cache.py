@@ -19,9 +19,9 @@ A grasp is xi = [q_h, p_o, q_o] (23 values, F_h) plus the 16 initial joint targe
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import mujoco
 import numpy as np
@@ -29,11 +29,11 @@ import numpy as np
 import fingertips as ft
 from fingertips.common import atomic_write_bytes, cache_root, json_bytes, sha256_json
 
+from .canonical import FLEXION, cached_claw_pose, canonical_grasp, task_frame
+from .episode import TASK_AXIS_H, GraspState
 from .frames import axis_angle, mat_to_quat, quat_to_mat
 from .objects import ObjectSpec
-from .episode import TASK_AXIS_H, GraspState
 from .runner import muted_warnings
-from .canonical import FLEXION, cached_claw_pose, canonical_grasp, task_frame
 from .scene import PhysicsSpec, Scene, palm_rotation
 
 CACHE_VERSION = 4
@@ -103,7 +103,7 @@ class GraspSet:
         }
 
     @classmethod
-    def from_dict(cls, d: dict, path=None) -> "GraspSet":
+    def from_dict(cls, d: dict, path=None) -> GraspSet:
         gs = []
         for v in d["grasps"]:
             g = GraspState.from_list(v[:23])

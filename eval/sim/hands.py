@@ -65,8 +65,8 @@ def pair_spec(kx: float, ky: float, what: str = "--fingertips") -> ft.FingertipS
 
 def design_spec(path, what: str = "--fingertips") -> ft.FingertipSpec:
     """The spec of a ``tipcast fingertip`` design (its folder or its ``design.json``); EvalError otherwise."""
-    from fingertips.design import SCHEMA
     from fingertips.common import shown
+    from fingertips.design import SCHEMA
 
     p = Path(path)
     if os.path.isdir(p):
@@ -95,7 +95,7 @@ def design_spec(path, what: str = "--fingertips") -> ft.FingertipSpec:
         ) from None
 
 
-def fingertip_spec(tip: "str | ft.FingertipSpec", what: str = "--fingertips") -> ft.FingertipSpec:
+def fingertip_spec(tip: str | ft.FingertipSpec, what: str = "--fingertips") -> ft.FingertipSpec:
     """A FingertipSpec from a spec or a fingertip item (preset name, ``KX:KY`` pair or design path, see the
     module docstring). Raises EvalError naming ``what`` and the valid forms for anything else."""
     if isinstance(tip, ft.FingertipSpec):
@@ -121,7 +121,7 @@ def geometry_spec(spec: ft.FingertipSpec) -> ft.FingertipSpec:
     return spec if spec.name == CANONICAL_NAME else spec.with_(name=CANONICAL_NAME)
 
 
-def hand_spec(tip: "str | ft.FingertipSpec") -> mujoco.MjSpec:
+def hand_spec(tip: str | ft.FingertipSpec) -> mujoco.MjSpec:
     """A fresh MjSpec (a copy; safe to modify) of the embedded Allegro hand with fingertip ``tip`` (names as in
     docs/names.md; the tip meshes are named after :data:`CANONICAL_NAME`, see :func:`geometry_spec`)."""
     return _base_spec(geometry_spec(fingertip_spec(tip))).copy()

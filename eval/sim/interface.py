@@ -16,9 +16,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import EvalError
-
 from hand_models.kinematics import JOINT_NAMES
+
+from ..errors import EvalError
 
 # Observation fields, each a block of the per-frame observation vector, in the order the policy lists them.
 OBS_FIELDS = {

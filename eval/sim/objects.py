@@ -87,7 +87,7 @@ class ObjectSpec:
             "mesh": self.mesh,
         }
 
-    def with_(self, **kw) -> "ObjectSpec":
+    def with_(self, **kw) -> ObjectSpec:
         return replace(self, **kw)
 
 

@@ -62,9 +62,9 @@ class ProbeSettings:
 def _scene(tip: ft.FingertipSpec, obj: ObjectSurface, s: ProbeSettings) -> tuple[mujoco.MjModel, float]:
     """The probe's model (fingertip welded to the world, patch up; the object free on top) and the object's
     radius (m)."""
+    from hand_models.physics import SimOptions
     from hand_models.splice import tip_mesh_files
     from hand_models.tips import tip_geometry
-    from hand_models.physics import SimOptions
 
     from .frames import mat_to_quat
 

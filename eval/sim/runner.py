@@ -24,9 +24,9 @@ import numpy as np
 from ..errors import EvalError
 from .episode import MAX_STEP_ROTATION, EpisodeSpec, GraspState, Randomization
 from .frames import mat_to_quat, quat_mul_batch
+from .interface import ObsBuilder, PolicySpec, TargetMap, check_policy
 from .landing import landing_summary
 from .metrics import TURN, axis_drift, contact_migration, is_success, rotation_increments, time_to_first_turn
-from .interface import ObsBuilder, PolicySpec, TargetMap, check_policy
 from .quality import grasp_quality_batch
 from .scene import Scene, per_sample_contacts
 

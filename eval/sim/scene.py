@@ -24,11 +24,11 @@ import numpy as np
 import fingertips as ft
 from fingertips.frames import FINGER_TIP_OFFSET, THUMB_TIP_OFFSET
 from fingertips.patch import designed_patch
+from hand_models.kinematics import ACTUATOR_NAMES, FINGERS, JOINT_NAMES
 
 from ..errors import EvalError
 from .frames import axis_angle, mat_to_quat, quat_to_mat
 from .objects import ObjectSpec
-from hand_models.kinematics import ACTUATOR_NAMES, FINGERS, JOINT_NAMES
 
 R_WH0 = quat_to_mat([0.0, 1.0, 0.0, 1.0])  # palm up: palm +x -> world +z
 TIP_OFFSET = {"ff": FINGER_TIP_OFFSET, "mf": FINGER_TIP_OFFSET, "rf": FINGER_TIP_OFFSET, "th": THUMB_TIP_OFFSET}
@@ -173,7 +173,7 @@ class Scene:
         obj: ObjectSpec,
         tilt_deg: float,
         physics: PhysicsSpec,
-        tip: "ft.FingertipSpec | None" = None,
+        tip: ft.FingertipSpec | None = None,
     ):
         self.model, self.obj, self.tilt_deg, self.physics = model, obj, float(tilt_deg), physics
         self.tip = tip
@@ -246,7 +246,7 @@ class Scene:
 
     # -- construction
     @classmethod
-    def create(cls, tip, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec = PhysicsSpec(), hand=None) -> "Scene":
+    def create(cls, tip, obj: ObjectSpec, tilt_deg: float, physics: PhysicsSpec = PhysicsSpec(), hand=None) -> Scene:
         """Build the scene for fingertip ``tip`` (a fingertip item or FingertipSpec) on the embedded hand
         (:func:`eval.sim.hands.hand_spec`), or on ``hand`` (:class:`eval.sim.variants.HandRef`, a variant folder loaded
         as written; ``tip`` then names its fingertip)."""
@@ -276,7 +276,8 @@ class Scene:
         m.dof_damping[self.dofadr] = damping
 
     def set_object_params(self, mass: float | None = None, friction: float | None = None, com_offset=None) -> None:
-        """Object mass (kg; inertia scaled with it), sliding friction and CoM offset (m, object frame); None = nominal."""
+        """Object mass (kg; inertia scaled with it), sliding friction and CoM offset (m, object frame);
+        None = nominal."""
         m, nom = self.model, self.nominal
         mass = nom["mass"] if mass is None else mass
         m.body_mass[self.obj_body] = mass

@@ -54,7 +54,7 @@ class HandRef:
         }
 
     @staticmethod
-    def from_dict(d: dict) -> "HandRef":
+    def from_dict(d: dict) -> HandRef:
         return HandRef(d["tip"], d["folder"], d["variant"], d["base"], d["digest"])
 
     def mjspec(self) -> mujoco.MjSpec:

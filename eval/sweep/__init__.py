@@ -42,7 +42,8 @@ def finish(spec: SweepSpec, run: SweepRun, plots: bool = True) -> tuple[list[str
     lines, verdict)."""
     from .best import write_best
     from .report import write_report
-    from .results import collect, ranking, verdict as verdict_of
+    from .results import collect, ranking
+    from .results import verdict as verdict_of
 
     rows = collect(spec, run.out, run.records)
     verdict = verdict_of(rows)

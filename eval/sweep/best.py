@@ -26,8 +26,8 @@ def write_best(spec: SweepSpec, out: Path, row: dict, verdict: dict) -> tuple[Pa
     """Write ``out/best/`` for result row ``row``; returns (its path, whether it was (re)written)."""
     import fingertips as ft
     import molds
-    from fingertips.design import write_design
     from fingertips.common import check_replaceable
+    from fingertips.design import write_design
     from hand_models.variant import write_variant
 
     from ..sim.hands import pair_spec

@@ -31,7 +31,7 @@ def points_csv(rows: list[dict]) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(COLUMNS)
     for r in rows:
-        ci = lambda k, i: (r.get(f"{k}_ci") or [None, None])[i]  # noqa: E731
+        ci = lambda k, i, r=r: (r.get(f"{k}_ci") or [None, None])[i]  # noqa: E731
         mold = r.get("mold") or {}
         trials = ";".join(f"{t['number']}:{t['state']}" for t in (r.get("trials") or []))
         w.writerow(

@@ -1,18 +1,18 @@
 """Run a sweep: every point through fingertip -> mold feasibility -> hand variant -> grasp cache -> episodes.
 
-Stages 1-3 run per point as pool jobs (:func:`eval.sweep.points.prepare`, cached on disk); the feasible
-points then run as one evaluation grid each (:func:`eval.experiment.driver.run_grids`: the grid's own workers, journals
-and executors, one :class:`eval.exec.Executor` for the whole sweep), their journals in ``OUT/points/<name>/``. A grid sweep evaluates
-every point with all episodes; a search asks points from its study in batches and runs them rung by rung
-(successive halving on episodes). ``--resume`` skips every journaled episode and every cached stage.
+Stages 1-3 run per point as pool jobs (:func:`eval.sweep.points.prepare`, cached on disk); the feasible points then
+run as one evaluation grid each (:func:`eval.experiment.driver.run_grids`: the grid's own workers, journals and
+executors, one :class:`eval.exec.Executor` for the whole sweep), their journals in ``OUT/points/<name>/``. A grid
+sweep evaluates every point with all episodes; a search asks points from its study in batches and runs them rung by
+rung (successive halving on episodes). ``--resume`` skips every journaled episode and every cached stage.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from ..errors import EvalError
 from ..exec import Executor

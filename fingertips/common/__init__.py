@@ -13,7 +13,6 @@ module, so any stage may import it (``from fingertips.common import atomic_dir``
 from .files import atomic_dir, atomic_write_bytes, json_bytes, write_json
 from .hashing import cache_root, sha256_file, sha256_json
 from .meshfiles import FILE_SCALE_MM, SLIVER_TOL, close_slivers, degenerate_faces, mesh_bytes, write_mesh
-from .versions import tool_versions, version_of
 from .paths import (
     MARKER,
     PathError,
@@ -26,6 +25,7 @@ from .paths import (
     shown,
     write_marker,
 )
+from .versions import tool_versions, version_of
 
 __all__ = [
     "FILE_SCALE_MM",

@@ -65,7 +65,7 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, ar
     out = tmp_path / "out"
     code, stdout, err = run_cli(["fingertip", *args, "--out", out], capsys)
     assert code == 2
-    lines = [l for l in err.strip().splitlines() if l.strip()]
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and words in lines[0] and "Traceback" not in err
     assert not out.exists() or not any(out.iterdir())
 

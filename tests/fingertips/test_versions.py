@@ -15,8 +15,8 @@ import pytest
 from packaging.requirements import Requirement
 
 import fingertips as ft
-from fingertips.design import write_design
 from fingertips.common.versions import requirements, tool_versions, unsupported, version_of, version_report
+from fingertips.design import write_design
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -31,7 +31,7 @@ def test_versions_come_from_the_distributions():
 def test_every_declared_dependency_has_a_lower_and_an_upper_bound():
     project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
     lines = list(project["dependencies"])
-    for extra, reqs in project["optional-dependencies"].items():
+    for reqs in project["optional-dependencies"].values():
         lines += [r for r in reqs if not r.startswith("tipcast")]
     assert len(lines) > 20
     for line in lines:

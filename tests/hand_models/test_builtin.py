@@ -24,7 +24,7 @@ def test_names_follow_menagerie(model):
     assert _names(model, mujoco.mjtObj.mjOBJ_JOINT, model.njnt) == list(hm.JOINT_NAMES)
     assert _names(model, mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu) == list(hm.ACTUATOR_NAMES)
     bodies = set(_names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody))
-    assert {"palm", *(f"{f}_{l}" for f in kin.FINGERS for l in (*kin.LINKS, "tip"))} <= bodies
+    assert {"palm", *(f"{f}_{link}" for f in kin.FINGERS for link in (*kin.LINKS, "tip"))} <= bodies
     for f in kin.FINGERS:
         assert model.site(f"{f}_tip_site").bodyid[0] == model.body(f"{f}_tip").id
         assert model.geom(f"{f}_tip_collision_0").bodyid[0] == model.body(f"{f}_tip").id

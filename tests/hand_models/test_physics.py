@@ -37,10 +37,11 @@ def test_options_record_the_mujoco_version_and_refuse_bad_values():
 
 
 def test_grid_config_hash_follows_physics_and_version():
+    from dataclasses import replace
+
     from eval.api import make_grid
     from eval.experiment.spec import GridSpec
     from eval.sim.scene import PhysicsSpec
-    from dataclasses import replace
 
     g = make_grid("stock", "cylinder", "0", 1, policy="hold")
     assert g.config()["physics"]["mujoco"] == mujoco.__version__

@@ -36,11 +36,14 @@ def test_decoration_is_visual_only_and_adds_no_freedom():
     assert names == [f"tc_{f}_patch" for f in ("ff", "mf", "rf", "th")]
     added = [i for i in range(m.ngeom) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) or "").startswith("tc_")]
     assert len(added) == 5 and all(m.geom_contype[i] == 0 and m.geom_conaffinity[i] == 0 for i in added)
-    colliding = lambda mm: sorted(
-        mujoco.mj_id2name(mm, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
-        for i in range(mm.ngeom)
-        if mm.geom_contype[i] or mm.geom_conaffinity[i]
-    )  # noqa: E731
+
+    def colliding(mm):
+        return sorted(
+            mujoco.mj_id2name(mm, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
+            for i in range(mm.ngeom)
+            if mm.geom_contype[i] or mm.geom_conaffinity[i]
+        )
+
     assert colliding(m) == colliding(ref)
     assert m.ncam == 3 and all(m.light_active[: m.nlight - 2] == 0)  # the model's own lights off, two added
     assert m.vis.quality.offsamples == 0

@@ -5,16 +5,15 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-
-import mujoco
 from importlib import metadata
 
+import mujoco
 import numpy as np
 import pytest
 
 import fingertips as ft
-from fingertips.common import sha256_file
 import hand_models as hm
+from fingertips.common import sha256_file
 from hand_models import kinematics as kin
 from hand_models.bases import base_spec, resolve_base
 from hand_models.compare import diff_models

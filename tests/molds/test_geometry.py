@@ -12,7 +12,6 @@ from fingertips.common import mesh_bytes
 from fingertips.solid import to_trimesh
 from molds.checks import min_wall_thickness
 from molds.parting import undercut_areas
-
 from tests.molds.conftest import DESIGNS
 
 NAMES = list(DESIGNS)

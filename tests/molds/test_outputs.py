@@ -165,6 +165,7 @@ def test_byte_identical_across_processes(tmp_path, written):
     """A fresh process writes the same STL, fabrication.md and mold.json bytes."""
     import subprocess
     import sys
+
     from tests.conftest import REPO
 
     code = (

@@ -10,22 +10,21 @@ same seed gives the same file on the same build. Modules: :mod:`eval.policies.tu
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Optional
 
 from ...errors import EvalError
 from ...exec import Executor
+from ...sim.episode import TASK_AXIS_H  # the axis (hand frame) the built-in gait turns the object about
 from .coding import N_CODE, decode  # noqa: F401
 from .search import CACHE_SEED, TILTS_DEG, TuneConfig, tune_direction
-
-from ...sim.episode import TASK_AXIS_H  # the axis (hand frame) the built-in gait turns the object about
 
 #: tipcast's packages: ``--out`` may not point into any of them.
 PACKAGES = ("fingertips", "molds", "hand_models", "eval")
 
 
 def check_request(
-    seed: int, evals: Optional[int], workers: int, out: Optional[Path], base: TuneConfig = TuneConfig()
+    seed: int, evals: int | None, workers: int, out: Path | None, base: TuneConfig = TuneConfig()
 ) -> TuneConfig:
     """Validate a tuning request before any work (raises EvalError / PathError); returns its configuration
     (``base`` with the seed, budget and workers of the request). ``out`` is required: a new or tipcast-free
@@ -43,7 +42,7 @@ def check_request(
     return cfg
 
 
-def check_out_path(out: Optional[Path]) -> None:
+def check_out_path(out: Path | None) -> None:
     """Refuse (EvalError / PathError) a missing ``--out``, one that is not a writable ``.json`` file path, and
     one inside tipcast's installed packages (where the shipped ``builtin_gait.json`` lives)."""
     import os
@@ -70,10 +69,10 @@ def check_out_path(out: Optional[Path]) -> None:
 
 def tune(
     seed: int = 0,
-    out: Optional[Path] = None,
-    evals: Optional[int] = None,
+    out: Path | None = None,
+    evals: int | None = None,
     workers: int = 2,
-    cache_dir: Optional[str] = None,
+    cache_dir: str | None = None,
     log: Callable[[str], None] = print,
     tick: Callable[[], None] = lambda: None,
     base: TuneConfig = TuneConfig(),

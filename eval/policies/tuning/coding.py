@@ -7,7 +7,7 @@ finger at a time), 6 mm tangential sweeps, 3 mm press strokes and a 4 mm static 
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

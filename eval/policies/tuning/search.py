@@ -22,8 +22,8 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -74,10 +74,10 @@ class TuneConfig:
     horizon_s: float = 10.0
     select_horizon_s: float = 35.0
     snapshot_every: int = 4
-    directions: Tuple[int, ...] = (1, -1)
+    directions: tuple[int, ...] = (1, -1)
     workers: int = 2
-    train_cells: Tuple[Tuple[str, float], ...] = TRAIN_CELLS
-    select_cells: Tuple[Tuple[str, float], ...] = SELECT_CELLS
+    train_cells: tuple[tuple[str, float], ...] = TRAIN_CELLS
+    select_cells: tuple[tuple[str, float], ...] = SELECT_CELLS
     cache_candidates: int = 24
 
     def to_dict(self) -> dict:
@@ -109,8 +109,9 @@ def clipped_turns(cum_turns: np.ndarray, dt: float) -> float:
 
 
 def episode_fitness(result, horizon_s: float) -> float:
-    """``turns_clipped + 0.5 * held_fraction - dropped + LANDING_WEIGHT * patch_fraction`` of one EpisodeResult. The runner measures rotation
-    about the signed task axis (direction * a), so turns are already positive in the commanded direction."""
+    """``turns_clipped + 0.5 * held_fraction - dropped + LANDING_WEIGHT * patch_fraction`` of one EpisodeResult.
+    The runner measures rotation about the signed task axis (direction * a), so turns are already positive in
+    the commanded direction."""
     s = result.summary
     dt = 1.0 / CONTROL_HZ
     landing = (s.get("landing") or {}).get("patch_fraction") or 0.0
@@ -141,7 +142,7 @@ def _stock_cells(setup: tuple):
     )
 
 
-def score(job) -> Tuple[float, List[float]]:
+def score(job) -> tuple[float, list[float]]:
     """(fitness, per-episode turns) of one candidate: job = (z, direction, cells [(obj, tilt, seed)], horizon,
     setup (task axis, grasp-cache folder, candidates))."""
     from ...sim.runner import run_episode
@@ -168,7 +169,7 @@ def score(job) -> Tuple[float, List[float]]:
     return float(np.mean(fits)), turns
 
 
-def _cells(rng: np.random.Generator, cells) -> List[Tuple[str, float, int]]:
+def _cells(rng: np.random.Generator, cells) -> list[tuple[str, float, int]]:
     seeds = rng.integers(0, 2**31 - 1, len(cells))
     return [(o, t, int(s)) for (o, t), s in zip(cells, seeds)]
 
@@ -178,7 +179,7 @@ class Snapshots:
     every ``every`` generations and at the end; tags say which generation they are from."""
 
     def __init__(self, n: int, every: int):
-        self.items: List[Tuple[str, np.ndarray]] = [("start", np.zeros(n))]
+        self.items: list[tuple[str, np.ndarray]] = [("start", np.zeros(n))]
         self.best = (-np.inf, np.zeros(n), 0)
         self.every = every
 
@@ -195,10 +196,10 @@ class Snapshots:
         self.items.append((f"mean@{gen}", np.array(mean)))
         self.items.append((f"best@{self.best[2]}", self.best[1].copy()))
 
-    def final(self, gen: int, mean) -> Dict[str, np.ndarray]:
+    def final(self, gen: int, mean) -> dict[str, np.ndarray]:
         """All snapshots after the last generation ``gen``, first occurrence of each tag kept."""
         self._take(gen, mean)
-        uniq: Dict[str, np.ndarray] = {}
+        uniq: dict[str, np.ndarray] = {}
         for tag, x in self.items:
             uniq.setdefault(tag, x)
         return uniq
@@ -208,11 +209,11 @@ def tune_direction(
     cfg: TuneConfig,
     direction: int,
     task_axis_h: tuple,
-    cache_dir: Optional[str] = None,
+    cache_dir: str | None = None,
     log: Callable[[str], None] = print,
     tick: Callable[[], None] = lambda: None,
-    pool: Optional[Executor] = None,
-) -> Tuple[PadGait, dict]:
+    pool: Executor | None = None,
+) -> tuple[PadGait, dict]:
     """CMA-ES for one direction; returns the selected pad gait and its provenance record. Candidates are
     scored on ``pool`` (an open :class:`eval.exec.Executor`; else ``cfg.workers`` processes for this call)."""
     import cma

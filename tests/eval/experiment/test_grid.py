@@ -13,8 +13,8 @@ import pytest
 from eval import EvalError
 from eval.api import make_grid
 from eval.experiment.driver import run_grid
-from eval.experiment.seeding import episode_seed
 from eval.experiment.journal import read_journal
+from eval.experiment.seeding import episode_seed
 from eval.report import tables
 
 ROOT = Path(__file__).resolve().parents[3]

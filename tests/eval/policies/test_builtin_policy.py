@@ -9,11 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from eval.sim.grasp_cache import grasp_set
-from eval.sim.objects import PRESET_OBJECTS
 from eval.policies import builtin, load_policy
 from eval.policies.pad_gait import JOINT_RANGES, PadGaitPolicy, pad_frames
+from eval.sim.grasp_cache import grasp_set
 from eval.sim.interface import JOINT_NAMES, check_policy
+from eval.sim.objects import PRESET_OBJECTS
 from eval.sim.runner import EpisodeSpec, run_episode
 from eval.sim.scene import Scene
 

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from eval import EvalError
-from eval.policies import tuning
-from eval.policies import builtin
+from eval.policies import builtin, tuning
 from eval.policies.tuning import search
 from eval.policies.tuning.coding import N_CODE, decode
 from tests.conftest import run_cli

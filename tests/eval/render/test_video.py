@@ -14,9 +14,9 @@ import pytest
 from eval import EvalError
 from eval.api import evaluate, make_grid, report
 from eval.render.overlay import Caption, FrameInfo, Overlay, evenly_spaced, split_views, strip
+from eval.render.render_frames import FrameSettings
 from eval.render.render_view import parse_views
 from eval.render.video import VideoSettings
-from eval.render.render_frames import FrameSettings
 
 ROOT = Path(__file__).resolve().parents[3]
 

@@ -10,12 +10,12 @@ import time
 import mujoco
 import numpy as np
 
-from eval.sim.canonical import canonical_grasp
-from eval.sim.episode import EpisodeSpec
-from eval.sim.objects import PRESET_OBJECTS
 from eval.policies import load_policy
 from eval.render.render_frames import FrameRenderer, FrameSettings
 from eval.render.render_scene import SceneLook, render_model
+from eval.sim.canonical import canonical_grasp
+from eval.sim.episode import EpisodeSpec
+from eval.sim.objects import PRESET_OBJECTS
 from eval.sim.runner import run_episode
 from eval.sim.scene import Scene
 

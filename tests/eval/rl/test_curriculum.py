@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from eval.sim.frames import rotvec
-from eval.sim.grasp_cache import _tilt_gravity
 from eval.rl.curriculum import Curriculum, rotated_gravity, sample_rotation
 from eval.rl.settings import CurriculumSettings
+from eval.sim.frames import rotvec
+from eval.sim.grasp_cache import _tilt_gravity
 from eval.sim.scene import R_WH0, palm_rotation
 
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from eval.sim.objects import PRESET_OBJECTS
 from eval.rl.env import RotationEnv
 from eval.rl.settings import N_PRIVILEGED, EnvSettings, PushSettings
 from eval.rl.vec import BatchEnv, ProcBatchEnv
+from eval.sim.objects import PRESET_OBJECTS
 from eval.sim.runner import Episode, muted_warnings
 from eval.sim.scene import Scene
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from eval import EvalError
-from eval.sim.quality import grasp_quality
 from eval.rl.reward import GqScale, ema_scale, psi, regularisers, step_reward, task_term
 from eval.rl.settings import RewardWeights
+from eval.sim.quality import grasp_quality
 
 
 def test_psi_is_the_clipped_scaled_margin():

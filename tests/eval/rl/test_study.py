@@ -44,7 +44,7 @@ def test_summary_from_curves(tmp_path):
     text = path.read_text()
     assert "| stock |" in text and "Budget per run: 300 env steps" in text
     lines = (tmp_path / "summary" / "curves.csv").read_text().splitlines()
-    last = [l.split(",") for l in lines if l.startswith("300,gq,return_mean")][0]
+    last = [ln.split(",") for ln in lines if ln.startswith("300,gq,return_mean")][0]
     assert float(last[3]) == pytest.approx(3.5) and int(last[6]) == 2 and not math.isnan(float(last[4]))
     assert (tmp_path / "summary" / "curves.png").stat().st_size > 1000
 
@@ -52,8 +52,8 @@ def test_summary_from_curves(tmp_path):
 def test_summary_swap_table_with_the_base_gait(tmp_path):
     """Per arm and fingertip, SR and Rot pooled over seeds; the residual's base gait as its own columns."""
     from eval.api import make_grid
-    from eval.experiment.worker import no_grasp_summary
     from eval.experiment.journal import Journal
+    from eval.experiment.worker import no_grasp_summary
 
     cfg = StudyConfig(steps=300, seeds=(0, 1), fingertips=("stock", "orth"))
     grid = make_grid("stock,orth", "cylinder", "0", 3, policy="hold")
@@ -85,7 +85,7 @@ def test_summary_swap_table_with_the_base_gait(tmp_path):
                     }
                 )
     text = write_summary(cfg, tmp_path).read_text()
-    row = [l for l in text.splitlines() if l.startswith("| orth |")][0].split("|")
+    row = [ln for ln in text.splitlines() if ln.startswith("| orth |")][0].split("|")
     assert "base gait Rot" in text and row[3].strip().startswith("100 %")
     assert row[6].strip().startswith("+0.50") and row[7].strip().startswith("0 %") and row[8].strip().startswith("0.60")
     assert "| 1 | 1.10 | 1.60 | +0.50 |" in text and "GQ above vanilla in 2 of 2 seeds" in text  # per seed, paired

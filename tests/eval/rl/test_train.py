@@ -6,11 +6,10 @@ import os
 import numpy as np
 import pytest
 
-from tests.conftest import run_cli
-
 from eval.rl.ppo import PPOSettings
 from eval.rl.settings import EnvSettings
 from eval.rl.train import TrainConfig, read_curves, train
+from tests.conftest import run_cli
 
 TINY_PPO = PPOSettings(
     workers=0, envs_per_worker=2, rollout=4, epochs=1, minibatches=1, policy_hidden=(16,), value_hidden=(16,)

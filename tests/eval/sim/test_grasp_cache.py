@@ -5,9 +5,9 @@ import json
 import numpy as np
 
 from eval.sim.grasp_cache import CacheSettings, grasp_set
+from eval.sim.interface import HoldPolicy
 from eval.sim.objects import PRESET_OBJECTS
 from eval.sim.runner import EpisodeSpec, run_episode
-from eval.sim.interface import HoldPolicy
 from eval.sim.scene import Scene
 
 

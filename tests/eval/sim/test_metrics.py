@@ -6,15 +6,16 @@ import math
 import numpy as np
 import pytest
 
-from eval.sim.frames import axis_angle, mat_to_quat
 from eval.experiment.aggregate import group_metrics
+from eval.sim.frames import axis_angle, mat_to_quat
 from eval.sim.metrics import axis_drift, contact_migration, cumulative_rotation, is_success, time_to_first_turn
 
 X = np.array([1.0, 0.0, 0.0])
 
 
-def spin(turns: float, n: int, axis=X, start=np.eye(3)) -> np.ndarray:
-    """Quaternions of a steady spin of ``turns`` about ``axis`` sampled n times."""
+def spin(turns: float, n: int, axis=X, start=None) -> np.ndarray:
+    """Quaternions of a steady spin of ``turns`` about ``axis`` sampled n times (from ``start``, default identity)."""
+    start = np.eye(3) if start is None else start
     return np.array([mat_to_quat(axis_angle(axis, a) @ start) for a in np.linspace(0, 2 * np.pi * turns, n)])
 
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from eval.sim.objects import PRESET_OBJECTS
 from eval.sim.interface import HoldPolicy, PolicySpec
+from eval.sim.objects import PRESET_OBJECTS
 from eval.sim.runner import EpisodeSpec, GraspState, Randomization, run_episode
 from eval.sim.scene import Scene, palm_rotation
 

@@ -13,8 +13,8 @@ import pytest
 
 import fingertips as ft
 from eval import EvalError
-from eval.sim.hands import fingertip_spec, pair_name
 from eval.experiment.journal import read_journal
+from eval.sim.hands import fingertip_spec, pair_name
 from eval.sweep import make_sweep, parse_objective, parse_range
 from tests.conftest import run_cli
 
@@ -380,8 +380,8 @@ def test_interrupted_trials_are_asked_again(tmp_path):
 def test_prior_maps_agree_with_the_analysis():
     import numpy as np
 
-    from fingertips.analysis import ObjectSurface, analyze
     from eval.sweep.plots import MOBILITY, prior_maps
+    from fingertips.analysis import ObjectSurface, analyze
 
     gx, gy = np.array([-10.0, 0.0, 25.0]), np.array([-20.0, 0.0, 30.0])
     for surf in (

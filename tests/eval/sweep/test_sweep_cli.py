@@ -17,8 +17,9 @@ SW = ["sweep", "--kx", "0:25:2", "--ky", "0", "--tilts", "0", "--episodes", "1",
 
 @pytest.fixture(scope="module")
 def sandbox(tmp_path_factory):
-    """(Read-only for the tests: each checks that nothing in it changed.) OUT holds a sweep header (of the SW sweep) and a user's note; FOREIGN holds a user's 'report' file and
-    a points/ folder without a sweep; DESIGN is a fingertip design folder (not a hand variant)."""
+    """(Read-only for the tests: each checks that nothing in it changed.) OUT holds a sweep header (of the SW
+    sweep) and a user's note; FOREIGN holds a user's 'report' file and a points/ folder without a sweep; DESIGN
+    is a fingertip design folder (not a hand variant)."""
     from eval.sweep import make_sweep
     from eval.sweep.store import write_header
 
