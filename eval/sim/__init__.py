@@ -5,5 +5,6 @@ specs, the embedded hand), :mod:`.variants` (hand variant folders), :mod:`.scene
 object, physics), :mod:`.canonical` (the claw grasp), :mod:`.grasp_cache` (stable start grasps),
 :mod:`.episode` (what an episode is), :mod:`.interface` (the policy interface), :mod:`.runner` (the one
 episode loop), :mod:`.metrics` (per-episode metrics), :mod:`.landing` (contact landing), :mod:`.quality`
-(grasp quality), :mod:`.probe` (the rolling probe). Imports nothing of the eval package above it.
+(grasp quality), :mod:`.probe` (the rolling probe), :mod:`.cells` (the per-process scenes and grasp sets of
+the jobs that run episodes). Imports nothing of the eval package above it.
 """
