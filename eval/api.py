@@ -3,34 +3,48 @@
 Every option is checked here or in the grid before anything is written; errors are one line naming the
 CLI flag, the value and the valid range (EvalError / fingertips.common.PathError, exit 2 in the CLI).
 """
+
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from .errors import EvalError
-from .grid import SEED_MAX, GridSpec, check_run, run_grid
-from .options import parse_axis, parse_list, parse_tilts
-from .hands import fingertip_spec
-from .objects import parse_object
-from .runner import EpisodeSpec, Randomization
-from .scene import PhysicsSpec
-
+from .experiment.checks import check_run
+from .experiment.driver import run_grid
+from .experiment.options import parse_axis, parse_list, parse_tilts
+from .experiment.spec import SEED_MAX, GridSpec
+from .sim.hands import fingertip_spec
+from .sim.objects import parse_object
+from .sim.runner import EpisodeSpec, Randomization
+from .sim.scene import PhysicsSpec
 
 #: The fingertips ``tipcast eval`` evaluates when neither ``--fingertips`` nor ``--hand`` is given.
 DEFAULT_FINGERTIPS = "stock,aligned,orth,sphere,flat"
 
 
-def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylinder,cuboid,ball",
-              tilts: str = "0,45,90,180", episodes: int = 10, seed: int = 0, policy: str = "builtin",
-              cap_s: float = 35.0, direction: int = 1, task_axis: str = "0,-1,0", randomize: bool = False,
-              grasp_cache: bool = True, cache_candidates: int = 24, cache_dir: str | None = None,
-              timestep: float = 0.002, hands=()) -> GridSpec:
+def make_grid(
+    fingertips: str | None = DEFAULT_FINGERTIPS,
+    objects: str = "cylinder,cuboid,ball",
+    tilts: str = "0,45,90,180",
+    episodes: int = 10,
+    seed: int = 0,
+    policy: str = "builtin",
+    cap_s: float = 35.0,
+    direction: int = 1,
+    task_axis: str = "0,-1,0",
+    randomize: bool = False,
+    grasp_cache: bool = True,
+    cache_candidates: int = 24,
+    cache_dir: str | None = None,
+    timestep: float = 0.002,
+    hands=(),
+) -> GridSpec:
     """A GridSpec from comma-separated CLI-style options (tilts in degrees, cap in s, axis in F_h, seed
-    0..2^32-1, timestep in s). ``fingertips``: items as :func:`eval.hands.fingertip_spec` reads them (presets,
+    0..2^32-1, timestep in s). ``fingertips``: items as :func:`eval.sim.hands.fingertip_spec` reads them (presets,
     ``KX:KY`` pairs in 1/m, design folders; None = the five presets unless ``hands`` are given); ``hands``:
-    ``tipcast hand`` variant folders, each evaluated as written (:func:`eval.variants.hand_ref`). Nothing is
+    ``tipcast hand`` variant folders, each evaluated as written (:func:`eval.sim.variants.hand_ref`). Nothing is
     written; a bad option raises EvalError naming its flag."""
     if not (0 <= seed <= SEED_MAX):
         raise EvalError(f"--seed = {seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
@@ -40,8 +54,9 @@ def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylin
         raise EvalError(f"--cache-candidates = {cache_candidates}; valid: 1..100000")
     if cache_dir is not None:
         from fingertips.common import check_out_dir
+
         check_out_dir(cache_dir, "--cache-dir")
-    from .variants import hand_ref
+    from .sim.variants import hand_ref
 
     if fingertips is None and not hands:
         fingertips = DEFAULT_FINGERTIPS
@@ -54,18 +69,38 @@ def make_grid(fingertips: str | None = DEFAULT_FINGERTIPS, objects: str = "cylin
             raise EvalError(f"--fingertips/--hand: {n!r} appears twice; valid: each fingertip or hand once")
     objs = tuple(parse_object(o) for o in parse_list(objects, "objects"))
     axis = parse_axis(task_axis)
-    ep = EpisodeSpec(cap_s=cap_s, task_axis_h=axis, direction=direction,
-                     randomization=Randomization() if randomize else None)
-    return GridSpec(tips, objs, parse_tilts(tilts), episodes, seed, policy, ep, PhysicsSpec(timestep=timestep),
-                    grasp_cache, cache_candidates, cache_dir, hands=tuple(r for r, _spec in refs))
+    ep = EpisodeSpec(
+        cap_s=cap_s, task_axis_h=axis, direction=direction, randomization=Randomization() if randomize else None
+    )
+    return GridSpec(
+        tips,
+        objs,
+        parse_tilts(tilts),
+        episodes,
+        seed,
+        policy,
+        ep,
+        PhysicsSpec(timestep=timestep),
+        grasp_cache,
+        cache_candidates,
+        cache_dir,
+        hands=tuple(r for r, _spec in refs),
+    )
 
 
-def check_evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-                   video=False, save_trajectories: bool = False) -> Path:
+def check_evaluate(
+    grid: GridSpec,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    video=False,
+    save_trajectories: bool = False,
+) -> Path:
     """Check everything :func:`evaluate` will write before any work: the grid's own checks
-    (:func:`eval.grid.check_run`), ``report/`` (absent, empty or an unchanged report tipcast wrote),
+    (:func:`eval.experiment.checks.check_run`), ``report/`` (absent, empty or an unchanged report tipcast wrote),
     ``videos/`` (a folder if present) and the video settings (``video``: False, True or
-    :class:`eval.video.VideoSettings`; its fps must divide the policy's control rate). Returns ``out``."""
+    :class:`eval.render.video.VideoSettings`; its fps must divide the policy's control rate). Returns ``out``."""
     from fingertips.common import check_replaceable
 
     from .report import REPORT_KIND
@@ -77,37 +112,62 @@ def check_evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, 
         raise EvalError(f"--out: {videos} is not a folder; valid: a folder for the videos (move it away)")
     if video:
         from .policies import load_policy
-        from .video import VideoSettings
+        from .render.video import VideoSettings
+
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         settings.stride(load_policy(grid.policy, direction=grid.episode.direction).spec.control_hz)
     return out
 
 
-def evaluate(grid: GridSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-             video=False, save_trajectories: bool = False,
-             on_episode: Callable[[dict], None] | None = None, on_cache: Callable[[str], None] | None = None,
-             on_start: Callable[[int, int], None] | None = None, plots: bool = True,
-             video_grasp: int = 0) -> tuple[list[str], list[Path]]:
+def evaluate(
+    grid: GridSpec,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    video=False,
+    save_trajectories: bool = False,
+    on_episode: Callable[[dict], None] | None = None,
+    on_cache: Callable[[str], None] | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    plots: bool = True,
+    video_grasp: int = 0,
+) -> tuple[list[str], list[Path]]:
     """Run the grid into ``out`` (journal + optional videos/ + report/). Returns (summary lines, report files).
-    ``video`` (True or a :class:`eval.video.VideoSettings`): per fingertip, render the episode of the first
+    ``video`` (True or a :class:`eval.render.video.VideoSettings`): per fingertip, render the episode of the first
     object and tilt that starts from grasp index ``video_grasp`` (MP4, strip PNG, sidecar; see
-    :mod:`eval.video`) before the report, whose strips then include them. Paths and options are checked first
+    :mod:`eval.render.video`) before the report, whose strips then include them. Paths and options are checked first
     (:func:`check_evaluate`), so a refused run writes nothing."""
     from .report import tables, write_report
 
     out = check_evaluate(grid, out, resume, workers, executor, video, save_trajectories)
-    run = run_grid(grid, out, resume=resume, workers=workers, executor=executor, on_episode=on_episode,
-                   on_cache=on_cache, on_start=on_start, save_trajectories=save_trajectories)
+    run = run_grid(
+        grid,
+        out,
+        resume=resume,
+        workers=workers,
+        executor=executor,
+        on_episode=on_episode,
+        on_cache=on_cache,
+        on_start=on_start,
+        save_trajectories=save_trajectories,
+    )
     lines = list(run.cache_lines)
-    lines.append(f"eval: {run.n_run} episodes run, {run.n_skipped} already in the journal -> {Path(out) / 'journal.jsonl'}")
+    lines.append(
+        f"eval: {run.n_run} episodes run, {run.n_skipped} already in the journal -> {Path(out) / 'journal.jsonl'}"
+    )
     strip_frames = 6
     if video:
-        from .video import VideoSettings, render_videos
+        from .render.video import VideoSettings, render_videos
+
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         strip_frames = settings.strip_frames
-        reqs = [{"tip": t.name, "obj": grid.objects[0].name, "tilt": float(grid.tilts[0]), "grasp": int(video_grasp)}
-                for t in grid.fingertips]
-        from .journal import read_journal
+        reqs = [
+            {"tip": t.name, "obj": grid.objects[0].name, "tilt": float(grid.tilts[0]), "grasp": int(video_grasp)}
+            for t in grid.fingertips
+        ]
+        from .experiment.journal import read_journal
+
         journal = {e["key"]: e["summary"] for e in read_journal(out)[1]}
         for res in render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal):
             lines.append(res if isinstance(res, str) else res.line())
@@ -122,7 +182,7 @@ def report(out, plots: bool = True, strip_frames: int = 6) -> tuple[str, list[Pa
     may be (re)written, then write the report. Returns (the swap table as Markdown, report files)."""
     from fingertips.common import check_out_dir, check_replaceable
 
-    from .journal import read_journal
+    from .experiment.journal import read_journal
     from .report import REPORT_KIND, tables, write_report
 
     if not (1 <= strip_frames <= 24):
@@ -134,8 +194,16 @@ def report(out, plots: bool = True, strip_frames: int = 6) -> tuple[str, list[Pa
     return tables(out)[0].markdown(), files
 
 
-def render_run(out, settings=None, fingertips: str | None = None, obj: str | None = None, tilt: float | None = None,
-               episode: int | None = None, grasp: int = 0, cache_dir: str | None = None) -> list[str]:
+def render_run(
+    out,
+    settings=None,
+    fingertips: str | None = None,
+    obj: str | None = None,
+    tilt: float | None = None,
+    episode: int | None = None,
+    grasp: int = 0,
+    cache_dir: str | None = None,
+) -> list[str]:
     """``tipcast video OUT``: render episodes of the finished run in ``out`` again (exactly: the grid is rebuilt
     from the journal's configuration, which must still hash the same, i.e. same policy file and MuJoCo) into
     ``out/videos/``, then rewrite ``out/report/``. Per fingertip (default: all of the run's), the episode
@@ -143,10 +211,10 @@ def render_run(out, settings=None, fingertips: str | None = None, obj: str | Non
     ``grasp``. Returns the output lines."""
     from fingertips.common import check_out_dir, check_replaceable
 
-    from .grid import grid_from_config
-    from .journal import read_journal
+    from .experiment.journal import read_journal
+    from .experiment.spec import grid_from_config
+    from .render.video import VideoSettings, render_videos
     from .report import REPORT_KIND
-    from .video import VideoSettings, render_videos
 
     settings = settings or VideoSettings()
     out = check_out_dir(out, "OUT")
@@ -157,8 +225,10 @@ def render_run(out, settings=None, fingertips: str | None = None, obj: str | Non
         check_out_dir(cache_dir, "--cache-dir")
     grid = grid_from_config(header["config"], cache_dir)
     if grid.config_hash() != header["config_hash"]:
-        raise EvalError(f"the run in {out} was made with another policy file or MuJoCo version than this tipcast "
-                        "has (its configuration hash differs); valid: the tipcast that ran it")
+        raise EvalError(
+            f"the run in {out} was made with another policy file or MuJoCo version than this tipcast "
+            "has (its configuration hash differs); valid: the tipcast that ran it"
+        )
     names = [s.name for s in grid.fingertips]
     tips = parse_list(fingertips, "fingertips") if fingertips is not None else names
     for t in tips:
@@ -179,11 +249,14 @@ def render_run(out, settings=None, fingertips: str | None = None, obj: str | Non
     if os.path.lexists(videos) and (os.path.islink(videos) or not os.path.isdir(videos)):
         raise EvalError(f"OUT: {videos} is not a folder; valid: a folder for the videos (move it away)")
     check_replaceable(out / "report", REPORT_KIND, "OUT")
-    reqs = [{"tip": t, "obj": obj, "tilt": tilt, **({"index": episode} if episode is not None else {"grasp": grasp})}
-            for t in tips]
+    reqs = [
+        {"tip": t, "obj": obj, "tilt": tilt, **({"index": episode} if episode is not None else {"grasp": grasp})}
+        for t in tips
+    ]
     journal = {e["key"]: e["summary"] for e in eps}
-    lines = [r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings,
-                                                                           journal=journal)]
+    lines = [
+        r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings, journal=journal)
+    ]
     _table, files = report(out, strip_frames=settings.strip_frames)
     lines.append(f"report: {out / 'report'} ({len(files)} files)")
     return lines

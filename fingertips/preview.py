@@ -1,9 +1,10 @@
 """A preview picture of fingertips (matplotlib, headless): the outer shapes side by side, the
 contact face toward the viewer, coloured by depth below the envelope's palmar face."""
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

@@ -1,13 +1,14 @@
 """Build a mold set and run every check on it, adding vents where air would be trapped."""
+
 from __future__ import annotations
 
 import functools
 
 import fingertips as ft
 
-from .errors import MoldError
 from .assembly import MoldSet, build_mold
 from .checks import TrappedAirError, run_checks
+from .errors import MoldError
 from .params import MoldParams
 
 MAX_VENT_ROUNDS = 4

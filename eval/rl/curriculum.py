@@ -1,17 +1,18 @@
 """The hand-orientation curriculum: random hand orientations within a bound that grows 0 -> 45 -> 90 -> 180 deg.
 
 The training scene keeps the hand palm up in its own world (the evaluation's tilt-0 scene) and turns gravity
-instead, as :mod:`eval.grasp_cache` does for palm tilts: rotating the whole hand-object system by R (world)
+instead, as :mod:`eval.sim.grasp_cache` does for palm tilts: rotating the whole hand-object system by R (world)
 equals keeping it and applying gravity R^T g. :func:`sample_rotation` draws R (axis uniform on the sphere, angle
 U[-theta_max, theta_max]); :class:`Curriculum` decides theta_max from the smoothed success rate.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from ..frames import axis_angle
+from ..sim.frames import axis_angle
 from .settings import CurriculumSettings
 
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world

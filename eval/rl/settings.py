@@ -5,6 +5,7 @@ palm up in its world and turns gravity instead (:mod:`eval.rl.curriculum`). Each
 construction; a bad value raises :class:`eval.EvalError` naming the setting (the CLI flag where there is one),
 the value and the valid range.
 """
+
 from __future__ import annotations
 
 import math
@@ -13,9 +14,16 @@ from dataclasses import dataclass, field, fields
 from ..errors import EvalError
 
 #: CLI flag of each reward weight (``--alpha-par`` ...): the names the errors use.
-WEIGHT_FLAGS = {"alpha_par": "--alpha-par", "alpha_perp": "--alpha-perp", "beta_gq": "--beta-gq",
-                "lambda_vel": "--lambda-vel", "lambda_pose": "--lambda-pose", "lambda_tau": "--lambda-tau",
-                "lambda_work": "--lambda-work", "drop_penalty": "--drop-penalty"}
+WEIGHT_FLAGS = {
+    "alpha_par": "--alpha-par",
+    "alpha_perp": "--alpha-perp",
+    "beta_gq": "--beta-gq",
+    "lambda_vel": "--lambda-vel",
+    "lambda_pose": "--lambda-pose",
+    "lambda_tau": "--lambda-tau",
+    "lambda_work": "--lambda-work",
+    "drop_penalty": "--drop-penalty",
+}
 
 
 def _finite(value, name: str, low: float = 0.0, high: float = math.inf, low_open: bool = False) -> None:
@@ -97,8 +105,10 @@ class CurriculumSettings:
         if list(self.angles_deg) != sorted(self.angles_deg):
             raise EvalError(f"curriculum angles_deg = {self.angles_deg}; valid: non-decreasing")
         if len(self.targets) != len(self.angles_deg) - 1 or any(not (0.0 <= t <= 1.0) for t in self.targets):
-            raise EvalError(f"curriculum targets = {self.targets}; valid: {len(self.angles_deg) - 1} success rates "
-                            "in [0, 1], one per stage but the last")
+            raise EvalError(
+                f"curriculum targets = {self.targets}; valid: {len(self.angles_deg) - 1} success rates "
+                "in [0, 1], one per stage but the last"
+            )
         _finite(self.beta, "curriculum beta", 0.0, 1.0)
         for key in ("min_steps", "cap_steps"):
             v = getattr(self, key)
@@ -106,8 +116,10 @@ class CurriculumSettings:
                 raise EvalError(f"curriculum {key} = {v!r}; valid: an integer >= 1 (env steps)")
 
     def to_dict(self) -> dict:
-        return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
-                         else getattr(self, f.name)) for f in fields(self)}
+        return {
+            f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple) else getattr(self, f.name))
+            for f in fields(self)
+        }
 
 
 @dataclass(frozen=True)
@@ -152,13 +164,13 @@ N_PRIVILEGED = sum(n for _, n, _ in PRIVILEGED_FIELDS)
 @dataclass(frozen=True)
 class EnvSettings:
     """One training environment: ``fingertip`` (preset name), ``object`` (preset or spec string of
-    :func:`eval.objects.parse_object`), episode cap ``cap_s`` (s; the paper's 400 steps at 20 Hz = 20 s), the
+    :func:`eval.sim.objects.parse_object`), episode cap ``cap_s`` (s; the paper's 400 steps at 20 Hz = 20 s), the
     action mapping (``action_scale`` rad: targets = cached grasp targets + action_scale * a, a in [-1, 1]^16; with
     ``residual`` = "builtin" or a pad-gait JSON file, targets = the base gait's targets + ``residual_scale`` * a
-    instead), domain randomisation (the evaluation's :class:`eval.episode.Randomization` ranges, object scale
+    instead), domain randomisation (the evaluation's :class:`eval.sim.episode.Randomization` ranges, object scale
     1 +- U(``scale_jitter``)), ``grasp_noise`` (rad, added to the cached grasp), pushes, and the grasp cache
     (``cache_seed``, ``cache_candidates``; grasps stable at every tilt of ``cache_tilts``). Control 20 Hz,
-    physics 500 Hz, termination: those of :class:`eval.episode.EpisodeSpec`."""
+    physics 500 Hz, termination: those of :class:`eval.sim.episode.EpisodeSpec`."""
 
     fingertip: str = "stock"
     object: str = "cylinder"
@@ -176,13 +188,14 @@ class EnvSettings:
     cache_tilts: tuple[float, ...] = (0.0, 45.0, 90.0, 180.0)
 
     def __post_init__(self):
-        from ..hands import fingertip_spec
-        from ..objects import parse_object
+        from ..sim.hands import fingertip_spec
+        from ..sim.objects import parse_object
 
         try:
             fingertip_spec(self.fingertip)
         except EvalError:
             import fingertips as ft
+
             raise EvalError(f"--fingertip = {self.fingertip!r}; valid: {', '.join(ft.PRESET_NAMES)}") from None
         parse_object(self.object)
         _finite(self.cap_s, "cap_s", 0.05, 3600.0)
@@ -202,5 +215,12 @@ class EnvSettings:
         return d
 
 
-__all__ = ["CurriculumSettings", "EnvSettings", "N_PRIVILEGED", "PRIVILEGED_FIELDS", "PushSettings",
-           "RewardWeights", "WEIGHT_FLAGS"]
+__all__ = [
+    "CurriculumSettings",
+    "EnvSettings",
+    "N_PRIVILEGED",
+    "PRIVILEGED_FIELDS",
+    "PushSettings",
+    "RewardWeights",
+    "WEIGHT_FLAGS",
+]

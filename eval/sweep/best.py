@@ -10,6 +10,7 @@
 Written whole (atomically, kind "sweep best"); replaced only when tipcast wrote it, and left as it is when it
 already holds the same choice from the same sweep.
 """
+
 from __future__ import annotations
 
 import json
@@ -25,16 +26,21 @@ def write_best(spec: SweepSpec, out: Path, row: dict, verdict: dict) -> tuple[Pa
     """Write ``out/best/`` for result row ``row``; returns (its path, whether it was (re)written)."""
     import fingertips as ft
     import molds
-    from fingertips.design import write_design
     from fingertips.common import check_replaceable
+    from fingertips.design import write_design
     from hand_models.variant import write_variant
 
-    from ..hands import pair_spec
+    from ..sim.hands import pair_spec
 
     target = Path(out) / BEST_DIR
     public = {k: v for k, v in row.items() if k != "objective_values"}
-    doc = {"point": {"name": row["name"], "kx": row["kx"], "ky": row["ky"]}, "result": public, "verdict": verdict,
-           "objective": spec.objective.describe(), "sweep_config_hash": spec.config_hash()}
+    doc = {
+        "point": {"name": row["name"], "kx": row["kx"], "ky": row["ky"]},
+        "result": public,
+        "verdict": verdict,
+        "objective": spec.objective.describe(),
+        "sweep_config_hash": spec.config_hash(),
+    }
     current = target / "best.json"
     try:
         if current.is_file() and json.loads(current.read_text()) == json.loads(json_bytes(doc)):

@@ -2,13 +2,14 @@
 
 :func:`prepare` builds the point's fingertip (stage 1), its full mold set with every stage-2 check (castable,
 demoldable, walls, bed, trapped air: :func:`molds.make_mold`) and the evaluation hand variant with its
-collision decomposition (stage 3, :func:`eval.hands.hand_spec`, which fills the CoACD and tip caches the
+collision decomposition (stage 3, :func:`eval.sim.hands.hand_spec`, which fills the CoACD and tip caches the
 episode workers then hit). A point that fails a stage is **infeasible**: its record keeps the stage and the
 one-line reason, and it gets no episodes. Records are cached on disk (``$TIPCAST_CACHE/sweep``) keyed by the
 spec, the mold parameters and the sources of the stages, so a warm re-run skips all three stages.
 
 Times in the record are seconds of wall time in the process that ran the stage (0 on a cache hit).
 """
+
 from __future__ import annotations
 
 import functools
@@ -49,14 +50,15 @@ def _sources_hash() -> str:
 
 
 def record_key(spec: ft.FingertipSpec, params) -> str:
-    return hashlib.sha256(json_bytes({"format": FORMAT, "spec": spec.to_dict(), "molds": params.to_dict(),
-                                      "src": _sources_hash()})).hexdigest()
+    return hashlib.sha256(
+        json_bytes({"format": FORMAT, "spec": spec.to_dict(), "molds": params.to_dict(), "src": _sources_hash()})
+    ).hexdigest()
 
 
 def cached_record(kx: float, ky: float, params) -> dict | None:
     """The cached record of point (kx, ky), or None (also for a point whose spec is invalid: that is quick
     to find again)."""
-    from ..hands import pair_spec
+    from ..sim.hands import pair_spec
 
     try:
         spec = pair_spec(kx, ky)
@@ -78,13 +80,23 @@ def prepare(kx: float, ky: float, params) -> dict:
     import molds
     from hand_models import HandModelError
 
-    from ..hands import hand_spec, pair_name, pair_spec
+    from ..sim.hands import hand_spec, pair_name, pair_spec
 
     hit = cached_record(kx, ky, params)
     if hit is not None:
         return {**hit, "cached": True, "times": {s: 0.0 for s in STAGES}}
-    rec = {"format": FORMAT, "name": pair_name(kx, ky), "kx": float(kx), "ky": float(ky), "feasible": False,
-           "stage": None, "reason": None, "times": {s: 0.0 for s in STAGES}, "mold": None, "hulls": None}
+    rec = {
+        "format": FORMAT,
+        "name": pair_name(kx, ky),
+        "kx": float(kx),
+        "ky": float(ky),
+        "feasible": False,
+        "stage": None,
+        "reason": None,
+        "times": {s: 0.0 for s in STAGES},
+        "mold": None,
+        "hulls": None,
+    }
     t0 = time.perf_counter()
     try:
         spec = pair_spec(kx, ky, what="fingertip")
@@ -98,10 +110,12 @@ def prepare(kx: float, ky: float, params) -> dict:
     try:
         ms = molds.make_mold(spec, params)
         c = ms.checks
-        rec["mold"] = {"parting_x": float(ms.parting_x),
-                       "min_wall": float(min(r["min_wall"] for r in c["parts"].values())),
-                       "silicone_volume": float(c["void"]["volume"]),
-                       "patch_clearance": float(c["demold"]["contact_patch_clearance"])}
+        rec["mold"] = {
+            "parting_x": float(ms.parting_x),
+            "min_wall": float(min(r["min_wall"] for r in c["parts"].values())),
+            "silicone_volume": float(c["void"]["volume"]),
+            "patch_clearance": float(c["demold"]["contact_patch_clearance"]),
+        }
     except (molds.MoldError, ft.FingertipError) as exc:
         rec.update(stage="molds", reason=_line(exc))
         ok = False

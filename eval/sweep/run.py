@@ -1,24 +1,27 @@
 """Run a sweep: every point through fingertip -> mold feasibility -> hand variant -> grasp cache -> episodes.
 
-Stages 1-3 run per point as pool jobs (:func:`eval.sweep.points.prepare`, cached on disk); the feasible
-points then run as one evaluation grid each (:func:`eval.grid.run_grids`: the grid's own workers, journals and
-executors, one pool for the whole sweep), their journals in ``OUT/points/<name>/``. A grid sweep evaluates
-every point with all episodes; a search asks points from its study in batches and runs them rung by rung
-(successive halving on episodes). ``--resume`` skips every journaled episode and every cached stage.
+Stages 1-3 run per point as pool jobs (:func:`eval.sweep.points.prepare`, cached on disk); the feasible points then
+run as one evaluation grid each (:func:`eval.experiment.driver.run_grids`: the grid's own workers, journals and
+executors, one :class:`eval.exec.Executor` for the whole sweep), their journals in ``OUT/points/<name>/``. A grid
+sweep evaluates every point with all episodes; a search asks points from its study in batches and runs them rung by
+rung (successive halving on episodes). ``--resume`` skips every journaled episode and every cached stage.
 """
+
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from ..errors import EvalError
-from ..grid import Workers, check_run, run_grids
-from ..journal import read_journal
+from ..exec import Executor
+from ..experiment.checks import check_run
+from ..experiment.driver import run_grids
+from ..experiment.journal import read_journal
 from . import store
 from .options import SweepSpec
-from .points import cached_record
+from .points import cached_record, prepare_job
 
 
 @dataclass
@@ -56,8 +59,9 @@ class SweepRun:
     cache_lines: list[str] = field(default_factory=list)
 
 
-def check_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-                address: str | None = None) -> Path:
+def check_sweep(
+    spec: SweepSpec, out, resume: bool = False, workers: int = 2, executor: str = "process", address: str | None = None
+) -> Path:
     """Every check :func:`run_sweep` needs, before anything is written (EvalError / PathError)."""
     if executor not in ("process", "ray"):
         raise EvalError(f"--executor = {executor!r}; valid: process, ray")
@@ -71,19 +75,27 @@ def check_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, ex
     check_run(spec.grid, out, workers, executor)
     if spec.search is not None:
         from .search import require_optuna
+
         require_optuna(spec.search.sampler)
     return out
 
 
-def run_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, executor: str = "process",
-              address: str | None = None, hooks: Hooks | None = None) -> SweepRun:
+def run_sweep(
+    spec: SweepSpec,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    address: str | None = None,
+    hooks: Hooks | None = None,
+) -> SweepRun:
     """Run (or continue, with ``resume``) the sweep into ``out``; returns its :class:`SweepRun`. Checked first
     (:func:`check_sweep`), so a refused sweep writes nothing."""
     hooks = hooks or Hooks()
     out = check_sweep(spec, out, resume, workers, executor, address)
     store.write_header(spec, out)
     run = SweepRun(out, [])
-    with Workers(executor, workers, address) as pool:
+    with Executor(executor, workers, address) as pool:
         if spec.search is None:
             _grid(spec, out, pool, run, hooks, workers, executor)
         else:
@@ -92,8 +104,9 @@ def run_sweep(spec: SweepSpec, out, resume: bool = False, workers: int = 2, exec
 
 
 # ---------------------------------------------------------------- shared steps
-def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Workers, run: SweepRun,
-             hooks: Hooks) -> dict[tuple[float, float], dict]:
+def _prepare(
+    spec: SweepSpec, points: list[tuple[float, float]], pool: Executor, run: SweepRun, hooks: Hooks
+) -> dict[tuple[float, float], dict]:
     """Stage-1-3 records of ``points`` (cache hits in this process, the rest as pool jobs)."""
     t0 = time.perf_counter()
     out: dict[tuple[float, float], dict] = {}
@@ -104,24 +117,33 @@ def _prepare(spec: SweepSpec, points: list[tuple[float, float]], pool: Workers, 
             out[p] = {**rec, "cached": True, "times": {s: 0.0 for s in run.stage_times}}
             hooks.call("point", out[p])
         else:
-            jobs.append(("call", None, ("eval.sweep.points", "prepare_job", ((p[0], p[1], spec.molds),)), None))
+            jobs.append((p[0], p[1], spec.molds))
 
-    def handle(_kind, rec):
+    def handle(rec):
         out[(rec["kx"], rec["ky"])] = rec
         for s, v in rec["times"].items():
             run.stage_times[s] += v
         hooks.call("point", rec)
 
     if jobs:
-        pool.run(jobs, handle)
+        pool.run(prepare_job, jobs, handle)
     run.walls["prepare"] += time.perf_counter() - t0
     return out
 
 
-def _evaluate(spec: SweepSpec, out: Path, recs: list[dict], pool: Workers, run: SweepRun, hooks: Hooks,
-              workers: int, executor: str, upto: int | None = None) -> None:
+def _evaluate(
+    spec: SweepSpec,
+    out: Path,
+    recs: list[dict],
+    pool: Executor,
+    run: SweepRun,
+    hooks: Hooks,
+    workers: int,
+    executor: str,
+    upto: int | None = None,
+) -> None:
     """Episodes of the feasible points among ``recs`` (each its own grid and journal), up to ``upto`` per cell."""
-    from ..hands import pair_spec
+    from ..sim.hands import pair_spec
 
     todo = [r for r in recs if r["feasible"]]
     if not todo:
@@ -135,8 +157,18 @@ def _evaluate(spec: SweepSpec, out: Path, recs: list[dict], pool: Workers, run: 
         run.cache_lines.append(line)
         hooks.call("cache", line)
 
-    res = run_grids(runs, resume=True, workers=workers, executor=executor, on_episode=hooks.episode,
-                    on_cache=cache, on_start=hooks.start, upto=upto, pool=pool, on_phase=phase)
+    res = run_grids(
+        runs,
+        resume=True,
+        workers=workers,
+        executor=executor,
+        on_episode=hooks.episode,
+        on_cache=cache,
+        on_start=hooks.start,
+        upto=upto,
+        pool=pool,
+        on_phase=phase,
+    )
     run.n_run += sum(r.n_run for r in res)
     if upto is None:
         run.n_skipped += sum(r.n_skipped for r in res)
@@ -160,8 +192,7 @@ def objective_value(spec: SweepSpec, eps: list[dict]) -> float | None:
 
 
 # ---------------------------------------------------------------- grid sweep
-def _grid(spec: SweepSpec, out: Path, pool: Workers, run: SweepRun, hooks: Hooks, workers: int,
-          executor: str) -> None:
+def _grid(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int, executor: str) -> None:
     points = spec.points()
     hooks.call("points", len(points))
     recs = _prepare(spec, points, pool, run, hooks)
@@ -170,8 +201,9 @@ def _grid(spec: SweepSpec, out: Path, pool: Workers, run: SweepRun, hooks: Hooks
 
 
 # ---------------------------------------------------------------- search
-def _search(spec: SweepSpec, out: Path, pool: Workers, run: SweepRun, hooks: Hooks, workers: int,
-            executor: str) -> None:
+def _search(
+    spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hooks, workers: int, executor: str
+) -> None:
     from optuna.trial import TrialState
 
     from . import search
@@ -217,16 +249,19 @@ def _search(spec: SweepSpec, out: Path, pool: Workers, run: SweepRun, hooks: Hoo
                 t.set_user_attr("episodes", e)
                 if k < len(rungs) - 1 and t.should_prune():
                     study.tell(t, state=TrialState.PRUNED)
-                    hooks.call("trial", {"number": t.number, "name": rec["name"], "state": "pruned",
-                                         "episodes": e, "value": v})
+                    hooks.call(
+                        "trial", {"number": t.number, "name": rec["name"], "state": "pruned", "episodes": e, "value": v}
+                    )
                 else:
                     keep.append((t, rec, v))
             alive = [(t, r) for t, r, _v in keep]
             if k == len(rungs) - 1:
                 for t, rec, v in keep:
                     study.tell(t, v)
-                    hooks.call("trial", {"number": t.number, "name": rec["name"], "state": "complete",
-                                         "episodes": e, "value": v})
+                    hooks.call(
+                        "trial",
+                        {"number": t.number, "name": rec["name"], "state": "complete", "episodes": e, "value": v},
+                    )
     run.records = trial_records(spec, study)
 
 
@@ -246,11 +281,23 @@ def trial_records(spec: SweepSpec, study) -> list[dict]:
             rec = cached_record(kx, ky, spec.molds) or _reprepare(kx, ky, spec)
             rec = {**rec, "trials": []}
             by_point[name] = rec
-        state = {TrialState.COMPLETE: "complete", TrialState.PRUNED: "pruned", TrialState.FAIL: "infeasible",
-                 TrialState.RUNNING: "running", TrialState.WAITING: "waiting"}.get(t.state, str(t.state))
-        rec["trials"].append({"number": t.number, "state": state, "episodes": t.user_attrs.get("episodes"),
-                              "value": t.value if t.state == TrialState.COMPLETE else
-                              (max(t.intermediate_values.items())[1] if t.intermediate_values else None)})
+        state = {
+            TrialState.COMPLETE: "complete",
+            TrialState.PRUNED: "pruned",
+            TrialState.FAIL: "infeasible",
+            TrialState.RUNNING: "running",
+            TrialState.WAITING: "waiting",
+        }.get(t.state, str(t.state))
+        rec["trials"].append(
+            {
+                "number": t.number,
+                "state": state,
+                "episodes": t.user_attrs.get("episodes"),
+                "value": t.value
+                if t.state == TrialState.COMPLETE
+                else (max(t.intermediate_values.items())[1] if t.intermediate_values else None),
+            }
+        )
     return list(by_point.values())
 
 
