@@ -21,6 +21,7 @@ os.environ["TIPCAST_CACHE"] = _CACHE_ROOT
 def pytest_sessionfinish(session, exitstatus):
     shutil.rmtree(_CACHE_ROOT, ignore_errors=True)
 
+
 REPO = Path(__file__).resolve().parents[1]
 
 
