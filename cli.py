@@ -490,7 +490,16 @@ def eval_cmd(
     episodes: int = typer.Option(10, "--episodes", help="Episodes per (fingertip, object, tilt)."),
     policy: str = typer.Option("builtin", "--policy", help="Policy: builtin, hold, zero, or a .onnx / .npz file."),
     seed: int = typer.Option(
-        0, "--seed", help="Base seed (0..4294967295); each episode's seed derives from it and the episode key."
+        0,
+        "--seed",
+        help="Base seed (0..4294967295): draws which candidate grasps each cell plays (a new seed is a new sample) "
+        "and seeds each episode from its cell and candidate.",
+    ),
+    replicates: int = typer.Option(
+        1,
+        "--replicates",
+        help="Independent samples per cell (1..100): replicate r plays the next --episodes distinct grasps; the "
+        "report gives the between-replicate spread beside the within-cell CI.",
     ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
     resume: bool = typer.Option(
@@ -513,7 +522,13 @@ def eval_cmd(
         False, "--no-grasp-cache", help="Use the canonical grasp + seeded noise instead of the cache."
     ),
     cache_candidates: int = typer.Option(
-        24, "--cache-candidates", help="Grasp-cache candidates per (fingertip, object)."
+        1000,
+        "--cache-candidates",
+        help="Start-grasp candidates per object, shared by every fingertip (1..100000); each tip keeps those "
+        "stable on it, and every episode starts from a distinct one.",
+    ),
+    cache_seed: int = typer.Option(
+        0, "--cache-seed", help="Seed of the candidate grasps (0..4294967295; the tuner and RL training use 1)."
     ),
     cache_dir: str | None = typer.Option(
         None, "--cache-dir", help="Grasp-cache folder (default $TIPCAST_CACHE/grasps, else ~/.cache/tipcast/grasps)."
@@ -529,10 +544,11 @@ def eval_cmd(
             "--video-grasp: MP4, time-lapse strip PNG and JSON in OUT/videos/ (headless), strips in the report."
         ),
     ),
-    video_grasp: int = typer.Option(
-        0,
+    video_grasp: int | None = typer.Option(
+        None,
         "--video-grasp",
-        help="Grasp index (slot of each fingertip's grasp cache) the --video episodes start from (default 0).",
+        help="Candidate grasp the --video episodes start from (the same start on every fingertip; default: the "
+        "first candidate every fingertip played).",
     ),
     width_px: int = VideoWidthOpt,
     height_px: int = VideoHeightOpt,
@@ -547,23 +563,25 @@ def eval_cmd(
     from eval.api import evaluate, make_grid
 
     grid = make_grid(
-        fingertips,
-        objects,
-        tilts,
-        episodes,
-        seed,
-        policy,
-        cap_s,
-        direction,
-        task_axis,
-        randomize,
-        not no_grasp_cache,
-        cache_candidates,
-        cache_dir,
+        fingertips=fingertips,
+        objects=objects,
+        tilts=tilts,
+        episodes=episodes,
+        seed=seed,
+        policy=policy,
+        cap_s=cap_s,
+        direction=direction,
+        task_axis=task_axis,
+        randomize=randomize,
+        grasp_cache=not no_grasp_cache,
+        cache_candidates=cache_candidates,
+        cache_dir=cache_dir,
         hands=tuple(hand or ()),
+        cache_seed=cache_seed,
+        replicates=replicates,
     )
-    if video and video_grasp < 0:
-        raise EvalError(f"--video-grasp = {video_grasp}; valid: a grasp index >= 0")
+    if video and video_grasp is not None and not (0 <= video_grasp < grid.cache_candidates):
+        raise EvalError(f"--video-grasp = {video_grasp}; valid: a candidate index 0..{grid.cache_candidates - 1}")
     if video:
         video_settings(width_px, height_px, fps, views, strip_frames)  # refuse bad settings before any episode
     with progress() as bar:
@@ -773,8 +791,11 @@ def video_cmd(
     episode: int | None = typer.Option(
         None, "--episode", help="Episode index to render (default: the one from grasp index --grasp)."
     ),
-    grasp: int = typer.Option(
-        0, "--grasp", help="Grasp index the rendered episodes start from, per fingertip (default 0)."
+    grasp: int | None = typer.Option(
+        None,
+        "--grasp",
+        help="Candidate grasp the rendered episodes start from (the same start on every fingertip; default: the "
+        "first candidate every rendered fingertip played).",
     ),
     cache_dir: str | None = typer.Option(
         None, "--cache-dir", help="Grasp-cache folder the run used (default $TIPCAST_CACHE/grasps)."

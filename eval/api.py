@@ -36,10 +36,12 @@ def make_grid(
     task_axis: str = "0,-1,0",
     randomize: bool = False,
     grasp_cache: bool = True,
-    cache_candidates: int = 24,
+    cache_candidates: int = 1000,
     cache_dir: str | None = None,
     timestep: float = 0.002,
     hands=(),
+    cache_seed: int = 0,
+    replicates: int = 1,
 ) -> GridSpec:
     """A GridSpec from comma-separated CLI-style options (tilts in degrees, cap in s, axis in F_h, seed
     0..2^32-1, timestep in s). ``fingertips``: items as :func:`eval.sim.hands.fingertip_spec` reads them (presets,
@@ -52,6 +54,10 @@ def make_grid(
         raise EvalError(f"--episodes = {episodes}; valid: 1..100000")
     if not (1 <= cache_candidates <= 100000):
         raise EvalError(f"--cache-candidates = {cache_candidates}; valid: 1..100000")
+    if not (0 <= cache_seed <= SEED_MAX):
+        raise EvalError(f"--cache-seed = {cache_seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
+    if not (1 <= replicates <= 100):
+        raise EvalError(f"--replicates = {replicates}; valid: 1..100")
     if cache_dir is not None:
         from fingertips.common import check_out_dir
 
@@ -73,17 +79,19 @@ def make_grid(
         cap_s=cap_s, task_axis_h=axis, direction=direction, randomization=Randomization() if randomize else None
     )
     return GridSpec(
-        tips,
-        objs,
-        parse_tilts(tilts),
-        episodes,
-        seed,
-        policy,
-        ep,
-        PhysicsSpec(timestep=timestep),
-        grasp_cache,
-        cache_candidates,
-        cache_dir,
+        fingertips=tips,
+        objects=objs,
+        tilts=parse_tilts(tilts),
+        episodes=episodes,
+        seed=seed,
+        policy=policy,
+        episode=ep,
+        physics=PhysicsSpec(timestep=timestep),
+        grasp_cache=grasp_cache,
+        cache_candidates=cache_candidates,
+        cache_dir=cache_dir,
+        cache_seed=cache_seed,
+        replicates=replicates,
         hands=tuple(r for r, _spec in refs),
     )
 
@@ -131,11 +139,12 @@ def evaluate(
     on_cache: Callable[[str], None] | None = None,
     on_start: Callable[[int, int], None] | None = None,
     plots: bool = True,
-    video_grasp: int = 0,
+    video_grasp: int | None = None,
 ) -> tuple[list[str], list[Path]]:
     """Run the grid into ``out`` (journal + optional videos/ + report/). Returns (summary lines, report files).
     ``video`` (True or a :class:`eval.render.video.VideoSettings`): per fingertip, render the episode of the first
-    object and tilt that starts from grasp index ``video_grasp`` (MP4, strip PNG, sidecar; see
+    object and tilt that starts from candidate grasp ``video_grasp`` (default: the first candidate every
+    fingertip played, :func:`eval.render.video.shared_candidate`) (MP4, strip PNG, sidecar; see
     :mod:`eval.render.video`) before the report, whose strips then include them. Paths and options are checked first
     (:func:`check_evaluate`), so a refused run writes nothing."""
     from .report import tables, write_report
@@ -162,19 +171,32 @@ def evaluate(
 
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         strip_frames = settings.strip_frames
-        reqs = [
-            {"tip": t.name, "obj": grid.objects[0].name, "tilt": float(grid.tilts[0]), "grasp": int(video_grasp)}
-            for t in grid.fingertips
-        ]
         from .experiment.journal import read_journal
 
-        journal = {e["key"]: e["summary"] for e in read_journal(out)[1]}
+        records = read_journal(out)[1]
+        obj0, tilt0 = grid.objects[0].name, float(grid.tilts[0])
+        reqs = _video_requests(grid, [t.name for t in grid.fingertips], obj0, tilt0, video_grasp, None, records)
+        journal = {e["key"]: e["summary"] for e in records}
         for res in render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal):
             lines.append(res if isinstance(res, str) else res.line())
     files = write_report(out, with_plots=plots, strip_frames=strip_frames)
     lines.insert(len(run.cache_lines) + 1, tables(out)[0].markdown())
     lines.append(f"report: {Path(out) / 'report'} ({len(files)} files)")
     return lines, files
+
+
+def _video_requests(grid, tips, obj: str, tilt: float, grasp, episode, records) -> list[dict]:
+    """Render requests per fingertip: episode ``episode``, or the one from candidate ``grasp``, or (both None)
+    from the first candidate every fingertip played (each tip's episode 0 where they share none)."""
+    from .render.video import shared_candidate
+
+    if episode is not None:
+        return [{"tip": t, "obj": obj, "tilt": tilt, "index": int(episode)} for t in tips]
+    if grasp is None and grid.grasp_cache:
+        grasp = shared_candidate(grid, tips, obj, tilt, records)
+    if grasp is None:
+        return [{"tip": t, "obj": obj, "tilt": tilt, "index": 0} for t in tips]
+    return [{"tip": t, "obj": obj, "tilt": tilt, "grasp": int(grasp)} for t in tips]
 
 
 def report(out, plots: bool = True, strip_frames: int = 6) -> tuple[str, list[Path]]:
@@ -201,14 +223,14 @@ def render_run(
     obj: str | None = None,
     tilt: float | None = None,
     episode: int | None = None,
-    grasp: int = 0,
+    grasp: int | None = None,
     cache_dir: str | None = None,
 ) -> list[str]:
     """``tipcast video OUT``: render episodes of the finished run in ``out`` again (exactly: the grid is rebuilt
     from the journal's configuration, which must still hash the same, i.e. same policy file and MuJoCo) into
     ``out/videos/``, then rewrite ``out/report/``. Per fingertip (default: all of the run's), the episode
-    ``episode`` of (``obj``, ``tilt``) (default: the run's first), or the one starting from grasp index
-    ``grasp``. Returns the output lines."""
+    ``episode`` of (``obj``, ``tilt``) (default: the run's first), or the one starting from candidate grasp
+    ``grasp`` (default: the first candidate every rendered fingertip played). Returns the output lines."""
     from fingertips.common import check_out_dir, check_replaceable
 
     from .experiment.journal import read_journal
@@ -243,16 +265,13 @@ def render_run(
         raise EvalError(f"--tilt = {tilt:g} is not in the run; valid: {', '.join(f'{t:g}' for t in grid.tilts)}")
     if episode is not None and not (0 <= episode <= 100000):
         raise EvalError(f"--episode = {episode}; valid: 0..100000")
-    if grasp < 0:
-        raise EvalError(f"--grasp = {grasp}; valid: a grasp index >= 0")
+    if grasp is not None and not (0 <= grasp < grid.cache_candidates):
+        raise EvalError(f"--grasp = {grasp}; valid: a candidate index 0..{grid.cache_candidates - 1}")
     videos = out / "videos"
     if os.path.lexists(videos) and (os.path.islink(videos) or not os.path.isdir(videos)):
         raise EvalError(f"OUT: {videos} is not a folder; valid: a folder for the videos (move it away)")
     check_replaceable(out / "report", REPORT_KIND, "OUT")
-    reqs = [
-        {"tip": t, "obj": obj, "tilt": tilt, **({"index": episode} if episode is not None else {"grasp": grasp})}
-        for t in tips
-    ]
+    reqs = _video_requests(grid, tips, obj, tilt, grasp, episode, eps)
     journal = {e["key"]: e["summary"] for e in eps}
     lines = [
         r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings, journal=journal)

@@ -83,7 +83,7 @@ def _eval(out: Path, quick: bool, progress) -> list[str]:
         2 if quick else 3,
         policy="builtin",
         cap_s=12.0 if quick else 35.0,
-        cache_candidates=4 if quick else 16,
+        cache_candidates=8 if quick else 40,
     )
     task = progress.add_task("swap evaluation", total=len(grid.tasks())) if progress else None
     with _stage_dir(out, "eval") as tmp:
@@ -107,7 +107,7 @@ def _sweep(out: Path, quick: bool, progress) -> list[str]:
         "0" if quick else "0,90",
         1 if quick else 2,
         cap_s=2.0 if quick else 10.0,
-        cache_candidates=4 if quick else 16,
+        cache_candidates=8 if quick else 40,
     )
     n = len(spec.points()) * len(spec.grid.tilts) * spec.grid.episodes
     task = progress.add_task("(kx, ky) sweep episodes", total=n) if progress else None

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from ..errors import EvalError
 from ..exec import Executor
+from ..sim.grasp_cache import cell_lines, chunk_line, chunks
 from .checks import check_run
 from .jobs import episode_job, twins_last, warm_job
 from .journal import Journal, resumable
@@ -122,17 +123,20 @@ def run_grids(
                 if (t.tip, t.obj) not in cells:
                     cells.append((t.tip, t.obj))
             if g.grasp_cache:
-                jobs_warm += [(cfg, tip, obj) for tip, obj in cells]
+                n_chunks = len(chunks(g.cache_candidates))
+                jobs_warm += [(cfg, tip, obj, c) for tip, obj in cells for c in range(n_chunks)]
             jobs_eps += [(cfg, t, traj_dir) for t in pending]
         warm_batches = twins_last([g for g, _o in runs], jobs_warm)
         if on_start:
             on_start(len(jobs_warm), len(jobs_eps))
 
-        def cache_done(line: str) -> None:
-            tip = line.split("/", 1)[0]
-            results[owner[tip] if tip in owner else 0].cache_lines.append(line)
+        chunk_recs: list[list[dict]] = [[] for _ in runs]
+
+        def cache_done(rec: dict) -> None:
+            tip = rec["label"].split("/", 1)[0]
+            chunk_recs[owner.get(tip, 0)].append(rec)
             if on_cache:
-                on_cache(line)
+                on_cache(chunk_line(rec))
 
         def episode_done(record: dict) -> None:
             k = owner[record["tip"]]
@@ -154,4 +158,7 @@ def run_grids(
                         runner.run(job_fn, jobs, handle)
                 if on_phase:
                     on_phase(phase, time.perf_counter() - t0)
+                if phase == "caches":
+                    for run, recs in zip(results, chunk_recs):
+                        run.cache_lines += cell_lines(recs)
     return results

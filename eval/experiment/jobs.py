@@ -1,7 +1,7 @@
 """The grid's jobs as the executor runs them: module-level job functions (picklable by reference) over small
 tuples, and the order the grasp-cache jobs run in.
 
-- ``warm_job((cfg, tip, obj))`` -> the grasp cache's one-line summary (:func:`.worker.warm_task`);
+- ``warm_job((cfg, tip, obj, chunk))`` -> one grasp-cache chunk's one-line summary (:func:`.worker.warm_task`);
 - ``episode_job((cfg, task, traj_dir))`` -> the episode's journal record (:func:`.worker.run_task`).
 
 ``cfg`` is :func:`.worker.job_config` of the job's grid.
@@ -16,10 +16,10 @@ from fingertips.common import sha256_json
 from .worker import run_task, warm_task
 
 
-def warm_job(job: tuple) -> str:
-    """Build (or load) one grasp cache: ``job`` = (cfg, tip, obj)."""
-    cfg, tip, obj = job
-    return warm_task(cfg, tip, obj)
+def warm_job(job: tuple) -> dict:
+    """Build (or load) one chunk of a grasp cache: ``job`` = (cfg, tip, obj, chunk)."""
+    cfg, tip, obj, chunk = job
+    return warm_task(cfg, tip, obj, chunk)
 
 
 def episode_job(job: tuple) -> dict:
@@ -39,8 +39,9 @@ def twins_last(grids, jobs_warm: list) -> list[list]:
     hands = {h.tip: h.folder for g in grids for h in g.hands}
     seen, first, twins = set(), [], []
     for job in jobs_warm:
-        cfg, tip, obj = job
+        cfg, tip, obj, chunk = job
         ident = (
+            chunk,
             json.dumps(geometry_spec(specs[tip]).to_dict(), sort_keys=True),
             obj,
             hands.get(tip),

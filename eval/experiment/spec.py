@@ -40,9 +40,12 @@ class GridSpec:
     episode: EpisodeSpec = EpisodeSpec()
     physics: PhysicsSpec = PhysicsSpec()
     grasp_cache: bool = True
-    cache_candidates: int = 24
+    cache_candidates: int = 1000
     cache_dir: str | None = None
     cache_seed: int = 0
+    #: independent samples per cell: replicate r plays episodes r * episodes .. (r + 1) * episodes - 1, each
+    #: from a distinct grasp (no grasp in two replicates)
+    replicates: int = 1
     #: fingertip entries evaluated on a hand variant folder as written (:class:`eval.sim.variants.HandRef`; the
     #: others on the embedded hand)
     hands: tuple = ()
@@ -54,6 +57,12 @@ class GridSpec:
             raise EvalError(f"episodes = {self.episodes}; valid: 1..100000")
         if not _is_int(self.seed) or not (0 <= self.seed <= SEED_MAX):
             raise EvalError(f"seed = {self.seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
+        if not _is_int(self.cache_seed) or not (0 <= self.cache_seed <= SEED_MAX):
+            raise EvalError(f"cache_seed = {self.cache_seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
+        if not _is_int(self.cache_candidates) or not (1 <= self.cache_candidates <= 100000):
+            raise EvalError(f"cache_candidates = {self.cache_candidates}; valid: 1..100000")
+        if not _is_int(self.replicates) or not (1 <= self.replicates <= 100):
+            raise EvalError(f"replicates = {self.replicates}; valid: 1..100")
         for t in self.tilts:
             if not (-360.0 <= t <= 360.0):
                 raise EvalError(f"tilt = {t} deg; valid: [-360, 360]")
@@ -93,6 +102,7 @@ class GridSpec:
             "grasp_cache": self.grasp_cache,
             "cache_candidates": self.cache_candidates,
             "cache_seed": self.cache_seed,
+            "replicates": self.replicates,
             "seeding": SEEDING,
             **({"hands": [h.to_dict() for h in self.hands]} if self.hands else {}),
         }
@@ -101,13 +111,13 @@ class GridSpec:
         return sha256_json(self.config())
 
     def tasks(self) -> list[EpisodeTask]:
-        """All episodes, in table order (fingertip, object, tilt, index)."""
+        """All episodes, in table order (fingertip, object, tilt, index; replicate = index // episodes)."""
         return [
             self.task(s.name, o.name, t, i)
             for s in self.fingertips
             for o in self.objects
             for t in self.tilts
-            for i in range(self.episodes)
+            for i in range(self.episodes * self.replicates)
         ]
 
     def task(self, tip: str, obj: str, tilt: float, index: int) -> EpisodeTask:
@@ -149,5 +159,6 @@ def grid_from_config(cfg: dict, cache_dir: str | None = None) -> GridSpec:
         cache_candidates=cfg["cache_candidates"],
         cache_dir=cache_dir,
         cache_seed=cfg.get("cache_seed", 0),
+        replicates=cfg.get("replicates", 1),
         hands=tuple(HandRef.from_dict(h) for h in cfg.get("hands", [])),
     )

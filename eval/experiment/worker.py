@@ -18,7 +18,7 @@ import numpy as np
 from ..exec import process_state
 from ..sim.cells import Cells
 from .keys import key_stem
-from .seeding import grasp_order
+from .seeding import candidate_order, dealt, episode_seed
 from .spec import EpisodeTask, GridSpec, grid_from_config
 
 
@@ -60,19 +60,24 @@ def _build_state(cfg: dict) -> GridState:
     return GridState(grid, policy, cells)
 
 
-def cell_grasps(state: GridState, tip: str, obj: str, tilt: float) -> tuple[list, str]:
-    """(grasps, source) of a cell: the cache's grasps stable at every checked tilt (possibly none), or the
-    canonical grasp of the scene at ``tilt`` (deg) when the grid runs without a cache."""
+def cell_grasps(state: GridState, tip: str, obj: str, tilt: float) -> tuple[dict, str]:
+    """(candidate index -> grasp, source) of a cell: the cache's grasps stable at every checked tilt (possibly
+    none), or {0: the canonical grasp of the scene at ``tilt`` (deg)} when the grid runs without a cache."""
     from ..sim.canonical import canonical_grasp
 
     if not state.grid.grasp_cache:
-        return [canonical_grasp(state.cells.scene(tip, obj, tilt), state.grid.episode.task_axis_h)], "canonical"
-    return state.cells.grasp_set(tip, obj).stable_grasps(), "cache"
+        return {0: canonical_grasp(state.cells.scene(tip, obj, tilt), state.grid.episode.task_axis_h)}, "canonical"
+    return state.cells.grasp_set(tip, obj).by_candidate(), "cache"
 
 
 def run_episode_task(cfg: dict, task: EpisodeTask, renderer=None) -> tuple[dict, object]:
     """Run one episode in this process: (its journal record, its :class:`eval.sim.runner.EpisodeResult`, None
-    for a ``no_grasp`` record). ``renderer``: see :func:`eval.sim.runner.run_episode`."""
+    for a ``no_grasp`` or ``skipped`` record). ``renderer``: see :func:`eval.sim.runner.run_episode`.
+
+    With the grasp cache, episode i of the cell starts from the i-th of its stable candidates in the cell's
+    order (:func:`.seeding.dealt`) and is seeded by that candidate; a cell with no stable candidate gives a
+    ``no_grasp`` record (a failed episode), an index past the stable ones a ``skipped`` record (not run, not
+    counted). Without the cache: the canonical grasp plus seeded joint noise, seeded by the episode index."""
     from ..sim.runner import run_episode
 
     state = grid_state(cfg)
@@ -85,21 +90,26 @@ def run_episode_task(cfg: dict, task: EpisodeTask, renderer=None) -> tuple[dict,
         "object": task.obj,
         "tilt": task.tilt,
         "index": task.index,
-        "seed": task.seed,
+        "replicate": task.index // grid.episodes,
         "grasp_source": source,
         "n_grasps": len(grasps),
         "policy": state.policy.spec.name,
     }
-    if not grasps:
-        return {**base, "grasp_index": None, "summary": no_grasp_summary()}, None
-    # grasps are dealt without replacement within a cell (a permutation seeded by the cell, not the worker)
-    gi = int(grasp_order(grid.seed, task.obj, task.tilt, len(grasps))[task.index % len(grasps)])
-    rng = np.random.default_rng(task.seed)
     episode = grid.episode
-    if not grid.grasp_cache and episode.grasp_noise == 0.0:
-        episode = replace(episode, grasp_noise=0.02)  # canonical grasp + seeded noise when the cache is off
-    res = run_episode(scene, state.policy, grasps[gi], int(rng.integers(0, 2**63 - 1)), episode, renderer=renderer)
-    return {**base, "grasp_index": gi, "summary": res.summary}, res
+    if grid.grasp_cache:
+        mine = dealt(candidate_order(grid.seed, task.obj, task.tilt, grid.cache_candidates), grasps)
+        if not mine or task.index >= len(mine):
+            summary = no_grasp_summary() if not mine else skipped_summary()
+            return {**base, "seed": task.seed, "candidate": None, "summary": summary}, None
+        cand = mine[task.index]
+        seed = episode_seed(grid.seed, task.obj, task.tilt, cand)
+    else:
+        cand, seed = 0, task.seed
+        if episode.grasp_noise == 0.0:
+            episode = replace(episode, grasp_noise=0.02)  # canonical grasp + seeded noise when the cache is off
+    rng = np.random.default_rng(seed)
+    res = run_episode(scene, state.policy, grasps[cand], int(rng.integers(0, 2**63 - 1)), episode, renderer=renderer)
+    return {**base, "seed": seed, "candidate": cand, "summary": res.summary}, res
 
 
 def run_task(cfg: dict, task: EpisodeTask, traj_dir: str | None = None) -> dict:
@@ -111,12 +121,13 @@ def run_task(cfg: dict, task: EpisodeTask, traj_dir: str | None = None) -> dict:
     return record
 
 
-def no_grasp_summary() -> dict:
-    """The summary of an episode that could not start: no grasp of its cell is stable at every checked tilt."""
+def no_grasp_summary(termination: str = "no_grasp") -> dict:
+    """The summary of an episode that could not start: no grasp of its cell is stable at every checked tilt
+    (``no_grasp``: counts as a failed episode)."""
     return {
         "rot_turns": 0.0,
         "duration": 0.0,
-        "termination": "no_grasp",
+        "termination": termination,
         "success": False,
         "ttft": None,
         "drift": 0.0,
@@ -130,12 +141,16 @@ def no_grasp_summary() -> dict:
     }
 
 
-def warm_task(cfg: dict, tip: str, obj: str) -> str:
-    """Build (or load) one grasp cache in this process; returns a one-line summary."""
-    state = grid_state(cfg)
-    if not state.grid.grasp_cache:
-        return f"{tip}/{obj}: grasp cache off"
-    return state.cells.grasp_set(tip, obj).summary_line()
+def skipped_summary() -> dict:
+    """The summary of an episode index past a cell's stable grasps (``skipped``: not run, left out of every
+    metric, counted in the report as requested but not run)."""
+    return no_grasp_summary("skipped")
+
+
+def warm_task(cfg: dict, tip: str, obj: str, chunk: int = 0) -> dict:
+    """Build (or load) chunk ``chunk`` of one grasp cache in this process; returns its summary
+    (:func:`eval.sim.grasp_cache.grasp_chunk`)."""
+    return grid_state(cfg).cells.grasp_chunk(tip, obj, chunk)
 
 
 def trajectory_arrays(arrays: dict) -> dict:

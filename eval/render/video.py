@@ -13,14 +13,16 @@ frames per simulated second, the last frame held ``hold_end_s`` with the termina
 grasp index, summary, settings, per-frame simulated times, rendering time). Each file is written to a temporary
 name and renamed.
 
-Which episodes: for each fingertip, the episode of the cell that starts from grasp index ``grasp`` of the cell's
-grasp set (the grid deals grasps by a permutation per cell; :func:`episode_for_grasp`), so the fingertips are
-compared from the same slot of their grasp caches; or an explicit episode index.
+Which episodes: for each fingertip, the episode of the cell that starts from candidate grasp ``grasp`` (the
+candidates are shared by every fingertip, :mod:`eval.sim.candidates`; :func:`episode_for_candidate`), so the
+fingertips are compared from the same start; by default the first candidate of the cell's order that every
+rendered fingertip played (:func:`shared_candidate`); or an explicit episode index.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -103,21 +105,44 @@ class VideoResult:
                 " render with the run's --cache-dir)"
             )
         return (
-            f"video: {self.mp4} ({r['key']}, grasp {r['grasp_index']}{where}, {r['n_frames']} frames "
+            f"video: {self.mp4} ({r['key']}, candidate {r['candidate']}{where}, {r['n_frames']} frames "
             f"{fr['width_px'] * len(fr['views'])}x{fr['height_px']} px, rendered in {r['render_s']:.1f} s = "
             f"{r['ms_per_frame']:.0f} ms/frame; strip {self.strip.name})"
         )
 
 
-def episode_for_grasp(grid, tip: str, obj: str, tilt: float, grasp: int, n_grasps: int) -> int:
-    """The smallest episode index of cell (tip, obj, tilt) that the grid starts from grasp index ``grasp``
-    (its grasps are dealt by :func:`eval.experiment.seeding.grasp_order`)."""
-    from ..experiment.seeding import grasp_order
+def episode_for_candidate(grid, tip: str, obj: str, tilt: float, candidate: int, stable) -> int:
+    """The episode index of cell (tip, obj, tilt) that starts from candidate grasp ``candidate`` (``stable``: the
+    tip's stable candidate indices; the grid deals them by :func:`eval.experiment.seeding.dealt`); EvalError
+    where the run plays no episode from it."""
+    from ..experiment.seeding import candidate_order, dealt
 
-    if not (0 <= grasp < n_grasps):
-        raise EvalError(f"--video-grasp = {grasp}; valid: 0..{n_grasps - 1} ({tip}/{obj} has {n_grasps} stable grasps)")
-    perm = grasp_order(grid.seed, obj, tilt, n_grasps)
-    return int(np.flatnonzero(perm == grasp)[0])
+    if not grid.grasp_cache:
+        return 0
+    mine = dealt(candidate_order(grid.seed, obj, tilt, grid.cache_candidates), stable)
+    mine = mine[: grid.episodes * grid.replicates]
+    if candidate not in mine:
+        shown = ", ".join(str(c) for c in mine[:8]) + (", ..." if len(mine) > 8 else "")
+        raise EvalError(
+            f"--video-grasp = {candidate}: {tip}/{obj} at {tilt:g} deg plays no episode from that candidate in this "
+            f"run; valid: a candidate it played ({shown or 'none'})"
+        )
+    return mine.index(candidate)
+
+
+def shared_candidate(grid, tips, obj: str, tilt: float, records) -> int | None:
+    """The first candidate of cell (obj, tilt)'s order that every fingertip in ``tips`` played (journal
+    ``records``), else None (the fingertips share no start grasp in this cell)."""
+    from ..experiment.seeding import candidate_order
+
+    played = {t: set() for t in tips}
+    for r in records:
+        if r.get("object") == obj and float(r.get("tilt", math.nan)) == tilt and r.get("tip") in played:
+            if r.get("candidate") is not None:
+                played[r["tip"]].add(int(r["candidate"]))
+    common = set.intersection(*played.values()) if played else set()
+    order = candidate_order(grid.seed, obj, tilt, grid.cache_candidates)
+    return next((int(c) for c in order if int(c) in common), None)
 
 
 def stem(tip: str, obj: str, tilt: float, index: int) -> str:
@@ -225,7 +250,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     grasps, _source = worker.cell_grasps(state, tip, obj, tilt)
     if not grasps:
         raise EvalError(f"{tip}/{obj}: no grasp stable at every checked tilt; nothing to render")
-    index = req["index"] if "index" in req else episode_for_grasp(grid, tip, obj, tilt, req["grasp"], len(grasps))
+    index = req["index"] if "index" in req else episode_for_candidate(grid, tip, obj, tilt, req["grasp"], grasps)
     task = grid.task(tip, obj, tilt, int(index))
     # pass 1: the plain episode and its recorded arrays (as the grid's trajectories/ holds them: float32)
     t0 = time.perf_counter()
@@ -277,7 +302,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
         if "c" not in caption:
             views = tuple(v.label for v in frames.views) if len(frames.views) > 1 else ()
             cap = Caption(
-                f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (grasp {grasp_index})",
+                f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (candidate {grasp_index})",
                 frames.gravity_px(),
                 views,
                 True,
@@ -296,7 +321,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
         counter["draw_s"] += time.perf_counter() - t1
         return None
 
-    grasp_index = plain["grasp_index"]
+    grasp_index = plain["candidate"]
     t0 = time.perf_counter()
     try:
         rendered, _res = worker.run_episode_task(cfg, task, renderer=renderer)
@@ -318,7 +343,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     png = out_dir / f"{name}.png"
     labels = [f"t {t[k]:.1f} s · {turns[k]:+.2f} turns" for k in strip_steps]
     title = (
-        f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (grasp {grasp_index}): {termination}, "
+        f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (candidate {grasp_index}): {termination}, "
         f"{plain['summary']['rot_turns']:+.2f} turns in {plain['summary']['duration']:.1f} s"
     )
     nv = len(settings.frames.views)
@@ -344,7 +369,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
         "tilt": tilt,
         "index": task.index,
         "seed": task.seed,
-        "grasp_index": grasp_index,
+        "candidate": grasp_index,
         "in_journal": task.index < grid.episodes,
         "summary": plain["summary"],
         "matches_journal": (plain["summary"] == journal[task.key]) if task.key in (journal or {}) else None,
@@ -380,7 +405,7 @@ def _main(job: dict) -> None:
         keys = (
             "stem",
             "key",
-            "grasp_index",
+            "candidate",
             "in_journal",
             "matches_journal",
             "n_frames",

@@ -22,6 +22,8 @@ class Results:
         self.objects = [o["name"] for o in cfg["objects"]]
         self.tilts = [float(t) for t in cfg["tilts"]]
         self.cap = float(cfg.get("episode", {}).get("cap_s", DURATION_CAP_S))
+        self.episodes_per_cell = max(1, int(cfg.get("episodes", 1)))
+        self.replicates = int(cfg.get("replicates", 1))
         order = {
             (tp, o, t): i
             for i, (tp, o, t) in enumerate((a, b, c) for a in self.tips for b in self.objects for c in self.tilts)
@@ -30,20 +32,26 @@ class Results:
             eps, key=lambda e: (order.get((e["tip"], e["object"], float(e["tilt"])), 1 << 30), e["index"])
         )
 
-    def select(self, tip=None, obj=None, tilt=None) -> list[dict]:
-        """Episode records matching the given fingertip, object and tilt (None = any)."""
+    def select(self, tip=None, obj=None, tilt=None, include_skipped: bool = False) -> list[dict]:
+        """Episode records matching the given fingertip, object and tilt (None = any); ``skipped`` records (episode
+        indices past a cell's stable grasps, never run) only with ``include_skipped``."""
         return [
             e
             for e in self.episodes
             if (tip is None or e["tip"] == tip)
             and (obj is None or e["object"] == obj)
             and (tilt is None or float(e["tilt"]) == tilt)
+            and (include_skipped or e["summary"].get("termination") != "skipped")
         ]
 
     def metrics(self, tip=None, obj=None, tilt=None) -> dict:
-        """:func:`eval.experiment.aggregate.group_metrics` of the selection ({"n": 0} when empty)."""
-        eps = self.select(tip, obj, tilt)
-        return group_metrics([e["summary"] for e in eps], cap_s=self.cap) if eps else {"n": 0}
+        """:func:`eval.experiment.aggregate.group_metrics` of the selection ({"n": 0} when empty), with the
+        between-replicate spread where the run has replicates."""
+        eps = self.select(tip, obj, tilt, include_skipped=True)
+        if not eps:
+            return {"n": 0, "n_skipped": 0}
+        reps = [int(e.get("replicate", e["index"] // self.episodes_per_cell)) for e in eps]
+        return group_metrics([e["summary"] for e in eps], cap_s=self.cap, replicates=reps)
 
     def tips_present(self) -> list[str]:
         """Fingertips with at least one episode, in grid order."""

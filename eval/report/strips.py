@@ -83,7 +83,7 @@ def episode_strip(rec: dict, folder: Path, n: int) -> np.ndarray:
     s = rec["summary"]
     title = (
         f"{rec['tip']} · {rec['object']} · tilt {rec['tilt']:g}° · episode {rec['index']} "
-        f"(grasp {rec['grasp_index']}): {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
+        f"(candidate {rec['candidate']}): {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
     )
     labels = [f"t {times[i]:.1f} s" for i in steps]
     return strip([split_views(frames[i], _nviews(rec)) for i in steps], labels, title=title, note=_note(rec))
@@ -100,7 +100,7 @@ def compare_strip(recs: list[dict], folder: Path, n: int) -> np.ndarray:
         title = f"{r['tip']}: {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
         rows.append(strip([split_views(frames[i], _nviews(r)) for i in idx], title=title))
     head = title_row(
-        f"{recs[0]['object']} · tilt {recs[0]['tilt']:g}° · grasp {recs[0]['grasp_index']}: "
+        f"{recs[0]['object']} · tilt {recs[0]['tilt']:g}° · candidate {recs[0]['candidate']}: "
         "fingertips compared at t = " + ", ".join(f"{t:.1f}" for t in times) + " s",
         _note(recs[0]),
         rows[0].shape[1],
@@ -145,7 +145,7 @@ def write_strips(out_dir, dest, n: int = 6) -> list[Path]:
         files.append(p)
     groups: dict[tuple, list[dict]] = {}
     for r in recs:
-        groups.setdefault((r["object"], float(r["tilt"]), r["grasp_index"]), []).append(r)
+        groups.setdefault((r["object"], float(r["tilt"]), r["candidate"]), []).append(r)
     order = _tip_order(out_dir)
     for (obj, tilt, g), rs in groups.items():
         tips = {}
@@ -155,7 +155,7 @@ def write_strips(out_dir, dest, n: int = 6) -> list[Path]:
         if len(tips) < 2:
             continue
         rows = sorted(tips.values(), key=lambda r: (order.get(r["tip"], len(order)), r["tip"]))
-        p = target / f"compare_{obj}_{tilt:g}_grasp{g}.png"
+        p = target / f"compare_{obj}_{tilt:g}_candidate{g}.png"
         iio.imwrite(p, compare_strip(rows, folder, n))
         files.append(p)
     return files

@@ -27,6 +27,8 @@ class Table:
         if v is None or (isinstance(v, float) and math.isnan(v)):
             return "-"
         f = self.formats[j]
+        if f == "str" or isinstance(v, str):
+            return str(v)
         if f == "pct":
             return f"{100 * v:.0f}%"
         if f == "pctd":

@@ -24,7 +24,7 @@ import numpy as np
 from fingertips.common import atomic_write_bytes
 
 from ..errors import EvalError
-from ..experiment.stats import bootstrap_ci, diff_ci
+from ..experiment.stats import binom_ci, mean_ci, unpaired_diff
 from .ppo import PPOSettings
 from .settings import EnvSettings, RewardWeights
 from .train import TrainConfig, read_curves, train
@@ -145,7 +145,7 @@ def write_summary(cfg: StudyConfig, out) -> Path:
         for j, x in enumerate(grid):
             col = ys[:, j] if len(ys) else np.zeros(0)
             col = col[np.isfinite(col)]
-            lo, hi = bootstrap_ci(col) if len(col) > 1 else (math.nan, math.nan)
+            lo, hi = mean_ci(col)
             w.writerow(
                 [int(x), arm, key, f"{col.mean():.6g}" if len(col) else "nan", f"{lo:.6g}", f"{hi:.6g}", len(col)]
             )
@@ -178,7 +178,7 @@ def write_summary(cfg: StudyConfig, out) -> Path:
         f"{', residual on the ' + cfg.residual + ' gait' if cfg.residual else ', from scratch'}. "
         f"Evaluation: {cfg.object}, tilts {', '.join(f'{t:g}' for t in cfg.tilts)} deg, {cfg.episodes} episodes "
         "per cell and seed, 35 s cap, the evaluation grasp cache (seed 0). CIs: 95 % bootstrap over episodes "
-        "(seeds pooled).",
+        "(seeds pooled; SR: Wilson 95 %; the GQ - vanilla difference unpaired).",
         "",
         "| Fingertip | vanilla SR | GQ SR | vanilla Rot (turns) | GQ Rot (turns) | GQ - vanilla Rot [95 % CI] |"
         + (" base gait SR | base gait Rot |" if has_base else ""),
@@ -190,8 +190,8 @@ def write_summary(cfg: StudyConfig, out) -> Path:
             v = outcomes.get((arm, tip), [])
             rot = [x[0] for x in v]
             sr = [x[1] for x in v]
-            slo, shi = bootstrap_ci(sr)
-            rlo, rhi = bootstrap_ci(rot)
+            slo, shi = binom_ci(int(sum(sr)), len(sr))
+            rlo, rhi = mean_ci(rot)
             cells[arm] = (rot, sr)
             w.writerow(
                 [
@@ -206,7 +206,8 @@ def write_summary(cfg: StudyConfig, out) -> Path:
                     _f(rhi),
                 ]
             )
-        d, lo, hi = diff_ci(cells["gq"][0], cells["vanilla"][0])
+        c = unpaired_diff(cells["gq"][0], cells["vanilla"][0])
+        d, lo, hi = c.diff, c.lo, c.hi
         lines.append(
             f"| {tip} | {_pct(cells['vanilla'][1])} | {_pct(cells['gq'][1])} | {_rot(cells['vanilla'][0])} | "
             f"{_rot(cells['gq'][0])} | {d:+.2f} [{lo:+.2f}, {hi:+.2f}] |"
@@ -284,14 +285,14 @@ def _f(x) -> str:
 def _pct(v) -> str:
     if not v:
         return "-"
-    lo, hi = bootstrap_ci(v)
+    lo, hi = binom_ci(int(sum(v)), len(v))
     return f"{100 * np.mean(v):.0f} % [{100 * lo:.0f}, {100 * hi:.0f}]"
 
 
 def _rot(v) -> str:
     if not v:
         return "-"
-    lo, hi = bootstrap_ci(v)
+    lo, hi = mean_ci(v)
     return f"{np.mean(v):.2f} [{lo:.2f}, {hi:.2f}]"
 
 

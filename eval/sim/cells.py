@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from .episode import TASK_AXIS_H
-from .grasp_cache import GraspSet, grasp_set
+from .grasp_cache import GraspSet, grasp_chunk, grasp_set
 from .objects import ObjectSpec
 from .scene import PhysicsSpec, Scene
 
@@ -31,7 +31,7 @@ class Cells:
         physics: PhysicsSpec = PhysicsSpec(),
         tilts=(0.0,),
         task_axis_h=TASK_AXIS_H,
-        n_candidates: int = 24,
+        n_candidates: int = 1000,
         seed: int = 0,
         cache_dir: str | None = None,
         hands: Mapping | None = None,
@@ -68,3 +68,19 @@ class Cells:
                 hand=self.hands.get(tip),
             )
         return self._grasp_sets[key]
+
+    def grasp_chunk(self, tip: str, obj: str, chunk: int) -> dict:
+        """Build (or find) chunk ``chunk`` of cell (``tip``, ``obj``)'s grasp set in the disk cache (one parallel
+        job of a cache build); its summary (:func:`eval.sim.grasp_cache.grasp_chunk`)."""
+        return grasp_chunk(
+            self.tips[tip],
+            self.objects[obj],
+            self.tilts,
+            self.physics,
+            self.task_axis_h,
+            n_candidates=self.n_candidates,
+            chunk=chunk,
+            seed=self.seed,
+            cache_dir=self.cache_dir,
+            hand=self.hands.get(tip),
+        )

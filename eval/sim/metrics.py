@@ -1,8 +1,10 @@
 """Per-episode metrics exactly as the paper defines them (Appendix "Experimental Details").
 
 Per episode: cumulative rotation about the task axis (integrated, not wrapped; turns), duration (s),
-termination cause, time to the first full turn, off-axis drift, mean grasp quality, contact migration per tip,
-and the gated success (held >= 10 s and |rotation| >= 0.15 turns). The metrics of a group of episodes (a cell
+termination cause, time to the first full turn, off-axis drift (the largest tilt of the object's axis, its
+final tilt and its axial slide along the task axis), mean grasp quality, contact migration per tip, and the
+gated success (held >= 10 s and >= 0.15 turns in the commanded direction: an object rolled out backwards is
+not a success). The metrics of a group of episodes (a cell
 of a grid) are :func:`eval.experiment.aggregate.group_metrics`.
 """
 
@@ -18,7 +20,7 @@ TURN = 2.0 * math.pi
 SUCCESS_HOLD_S = 10.0
 SUCCESS_MIN_TURNS = 0.15
 DURATION_CAP_S = 35.0
-TERMINATIONS = ("timeout", "fell", "displaced", "unstable", "no_grasp")
+TERMINATIONS = ("timeout", "fell", "displaced", "unstable", "no_grasp", "skipped")
 
 
 def rotation_increments(quats_w: np.ndarray, axis_w) -> tuple[np.ndarray, np.ndarray]:
@@ -68,6 +70,24 @@ def axis_drift(quats_w: np.ndarray, axis_w) -> float:
     return float(np.arccos(c).max())
 
 
+def axis_tilt_final(quats_w: np.ndarray, axis_w) -> float:
+    """Angle (rad) between the object axis that started along ``axis_w`` and ``axis_w`` at the last sample."""
+    n = np.asarray(axis_w, float)
+    n = n / np.linalg.norm(n)
+    mats = quat_to_mat_batch(np.asarray(quats_w, float).reshape(-1, 4)[[0, -1]])
+    a0 = mats[0].T @ n
+    return float(np.arccos(np.clip(n @ mats[1] @ a0, -1.0, 1.0)))
+
+
+def axial_slide(pos: np.ndarray, axis_w) -> float:
+    """Displacement (m) of the object along unit ``axis_w`` from the first to the last sample of ``pos`` (N, 3;
+    the frame of ``axis_w``): the off-axis (Y_c) drift of an object whose axis lies along the task axis."""
+    n = np.asarray(axis_w, float)
+    n = n / np.linalg.norm(n)
+    p = np.asarray(pos, float).reshape(-1, 3)
+    return float((p[-1] - p[0]) @ n)
+
+
 def contact_migration(points_tip: np.ndarray, window: int = 1) -> np.ndarray:
     """Path length (m) travelled by each tip's contact point on the tip surface (tip frame).
 
@@ -97,6 +117,7 @@ def is_success(
     hold_s: float = SUCCESS_HOLD_S,
     min_turns: float = SUCCESS_MIN_TURNS,
 ) -> bool:
-    """The paper's gated success: held for at least ``hold_s`` (s) and |rotation| >= ``min_turns``.
-    An episode that went unstable in simulation is never a success."""
-    return termination != "unstable" and duration >= hold_s - 1e-9 and abs(rot_turns) >= min_turns
+    """The paper's gated success: held for at least ``hold_s`` (s) and at least ``min_turns`` of rotation in the
+    commanded direction (``rot_turns`` is signed: an object rolled out backwards is no success). An episode that
+    went unstable in simulation is never a success."""
+    return termination != "unstable" and duration >= hold_s - 1e-9 and rot_turns >= min_turns

@@ -26,7 +26,16 @@ from .episode import MAX_STEP_ROTATION, EpisodeSpec, GraspState, Randomization
 from .frames import mat_to_quat, quat_mul_batch
 from .interface import ObsBuilder, PolicySpec, TargetMap, check_policy
 from .landing import landing_summary
-from .metrics import TURN, axis_drift, contact_migration, is_success, rotation_increments, time_to_first_turn
+from .metrics import (
+    TURN,
+    axial_slide,
+    axis_drift,
+    axis_tilt_final,
+    contact_migration,
+    is_success,
+    rotation_increments,
+    time_to_first_turn,
+)
 from .quality import grasp_quality_batch
 from .scene import Scene, per_sample_contacts
 
@@ -259,6 +268,8 @@ class Episode:
             "success": is_success(duration, rot, self.termination),
             "ttft": time_to_first_turn(t, cum),
             "drift": axis_drift(quats, spec.axis_h),
+            "axis_tilt_final": axis_tilt_final(quats, spec.axis_h),
+            "axial_slide_m": axial_slide(poss, spec.axis_h),
             "off_axis": float(np.sum(off)),
             "q_mean": float(np.mean(qual)),
             "migration": [float(x) for x in contact_migration(tip_points, window=max(1, int(round(0.5 / self.dt))))],

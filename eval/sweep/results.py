@@ -2,12 +2,14 @@
 
 Per feasible point (all objects and tilts pooled): n episodes, SR, Rot, TTT (s, capped), off-axis drift (rad),
 patch fraction (mean over the episodes with contact of the fraction of contact time on the designed patch),
-mean grasp quality q (m^2), each with a seeded 95 % percentile-bootstrap CI over episodes, and the objective
-(mean of its per-episode values) with its CI. The best point is the one with the highest objective among
-the points that got the most episodes (a search's pruned points do not compete with full ones); ties go to
-the higher Rot, then the name. Whether it beats the runner-up is decided by the unpaired bootstrap CI of the
-difference of their objectives (and a permutation test): "beyond its CI" = the CI of the difference lies
-above 0.
+mean grasp quality q (m^2), each with a seeded 95 % percentile-bootstrap CI over episodes (from 5 episodes on;
+SR: Wilson 95 %), and the objective (mean of its per-episode values) with its CI. The best point is the one
+with the highest objective among the points that got the most episodes (a search's pruned points do not compete
+with full ones); ties go to the higher Rot, then the name. Every point plays the same shared candidate grasps
+(:mod:`eval.sim.candidates`), so whether the best beats the runner-up is decided on the episodes both start
+from the same candidate in the same cell: the paired bootstrap CI of the difference of their objectives and a
+sign-flip permutation test ("beyond its CI" = the CI lies above 0); unpaired, and labelled so, only where they
+share no start.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import math
 from pathlib import Path
 
 from ..experiment.aggregate import group_metrics
-from ..experiment.stats import bootstrap_ci, diff_ci, permutation_p
+from ..experiment.stats import mean_ci, paired_diff, unpaired_diff
 from .options import SweepSpec
 from .run import point_episodes
 
@@ -32,7 +34,7 @@ SHOWN = (
 
 
 def _ci(values) -> list[float]:
-    lo, hi = bootstrap_ci(values, n_boot=1000, seed=0)
+    lo, hi = mean_ci(values)
     return [lo, hi]
 
 
@@ -51,7 +53,14 @@ def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
     patch = [x["landing"]["patch_fraction"] for x in s if (x.get("landing") or {}).get("patch_fraction") is not None]
     drift = [float(x.get("drift") or 0.0) for x in s]
     qual = [float(x.get("q_mean") or 0.0) for x in s]
+    eps = [e for e in eps if e["summary"].get("termination") != "skipped"]
+    s = [e["summary"] for e in eps]
     obj = [spec.objective.episode_value(x, cap) for x in s]
+    by_start = {
+        f"{e['object']}|{float(e['tilt']):g}|{e['candidate']}": v
+        for e, v in zip(eps, obj)
+        if e.get("candidate") is not None
+    }
     row.update(
         {
             "sr": g["sr"],
@@ -69,6 +78,7 @@ def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
             "objective": float(sum(obj) / len(obj)),
             "objective_ci": _ci(obj),
             "objective_values": obj,
+            "objective_by_start": by_start,
             "terminations": {k: g[k] for k in ("timeout", "fell", "displaced", "unstable", "no_grasp")},
         }
     )
@@ -109,8 +119,15 @@ def verdict(rows: list[dict]) -> dict:
             "text": f"Best: {best['name']} (the only fully evaluated point; nothing to compare it with).",
         }
     ru = ranked[1]
-    d, lo, hi = diff_ci(best["objective_values"], ru["objective_values"], n_boot=2000, seed=0)
-    p = permutation_p(best["objective_values"], ru["objective_values"], n_perm=2000, seed=0)
+    a, b = best.get("objective_by_start") or {}, ru.get("objective_by_start") or {}
+    common = [k for k in a if k in b]
+    if len(common) >= 2:
+        c = paired_diff([a[k] for k in common], [b[k] for k in common])
+        how = f"paired over the {c.n} start grasps both played"
+    else:
+        c = unpaired_diff(best["objective_values"], ru["objective_values"])
+        how = "UNPAIRED (the two points share no start grasp)"
+    d, lo, hi, p = c.diff, c.lo, c.hi, c.p
     beats = bool(lo > 0)
     bl, bh = best["objective_ci"]
     rl, rh = ru["objective_ci"]
@@ -118,7 +135,7 @@ def verdict(rows: list[dict]) -> dict:
         f"Best: {best['name']} (kx {best['kx']:g}, ky {best['ky']:g} 1/m), objective {best['objective']:.3g} "
         f"[95 % CI {bl:.3g}, {bh:.3g}], n = {best['n']}; runner-up: {ru['name']} {ru['objective']:.3g} "
         f"[{rl:.3g}, {rh:.3g}], n = {ru['n']}. Difference {d:+.3g} [95 % CI {lo:+.3g}, {hi:+.3g}], "
-        f"permutation p = {p:.3g}: the best point "
+        f"{how}, permutation p = {p:.3g}: the best point "
         + (
             "beats the runner-up beyond its CI."
             if beats
@@ -133,5 +150,9 @@ def verdict(rows: list[dict]) -> dict:
         "difference": d,
         "difference_ci": [lo, hi],
         "p": p,
-        "text": text,
+        "paired": c.paired,
+        "pairs": c.n,
+        "text": text
+        + " (Ranking: highest objective among the points with the most episodes; ties go to the higher Rot, then "
+        "the name.)",
     }

@@ -154,7 +154,6 @@ def _evaluate(
         run.walls[name] += seconds
 
     def cache(line):
-        run.cache_lines.append(line)
         hooks.call("cache", line)
 
     res = run_grids(
@@ -169,6 +168,7 @@ def _evaluate(
         pool=pool,
         on_phase=phase,
     )
+    run.cache_lines += [line for r in res for line in r.cache_lines]
     run.n_run += sum(r.n_run for r in res)
     if upto is None:
         run.n_skipped += sum(r.n_skipped for r in res)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from eval.sim.grasp_cache import canonical_grasp
+from eval.sim.canonical import canonical_grasp
 from eval.sim.objects import PRESET_OBJECTS
 from eval.sim.scene import Scene
 

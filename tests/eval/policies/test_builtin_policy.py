@@ -117,7 +117,7 @@ def test_contact_lands_on_a_cast_tips_designed_patch():
     """Issue #10's bar on a cast preset: >= 70 % of the tip-object contact time on the designed patch (can,
     palm down, the tilt with the most off-patch contact in the grid), from held-out grasps (cache seed 5)."""
     sc = Scene.create("aligned", PRESET_OBJECTS["cylinder"], 180.0)
-    grasps = grasp_set("aligned", sc.obj, (180.0,), n_candidates=6, seed=5).stable_grasps()
+    grasps = grasp_set("aligned", sc.obj, (180.0,), n_candidates=20, seed=5).stable_grasps()
     assert grasps
     pol = load_policy("builtin")
     runs = [run_episode(sc, pol, g, 20 + i, EpisodeSpec(cap_s=CAP_S)).summary for i, g in enumerate(grasps[:3])]

@@ -149,9 +149,12 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     vids = tmp_path / "run" / "videos"
     sides = sorted(vids.glob("*.json"))
     assert len(sides) == 2 and sum("video: " in line for line in lines) == 2
+    starts = {json.loads(side.read_text())["candidate"] for side in sides}
+    assert len(starts) == 1 and None not in starts  # both tips rendered from the same shared start grasp
     for side in sides:
         rec = json.loads(side.read_text())
-        assert rec["grasp_index"] == 0 and rec["metrics_unchanged"] and rec["render_s"] > 0
+        assert rec["metrics_unchanged"] and rec["render_s"] > 0
+        assert rec["in_journal"] and journal[rec["key"]]["candidate"] == rec["candidate"]
         if rec["in_journal"]:
             assert rec["summary"] == journal[rec["key"]]["summary"]  # the video is the journal's episode
             assert rec["matches_journal"] is True
@@ -164,9 +167,11 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
         png = imageio.imread(vids / f"{rec['stem']}.png")
         assert png.shape[1] == 3 * 128 + 2 * 4 and png.shape[0] > 2 * 96  # 3 frames, the two views stacked
     strips = tmp_path / "run" / "report" / "strips"
-    assert (strips / "compare_ball_90_grasp0.png").is_file()  # both fingertips from grasp 0
+    (start,) = starts
+    compare = f"compare_ball_90_candidate{start}.png"
+    assert (strips / compare).is_file()  # both fingertips from the same candidate
     assert len(list(strips.glob("*.png"))) == 3
-    assert "strips/compare_ball_90_grasp0.png" in (tmp_path / "run" / "report" / "report.md").read_text()
+    assert f"strips/{compare}" in (tmp_path / "run" / "report" / "report.md").read_text()
     # the report again with GL disabled (MUJOCO_GL=disable): strips are decoded from the MP4 files
     res = subprocess.run(
         [sys.executable, str(ROOT / "cli.py"), "report", str(tmp_path / "run"), "--no-plots", "--strip-frames", "2"],
@@ -175,7 +180,7 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
         env=_env(MUJOCO_GL="disable"),
     )
     assert res.returncode == 0, res.stderr
-    assert imageio.imread(strips / "compare_ball_90_grasp0.png").shape[1] == 2 * 128 + 4
+    assert imageio.imread(strips / compare).shape[1] == 2 * 128 + 4
     # tipcast video: a journal episode of the finished run again, exactly
     from eval.api import render_run
 

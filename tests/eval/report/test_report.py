@@ -35,7 +35,7 @@ def journal(path, rows, tips=TIPS):
         "seed": 0,
     }
     lines = [{"type": "header", "config": cfg, "config_hash": "x"}]
-    for i, (tip, obj, tilt, rot, dur, term) in enumerate(rows):
+    for i, (tip, obj, tilt, rot, dur, term, *cand) in enumerate(rows):
         lines.append(
             {
                 "type": "episode",
@@ -46,6 +46,7 @@ def journal(path, rows, tips=TIPS):
                 "index": i,
                 "seed": i,
                 "n_grasps": 3,
+                "candidate": cand[0] if cand else None,
                 "summary": {
                     "rot_turns": rot,
                     "duration": dur,
@@ -76,13 +77,13 @@ def test_tables_in_the_papers_formats(tmp_path):
         ],
     )
     swap, per_tilt, extra, landing, differs, *cells = tables(tmp_path)
-    assert swap.columns == ["Rot", "Std", "Best", "TTT", "TTFT", "SR"]
+    assert swap.columns == ["Rot", "Std", "Best", "TTT", "TTFT", "SR", "n", "Slide (mm)", "Tilt (deg)"]
     md = swap.markdown()
     # Std is the sample standard deviation (n - 1)
     assert "| aligned | **1.90** | 1.22 | **2.70** | **30.0** | **10.0** | **100%** |" in md  # ties are all bold
     assert "| flat | 0.37 | 0.55 | 1.00 | 17.3 | **10.0** | 33% |" in md
     rows = list(csv.reader(io.StringIO(swap.csv())))
-    assert rows[0] == ["Fingertip", "Rot", "Std", "Best", "TTT", "TTFT", "SR"]
+    assert rows[0] == ["Fingertip", "Rot", "Std", "Best", "TTT", "TTFT", "SR", "n", "Slide (mm)", "Tilt (deg)"]
     aligned = dict(zip(rows[0], rows[1]))
     assert float(aligned["Rot"]) == pytest.approx(1.9) and float(aligned["SR"]) == 1.0
     assert float(aligned["TTT"]) == pytest.approx(30.0)
@@ -90,11 +91,11 @@ def test_tables_in_the_papers_formats(tmp_path):
     assert r"\toprule" in tex and r"\midrule" in tex and r"\bottomrule" in tex and r"\textbf{1.90}" in tex
     assert r"33\%" in tex and r"\textbf{100\%}" in tex
     # per-tilt: grouped by tilt, Rot/TTT per object, SR/Timeout/Early
-    assert per_tilt.columns == ["Rot", "TTT", "Rot", "TTT", "SR", "Timeout", "Early"]
+    assert per_tilt.columns == ["Rot", "TTT", "Rot", "TTT", "SR", "Timeout", "Early", "n", "Slide (mm)", "Tilt (deg)"]
     lab = [r[0] for r in per_tilt.rows]
     assert lab == [["0°", "aligned"], ["0°", "flat"], ["180°", "aligned"], ["180°", "flat"]]
     flat180 = per_tilt.rows[3][1]
-    assert flat180[4:] == [0.0, 1, 1]
+    assert flat180[4:7] == [0.0, 1, 1] and flat180[7] == 2  # SR, timeouts, early; n = 2 episodes
     ptex = per_tilt.latex()
     assert r"\multicolumn{2}{c}{Cylinder}" in ptex and r"\cmidrule(lr){3-4}" in ptex and r"180\textdegree{}" in ptex
     assert extra.rows[0][1][-6:-2] == [1.0, 2.0, 0.0, 0.0]  # migration in mm
@@ -108,17 +109,32 @@ def test_tables_in_the_papers_formats(tmp_path):
     assert 10 < mass["aligned"] < 20 and mass["aligned"] != mass["flat"]
 
 
-def test_compare_against_a_reference(tmp_path):
+def test_compare_against_a_reference_is_paired_by_start_grasp(tmp_path):
+    """Candidates 0..5 on both tips; aligned - stock per candidate is 1.8 + 0.1 c, so the paired mean is 2.05 and
+    the sign-flip p is exact: only the all-plus and all-minus patterns of the six differences reach it (2/64).
+    Candidate 6 is played by stock alone: it is not a pair and changes nothing."""
+    rows = [("stock", "cylinder", 0.0, 0.2 + 0.1 * c, 35.0, "timeout", c) for c in range(7)]
+    rows += [("aligned", "cylinder", 0.0, 2.0 + 0.2 * c, 35.0, "timeout", c) for c in range(6)]
+    journal(tmp_path, rows, tips=["stock", "aligned"])
+    cmp = next(t for t in tables(tmp_path) if t.name == "compare")
+    ((label, vals),) = cmp.rows
+    assert label == ["aligned", "paired"]
+    n_pairs, d_rot, lo, hi, p = vals[:5]
+    assert n_pairs == 6 and d_rot == pytest.approx(2.05) and lo < 2.05 < hi
+    assert p == pytest.approx(2 / 64)
+    assert vals[5] == pytest.approx(0.0)  # both succeed every time: no SR difference
+    assert vals[-1] == "yes" and vals[-2] > 0  # the Rot CI excludes 0; the MDE is reported
+    assert "+0%" in cmp.markdown() and "paired by start grasp" in cmp.title
+
+
+def test_compare_without_shared_starts_is_labelled_unpaired(tmp_path):
     rows = [("stock", "cylinder", 0.0, 0.2 + 0.1 * i, 35.0, "timeout") for i in range(6)]
     rows += [("aligned", "cylinder", 0.0, 2.0 + 0.1 * i, 35.0, "timeout") for i in range(6)]
     journal(tmp_path, rows, tips=["stock", "aligned"])
     cmp = next(t for t in tables(tmp_path) if t.name == "compare")
     ((label, vals),) = cmp.rows
-    assert label == ["aligned"]
-    d_rot, lo, hi, p = vals[:4]
-    assert d_rot == pytest.approx(1.8) and lo < 1.8 < hi and p < 0.01
-    assert vals[4] == pytest.approx(0.0)  # both succeed every time: no SR difference
-    assert "+0%" in cmp.markdown()
+    assert label == ["aligned", "UNPAIRED"]
+    assert vals[1] == pytest.approx(1.8) and vals[2] < 1.8 < vals[3] and vals[4] < 0.01
 
 
 def test_write_report_files(tmp_path):

@@ -45,7 +45,8 @@ def test_summary_from_curves(tmp_path):
     assert "| stock |" in text and "Budget per run: 300 env steps" in text
     lines = (tmp_path / "summary" / "curves.csv").read_text().splitlines()
     last = [ln.split(",") for ln in lines if ln.startswith("300,gq,return_mean")][0]
-    assert float(last[3]) == pytest.approx(3.5) and int(last[6]) == 2 and not math.isnan(float(last[4]))
+    # two seeds: the mean, but no bootstrap interval below five values
+    assert float(last[3]) == pytest.approx(3.5) and int(last[6]) == 2 and math.isnan(float(last[4]))
     assert (tmp_path / "summary" / "curves.png").stat().st_size > 1000
 
 

@@ -75,7 +75,7 @@ def test_success_gate_edges_and_cap():
     assert is_success(10.0, 0.15)
     assert not is_success(9.99, 1.0)
     assert not is_success(35.0, 0.149)
-    assert is_success(35.0, -0.2)  # magnitude
+    assert not is_success(35.0, -0.2)  # the task direction only: rolled out backwards is no success
     assert not is_success(35.0, 2.0, "unstable")
     g = group_metrics([{"rot_turns": 0.0, "duration": 40.0, "termination": "timeout", "success": False, "ttft": None}])
     assert g["ttt"] == 35.0 and math.isnan(g["ttft"])

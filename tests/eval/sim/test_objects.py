@@ -5,7 +5,7 @@ import pytest
 import trimesh
 
 from eval import EvalError
-from eval.sim.grasp_cache import canonical_grasp
+from eval.sim.canonical import canonical_grasp
 from eval.sim.interface import HoldPolicy
 from eval.sim.objects import PRESET_OBJECTS, parse_object
 from eval.sim.runner import EpisodeSpec, run_episode
