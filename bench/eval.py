@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 
 
 def _scene_and_grasp(tip="stock", obj="cylinder", tilt=0.0):
-    from eval.sim.grasp_cache import canonical_grasp
+    from eval.sim.canonical import canonical_grasp
     from eval.sim.objects import PRESET_OBJECTS
     from eval.sim.scene import Scene
 
@@ -182,22 +182,32 @@ def scaling(policy_ref: str, n_eps: int = 6, cap_s: float = 10.0) -> tuple[float
     return rates[0], rates[1]
 
 
-def full_grid(policy_ref: str, episodes: int) -> tuple[float, float, int]:
-    """(wall of the episodes, wall of the grasp-cache phase, episodes run). Grasp caches are built once per
-    (fingertip, object) and then read from disk; the cache phase is reported separately."""
+def full_grid(policy_ref: str, episodes: int, bare_rate: float) -> dict:
+    """The full grid end to end on 2 processes, cold (fresh grasp caches, built first) and warm (the same grid
+    again into another folder: caches read from disk). Its physics floor: the bare ``mj_step`` time of the same
+    physics steps (every episode's settle plus its control steps, from the journal) at ``bare_rate`` steps/s on
+    one core, divided by the 2 workers."""
     from eval.api import make_grid
     from eval.experiment.driver import run_grid
+    from eval.experiment.journal import read_journal
 
+    out: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         grid = make_grid(episodes=episodes, policy=policy_ref, cache_dir=str(Path(tmp) / "cache"))
-        marks = {}
-        t0 = time.perf_counter()
-        run = run_grid(
-            grid, Path(tmp) / "out", workers=2, on_cache=lambda _l: marks.__setitem__("c", time.perf_counter())
+        for phase in ("cold", "warm"):
+            walls: dict = {}
+            t0 = time.perf_counter()
+            run = run_grid(grid, Path(tmp) / phase, workers=2, on_phase=lambda n, s, w=walls: w.__setitem__(n, s))
+            out[phase] = {"wall": time.perf_counter() - t0, **walls, "n": run.n_run}
+        _, eps = read_journal(Path(tmp) / "warm")
+        dt = grid.physics.timestep
+        steps = sum(
+            (e["summary"]["duration"] + grid.episode.settle_s) / dt
+            for e in eps
+            if e["summary"]["termination"] not in ("skipped", "no_grasp")
         )
-        t1 = time.perf_counter()
-    cache = marks.get("c", t0) - t0
-    return t1 - t0 - cache, cache, run.n_run
+    out["floor"] = steps / bare_rate / 2
+    return out
 
 
 def main() -> None:
@@ -224,13 +234,17 @@ def main() -> None:
         f"in 1 vs 2 processes: {b2 / b1:.2f}x -> harness reaches {(r2 / r1) / (b2 / b1):.2f} of it"
     )
     if not a.skip_grid:
-        wall, cache, n = full_grid(a.policy, a.grid_episodes)
-        full = wall * 10 / a.grid_episodes
-        print(f"grasp caches: 15 built on 2 processes in {cache:.0f} s (once; later runs read them from disk)")
+        g = full_grid(a.policy, a.grid_episodes, bare)
+        cold, warm, floor = g["cold"], g["warm"], g["floor"]
         print(
-            f"grid: {n} episodes (5 x 3 x 4 x {a.grid_episodes}, 35 s cap) on 2 processes in {wall:.0f} s"
-            + (f" -> {full:.0f} s extrapolated to 10 episodes" if a.grid_episodes != 10 else "")
-            + f" (goal <= 300 s: ratio {full / 300:.2f}, {'OK' if full <= 300 else 'MISSED'})"
+            f"grid cold: {cold['n']} episodes (5 x 3 x 4 x {a.grid_episodes}, 35 s cap) on 2 processes in "
+            f"{cold['wall']:.0f} s (grasp caches {cold.get('caches', 0):.0f} s, "
+            f"episodes {cold.get('episodes', 0):.0f} s)"
+        )
+        print(
+            f"grid warm: {warm['wall']:.0f} s (caches read in {warm.get('caches', 0):.1f} s); physics floor (bare "
+            f"mj_step of the same steps / 2 workers) {floor:.0f} s -> floor / wall = {floor / warm['wall']:.2f} warm "
+            f"(goal >= 0.8: {'OK' if floor / warm['wall'] >= 0.8 else 'MISSED'}), {floor / cold['wall']:.2f} cold"
         )
 
 

@@ -160,6 +160,10 @@ def check_episode(rec: dict) -> str | None:
         v = rec.get(key)
         if not isinstance(v, int) or isinstance(v, bool) or v < 0:
             return f"the episode's '{key}' is not a non-negative integer"
+    for key in ("candidate", "replicate"):  # absent in journals from before shared candidates
+        v = rec.get(key)
+        if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < 0):
+            return f"the episode's '{key}' is not a non-negative integer or null"
     if rec["key"] != episode_key(rec["tip"], rec["object"], rec["tilt"], rec["index"]):
         return f"the episode's key {rec['key']!r} does not match its tip, object, tilt and index"
     s = rec.get("summary")

@@ -38,16 +38,22 @@ def swap_table(res: Results, eps_filter=None, name="swap", title=None) -> Table:
         g = res.metrics(tip=tp, **f)
         if g["n"]:
             vals = [g["rot"], g["std"], g["best"], g["ttt"], g["ttft"], g["sr"], g["n"], g["slide_abs_mm"]]
-            rows.append(([tp], [*vals, g["tilt_max_deg"]]))
+            rows.append(([tp], [*vals, g["tilt_max_deg"], ended_early(g)]))
     return Table(
         name,
         title or "Fingertip-swap comparison under a fixed policy (all objects and tilts)",
         ["Fingertip"],
-        ["Rot", "Std", "Best", "TTT", "TTFT", "SR", "n", "Slide (mm)", "Tilt (deg)"],
+        ["Rot", "Std", "Best", "TTT", "TTFT", "SR", "n", "Slide (mm)", "Tilt (deg)", "Ended early"],
         rows,
-        [".2f", ".2f", ".2f", ".1f", ".1f", "pct", "int", ".1f", ".1f"],
-        [1, 0, 1, 1, -1, 1, 0, -1, -1],
+        [".2f", ".2f", ".2f", ".1f", ".1f", "pct", "int", ".1f", ".1f", "str"],
+        [1, 0, 1, 1, -1, 1, 0, -1, -1, 0],
     )
+
+
+def ended_early(g: dict) -> str:
+    """The termination causes of a group's episodes that ended before the cap, e.g. "displaced 8, fell 1"."""
+    parts = [f"{k.replace('_', ' ')} {g[k]}" for k in ("displaced", "fell", "unstable", "no_grasp") if g.get(k)]
+    return ", ".join(parts) or "none"
 
 
 def tilt_table(res: Results) -> Table:
@@ -176,17 +182,33 @@ def landing_table(res: Results, name="landing", title=None, **sel) -> Table:
         eps = res.select(tip=tp, **sel)
         if not eps:
             continue
-        land = res.metrics(tip=tp, **sel)["landing"]
+        g = res.metrics(tip=tp, **sel)
+        land = g["landing"]
         per = [f[0] if t > 0 else math.nan for f, t in zip(land["fractions"], land["contact_time"])]
-        rows.append(([tp], [*land["region_fractions"], *per, sum(land["contact_time"]) / len(eps)]))
+        drift = [g["slide_abs_mm"], g["tilt_max_deg"]]
+        rows.append(([tp], [*land["region_fractions"], *per, sum(land["contact_time"]) / len(eps), *drift]))
     return Table(
         name,
-        title or "Contact landing: fraction of fingertip-object contact time per region of the fingertip",
+        title
+        or "Contact landing: fraction of fingertip-object contact time per region of the fingertip, and the "
+        "object's off-axis drift beside it (mean |axial slide| along the task axis, largest axis tilt)",
         ["Fingertip"],
-        ["Patch", "End", "Sides", "Back", "Patch ff", "Patch mf", "Patch rf", "Patch th", "Contact (s/ep)"],
+        [
+            "Patch",
+            "End",
+            "Sides",
+            "Back",
+            "Patch ff",
+            "Patch mf",
+            "Patch rf",
+            "Patch th",
+            "Contact (s/ep)",
+            "Slide (mm)",
+            "Tilt (deg)",
+        ],
         rows,
-        ["pct"] * 8 + [".1f"],
-        [1, -1, -1, -1, 1, 1, 1, 1, 0],
+        ["pct"] * 8 + [".1f", ".1f", ".1f"],
+        [1, -1, -1, -1, 1, 1, 1, 1, 0, -1, -1],
     )
 
 

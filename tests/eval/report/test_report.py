@@ -77,13 +77,25 @@ def test_tables_in_the_papers_formats(tmp_path):
         ],
     )
     swap, per_tilt, extra, landing, differs, *cells = tables(tmp_path)
-    assert swap.columns == ["Rot", "Std", "Best", "TTT", "TTFT", "SR", "n", "Slide (mm)", "Tilt (deg)"]
+    assert swap.columns == ["Rot", "Std", "Best", "TTT", "TTFT", "SR", "n", "Slide (mm)", "Tilt (deg)", "Ended early"]
     md = swap.markdown()
     # Std is the sample standard deviation (n - 1)
     assert "| aligned | **1.90** | 1.22 | **2.70** | **30.0** | **10.0** | **100%** |" in md  # ties are all bold
     assert "| flat | 0.37 | 0.55 | 1.00 | 17.3 | **10.0** | 33% |" in md
     rows = list(csv.reader(io.StringIO(swap.csv())))
-    assert rows[0] == ["Fingertip", "Rot", "Std", "Best", "TTT", "TTFT", "SR", "n", "Slide (mm)", "Tilt (deg)"]
+    assert rows[0] == [
+        "Fingertip",
+        "Rot",
+        "Std",
+        "Best",
+        "TTT",
+        "TTFT",
+        "SR",
+        "n",
+        "Slide (mm)",
+        "Tilt (deg)",
+        "Ended early",
+    ]
     aligned = dict(zip(rows[0], rows[1]))
     assert float(aligned["Rot"]) == pytest.approx(1.9) and float(aligned["SR"]) == 1.0
     assert float(aligned["TTT"]) == pytest.approx(30.0)

@@ -10,21 +10,20 @@ from eval.sim.probe import ProbeSettings, probe
 from tests.conftest import run_cli
 
 
-@pytest.mark.parametrize(
-    "tip,obj,radius,mobility_y",
-    [
-        ("aligned", "cylinder", 0.028, "zero"),  # flat along Y_c on a can: no off-axis rolling
-        ("sphere", "cylinder", 0.028, "nonzero"),
-        ("flat", "sphere", 0.025, "nonzero"),  # the ball supplies the curvature
-    ],
-)
-def test_contact_travel_follows_montana_and_the_mobility_table(tip, obj, radius, mobility_y):
+#: The mobility table's Y_c row per (fingertip, object): zero off-axis curvature on a can pivots, the rest roll.
+MOBILITY_Y = {("flat", "cylinder"): "zero", ("aligned", "cylinder"): "zero"}
+
+
+@pytest.mark.parametrize("obj,radius", [("cylinder", 0.028), ("sphere", 0.025)])
+@pytest.mark.parametrize("tip", ["flat", "sphere", "aligned", "orth"])
+def test_contact_travel_follows_montana_and_the_mobility_table(tip, obj, radius):
+    """The README's claim, at its own tolerance: every cast preset on both objects within 1 % of s_f."""
     r = probe(ft.preset(tip), obj, radius)
     x = r["x"]
     kf = ft.preset(tip).kx
     assert x["analytic_travel"] == pytest.approx(x["theta_reached_rad"] / (1 / radius + kf))
-    assert x["within_tolerance"] and abs(x["relative_error"]) < 0.05
-    assert r["y"]["measured_mobility"] == mobility_y and r["y"]["agrees"]
+    assert x["within_tolerance"] and abs(x["relative_error"]) < 0.01, x["relative_error"]
+    assert r["y"]["measured_mobility"] == MOBILITY_Y.get((tip, obj), "nonzero") and r["y"]["agrees"]
 
 
 def test_larger_roll_moves_the_contact_further():

@@ -1,0 +1,62 @@
+"""Contact landing on synthetic contacts placed in each region: known fractions, time split, pooling."""
+
+import numpy as np
+import pytest
+
+import fingertips as ft
+from eval.sim.landing import landing_summary, pooled_landing
+from fingertips.patch import REGIONS, designed_patch
+
+PATCH = designed_patch(ft.preset("aligned"))
+SPEC = ft.preset("aligned")
+
+
+def _point(region: str) -> list[float]:
+    """A point on the aligned tip's surface (tip frame, m) inside ``region``."""
+    y_hi, z_hi = PATCH.y_range[1], PATCH.z_range[1]
+    return {
+        "patch": [SPEC.palmar_x - 0.0005, 0.0, 0.0],  # the palmar face at mid length
+        "end": [SPEC.palmar_x - 0.002, 0.0, z_hi + 0.001],  # past the face, on the distal fillet
+        "side": [0.0, y_hi + 0.002, 0.0],  # beyond the face's lateral edge
+        "back": [SPEC.dorsal_x + 0.0005, 0.0, 0.0],  # the dorsal side
+    }[region]
+
+
+def test_each_region_is_classified_as_itself():
+    pts = np.array([_point(r) for r in REGIONS])
+    s = landing_summary(PATCH, np.arange(4), np.zeros(4, int), pts, np.tile([1.0, 0, 0], (4, 1)), dt=0.05)
+    assert s["fractions"][0] == [0.25, 0.25, 0.25, 0.25]  # one step in each region: a quarter of the time each
+    assert s["contact_time"][0] == pytest.approx(0.2) and s["contact_time"][1:] == [0.0, 0.0, 0.0]
+
+
+def test_simultaneous_contacts_split_their_step():
+    """Step 0: two contacts of tip 0 (patch and end) share one unit; step 1: one contact on the patch. So tip 0
+    is 3/4 patch and 1/4 end (counting contacts instead of splitting would give 2/3 and 1/3)."""
+    pts = np.array([_point("patch"), _point("end"), _point("patch")])
+    s = landing_summary(PATCH, np.array([0, 0, 1]), np.array([0, 0, 0]), pts, np.tile([1.0, 0, 0], (3, 1)), 0.05)
+    assert s["fractions"][0][:2] == pytest.approx([0.75, 0.25])
+    assert s["contact_time"][0] == pytest.approx(0.1)  # two steps of 50 ms
+    assert s["patch_fraction"] == pytest.approx(0.75)
+
+
+def test_tips_are_kept_apart_and_pooled_by_contact_time():
+    pts = np.array([_point("patch"), _point("side"), _point("side"), _point("back")])
+    s = landing_summary(PATCH, np.array([0, 0, 1, 2]), np.array([0, 1, 1, 3]), pts, np.tile([1.0, 0, 0], (4, 1)), 1.0)
+    assert s["fractions"][0] == [1.0, 0.0, 0.0, 0.0]
+    assert s["fractions"][1] == [0.0, 0.0, 1.0, 0.0] and s["contact_time"][1] == pytest.approx(2.0)
+    assert s["fractions"][3] == [0.0, 0.0, 0.0, 1.0] and s["fractions"][2] == [0.0, 0.0, 0.0, 0.0]
+    assert s["patch_fraction"] == pytest.approx(1 / 4)  # 1 s on the patch of 4 s of contact
+    # two episodes pooled: weighted by contact time, not averaged per episode
+    other = landing_summary(
+        PATCH, np.array([0]), np.array([0]), np.array([_point("end")]), np.array([[1.0, 0, 0]]), 3.0
+    )
+    pooled = pooled_landing([s, other, None])
+    assert pooled["patch_fraction"] == pytest.approx(1 / 7)  # 1 s patch of 4 + 3 s
+    assert pooled["fractions"][0] == pytest.approx([0.25, 0.75, 0.0, 0.0])
+    assert pooled["region_fractions"] == pytest.approx([1 / 7, 3 / 7, 2 / 7, 1 / 7])
+
+
+def test_no_contact():
+    s = landing_summary(PATCH, np.zeros(0, int), np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3)), 0.05)
+    assert s["patch_fraction"] is None and s["contact_time"] == [0.0] * 4
+    assert np.isnan(pooled_landing([s])["patch_fraction"])
