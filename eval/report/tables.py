@@ -254,13 +254,13 @@ def compare_table(res: Results, reference: str, name="compare", title=None, **se
         vals: list = [c0.n if c0.paired else math.nan]
         for c in comps:
             vals += [c.diff, c.lo, c.hi, c.p]
-        vals += [c0.mde, "yes" if c0.separates else "no"]
+        disagree = math.isfinite(c0.p) and c0.separates != (c0.p < 0.05)
+        vals += [c0.mde, "yes" if c0.separates else "no", "CI and p disagree (few pairs)" if disagree else ""]
         rows.append(([tp, "paired" if c0.paired else "UNPAIRED"], vals))
-    cols = (
-        ["pairs"] + [c for m, _ in COMPARE_METRICS for c in (f"d{m}", "lo", "hi", "p")] + ["MDE Rot", "Rot CI excl. 0"]
-    )
+    cols = ["pairs"] + [c for m, _ in COMPARE_METRICS for c in (f"d{m}", "lo", "hi", "p")]
+    cols += ["MDE Rot", "Rot CI excl. 0", "note"]
     fmts = ["int"] + [f for m, _ in COMPARE_METRICS for f in (("pctd" if m == "SR" else ".2f"),) * 3 + (".3f",)]
-    fmts += [".2f", "str"]
+    fmts += [".2f", "str", "str"]
     return Table(
         name,
         title

@@ -135,7 +135,7 @@ def test_compare_against_a_reference_is_paired_by_start_grasp(tmp_path):
     assert n_pairs == 6 and d_rot == pytest.approx(2.05) and lo < 2.05 < hi
     assert p == pytest.approx(2 / 64)
     assert vals[5] == pytest.approx(0.0)  # both succeed every time: no SR difference
-    assert vals[-1] == "yes" and vals[-2] > 0  # the Rot CI excludes 0; the MDE is reported
+    assert vals[-2] == "yes" and vals[-3] > 0 and vals[-1] == ""  # the Rot CI excludes 0 (p agrees); the MDE
     assert "+0%" in cmp.markdown() and "paired by start grasp" in cmp.title
 
 
