@@ -131,17 +131,27 @@ def verdict(rows: list[dict]) -> dict:
     beats = bool(lo > 0)
     bl, bh = best["objective_ci"]
     rl, rh = ru["objective_ci"]
-    text = (
-        f"Best: {best['name']} (kx {best['kx']:g}, ky {best['ky']:g} 1/m), objective {best['objective']:.3g} "
-        f"[95 % CI {bl:.3g}, {bh:.3g}], n = {best['n']}; runner-up: {ru['name']} {ru['objective']:.3g} "
-        f"[{rl:.3g}, {rh:.3g}], n = {ru['n']}. Difference {d:+.3g} [95 % CI {lo:+.3g}, {hi:+.3g}], "
-        f"{how}, permutation p = {p:.3g}: the best point "
-        + (
+
+    def ci(lo_: float, hi_: float, sign: str = "") -> str:
+        if not (math.isfinite(lo_) and math.isfinite(hi_)):
+            return "(too few episodes for an interval)"
+        return f"[95 % CI {lo_:{sign}.3g}, {hi_:{sign}.3g}]"
+
+    if math.isfinite(lo):
+        outcome = (
             "beats the runner-up beyond its CI."
             if beats
             else "does NOT beat the runner-up beyond its CI (the difference's CI includes 0): more episodes are "
             "needed to tell them apart."
         )
+    else:
+        outcome = "cannot be told from the runner-up: too few paired episodes for an interval."
+    text = (
+        f"Best: {best['name']} (kx {best['kx']:g}, ky {best['ky']:g} 1/m), objective {best['objective']:.3g} "
+        f"{ci(bl, bh)}, n = {best['n']}; runner-up: {ru['name']} {ru['objective']:.3g} {ci(rl, rh)}, "
+        f"n = {ru['n']}. Difference {d:+.3g} {ci(lo, hi, '+')}, {how}"
+        + (f", permutation p = {p:.3g}" if math.isfinite(p) else "")
+        + f": the best point {outcome}"
     )
     return {
         "best": best["name"],

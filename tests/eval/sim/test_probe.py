@@ -9,7 +9,6 @@ import fingertips as ft
 from eval.sim.probe import ProbeSettings, probe
 from tests.conftest import run_cli
 
-
 #: The mobility table's Y_c row per (fingertip, object): zero off-axis curvature on a can pivots, the rest roll.
 MOBILITY_Y = {("flat", "cylinder"): "zero", ("aligned", "cylinder"): "zero"}
 
