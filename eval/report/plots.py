@@ -1,7 +1,7 @@
 """The report's PNG plots (matplotlib, headless; no timestamps in the files, so reruns are byte-stable).
 
-- ``sr_rot.png``: SR and Rot per fingertip with bootstrap 95 % CIs.
-- ``per_tilt.png``: SR and Rot against palm tilt per fingertip.
+- ``sr_rot.png``: SR and Rot per fingertip and object (SR: Wilson 95 %, Rot: bootstrap 95 %; n on the bars).
+- ``per_tilt.png``: SR and Rot against palm tilt per fingertip, one row per object, n in the titles.
 - ``landing.png``: contact density drawn on each fingertip (tip frame, mm): a palmar view (y-z, looking at
   the contact face) and a side view (x-z), with the fingertip's outline and its designed patch.
 """
@@ -30,56 +30,82 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _err(g: dict, key: str, ci: str, scale: float) -> tuple[float, float, float]:
+    """(value, lower error, upper error) of metric ``key`` with its interval ``ci`` (0 errors where none)."""
+    v = scale * g[key]
+    lo, hi = (scale * x for x in g[ci])
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return v, 0.0, 0.0
+    return v, max(v - lo, 0.0), max(hi - v, 0.0)
+
+
 def sr_rot(res: Results, dest: Path) -> Path:
-    """SR (%) and Rot (turns) per fingertip with 95 % bootstrap CIs."""
+    """SR (%) and Rot (turns) per fingertip, one row per object (tilts pooled): SR with its Wilson 95 % interval,
+    Rot with its bootstrap 95 % CI (none below 5 episodes); n under every bar."""
     plt = _plt()
     tips = res.tips_present()
-    gs = [res.metrics(tip=tp) for tp in tips]
-    fig, ax = plt.subplots(1, 2, figsize=(8, 3.2))
+    objs = [o for o in res.objects if res.select(obj=o)]
+    fig, axes = plt.subplots(len(objs), 2, figsize=(8, 2.9 * len(objs)), squeeze=False)
     x = np.arange(len(tips))
-    for a, key, ci, lab in ((ax[0], "sr", "sr_ci", "SR"), (ax[1], "rot", "rot_ci", "Rot (turns)")):
-        scale = 100 if key == "sr" else 1
-        v = np.array([g[key] for g in gs]) * scale
-        lo = np.array([g[ci][0] for g in gs]) * scale
-        hi = np.array([g[ci][1] for g in gs]) * scale
-        a.bar(x, v, color="#c8733a", yerr=[np.maximum(v - lo, 0), np.maximum(hi - v, 0)], capsize=3)
-        a.set_xticks(x, tips)
-        if key == "sr":
-            a.set_ylim(0, 103)
-        a.set_ylabel(lab + (" (%)" if key == "sr" else ""))
-        a.grid(axis="y", alpha=0.3)
-    fig.suptitle("Fixed policy, swapped fingertips (95% bootstrap CIs)")
+    tilts = ", ".join(f"{t:g}" for t in res.tilts)
+    for row, obj in zip(axes, objs):
+        gs = [res.metrics(tip=tp, obj=obj) for tp in tips]
+        for a, key, ci, lab, scale in (
+            (row[0], "sr", "sr_ci", "SR (%)", 100),
+            (row[1], "rot", "rot_ci", "Rot (turns)", 1),
+        ):
+            vals = [_err(g, key, ci, scale) if g["n"] else (np.nan, 0.0, 0.0) for g in gs]
+            v = np.array([t[0] for t in vals])
+            a.bar(x, v, color="#c8733a", yerr=[[t[1] for t in vals], [t[2] for t in vals]], capsize=3)
+            a.set_xticks(x, [f"{tp}\nn {g['n']}" for tp, g in zip(tips, gs)], fontsize=8)
+            a.axhline(0.0, color="black", lw=0.6)
+            if key == "sr":
+                a.set_ylim(0, 105)
+            a.set_ylabel(lab)
+            a.set_title(f"{obj}, palm tilts {tilts} deg pooled", fontsize=9)
+            a.grid(axis="y", alpha=0.3)
+    fig.suptitle("Fixed policy, swapped fingertips (SR: Wilson 95 %; Rot: bootstrap 95 %, n >= 5)", fontsize=10)
     fig.tight_layout()
     return _save(fig, dest / "sr_rot.png")
 
 
 def per_tilt(res: Results, dest: Path) -> Path:
-    """SR (%) and Rot (turns) against palm tilt (deg), one line per fingertip, 95 % bootstrap CIs."""
+    """SR (%) and Rot (turns) against palm tilt (deg), one line per fingertip, one row per object; SR with its
+    Wilson 95 % interval, Rot with its bootstrap 95 % CI (none below 5 episodes); n per point in the title."""
     plt = _plt()
     tips = res.tips_present()
-    fig, ax = plt.subplots(1, 2, figsize=(8, 3.2))
-    for k, tp in enumerate(tips):
-        ts, sr, sr_e, rot, rot_e = [], [], [[], []], [], [[], []]
-        for t in res.tilts:
-            g = res.metrics(tip=tp, tilt=t)
-            if not g["n"]:
-                continue
-            ts.append(t + (k - (len(tips) - 1) / 2) * 1.5)  # small offsets so error bars do not overlap
-            sr.append(100 * g["sr"])
-            sr_e[0].append(max(100 * (g["sr"] - g["sr_ci"][0]), 0))
-            sr_e[1].append(max(100 * (g["sr_ci"][1] - g["sr"]), 0))
-            rot.append(g["rot"])
-            rot_e[0].append(max(g["rot"] - g["rot_ci"][0], 0))
-            rot_e[1].append(max(g["rot_ci"][1] - g["rot"], 0))
-        ax[0].errorbar(ts, sr, yerr=sr_e, marker="o", capsize=2, label=tp)
-        ax[1].errorbar(ts, rot, yerr=rot_e, marker="o", capsize=2, label=tp)
-    ax[0].set_ylim(-3, 103)
-    for a, lab in ((ax[0], "SR (%)"), (ax[1], "Rot (turns)")):
-        a.set_xlabel("palm tilt (deg)")
-        a.set_ylabel(lab)
-        a.set_xticks(res.tilts)
-        a.grid(alpha=0.3)
-    ax[1].legend(fontsize=7)
+    objs = [o for o in res.objects if res.select(obj=o)]
+    fig, axes = plt.subplots(len(objs), 2, figsize=(8, 2.9 * len(objs)), squeeze=False)
+    for row, obj in zip(axes, objs):
+        ns = set()
+        for k, tp in enumerate(tips):
+            ts, sr, sr_e, rot, rot_e = [], [], [[], []], [], [[], []]
+            for t in res.tilts:
+                g = res.metrics(tip=tp, obj=obj, tilt=t)
+                if not g["n"]:
+                    continue
+                ns.add(g["n"])
+                ts.append(t + (k - (len(tips) - 1) / 2) * 1.5)  # small offsets so error bars do not overlap
+                v, lo, hi = _err(g, "sr", "sr_ci", 100)
+                sr.append(v)
+                sr_e[0].append(lo)
+                sr_e[1].append(hi)
+                v, lo, hi = _err(g, "rot", "rot_ci", 1)
+                rot.append(v)
+                rot_e[0].append(lo)
+                rot_e[1].append(hi)
+            row[0].errorbar(ts, sr, yerr=sr_e, marker="o", capsize=2, label=tp)
+            row[1].errorbar(ts, rot, yerr=rot_e, marker="o", capsize=2, label=tp)
+        row[0].set_ylim(-3, 105)
+        n_txt = f"n {min(ns)}" + (f"-{max(ns)}" if len(ns) > 1 else "") if ns else "n 0"
+        for a, lab in ((row[0], "SR (%)"), (row[1], "Rot (turns)")):
+            a.set_xlabel("palm tilt (deg)")
+            a.set_ylabel(lab)
+            a.set_xticks(res.tilts)
+            a.set_title(f"{obj}, {n_txt} episodes per point", fontsize=9)
+            a.grid(alpha=0.3)
+        row[1].legend(fontsize=7)
+    fig.suptitle("Per palm tilt (SR: Wilson 95 %; Rot: bootstrap 95 %, n >= 5)", fontsize=10)
     fig.tight_layout()
     return _save(fig, dest / "per_tilt.png")
 
