@@ -22,6 +22,13 @@ def pytest_sessionfinish(session, exitstatus):
     shutil.rmtree(_CACHE_ROOT, ignore_errors=True)
 
 
+def pytest_collection_modifyitems(config, items):
+    """``TIPCAST_TEST_ORDER=reverse`` (with ``-p no:randomly``) runs the suite back to front: the tests must not
+    depend on their order (CI runs them in a random one, pytest-randomly)."""
+    if os.environ.get("TIPCAST_TEST_ORDER") == "reverse":
+        items.reverse()
+
+
 REPO = Path(__file__).resolve().parents[1]
 
 

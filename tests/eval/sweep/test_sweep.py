@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import socket
 
 import numpy as np
@@ -248,9 +249,11 @@ def test_grid_sweep_writes_report_best_and_keeps_the_infeasible_point(grid_sweep
     assert spec.kx == 0.0 and spec.ky == 50.0 and ref.tip == "kx0_ky50-builtin"
 
 
-def test_grid_sweep_resume_runs_nothing_and_refuses_another_sweep(grid_sweep, capsys):
+def test_grid_sweep_resume_runs_nothing_and_refuses_another_sweep(grid_sweep, capsys, tmp_path):
     root, args = grid_sweep
-    out = root / "out"
+    out = tmp_path / "out"  # a copy: the shared fixture's sweep stays as the other tests read it
+    shutil.copytree(root / "out", out)
+    args = [a if a != str(root / "out") else str(out) for a in args]
     mtime = (out / "best" / "best.json").stat().st_mtime_ns
     code, stdout, err = run_cli(args + ["--resume", "--objective", "rot", "--no-plots"], capsys)  # re-ranked only
     assert code == 0, err
