@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 
 import numpy as np
 import pytest
@@ -64,8 +65,9 @@ def test_tiny_training_writes_curves_checkpoint_and_a_policy_eval_loads(tiny_run
 
 
 @pytest.mark.slow
-def test_resume_continues_the_run(tiny_run):
-    out, _ = tiny_run
+def test_resume_continues_the_run(tiny_run, tmp_path):
+    out = tmp_path / "run"  # a copy: the shared run stays at 8 steps for the other tests
+    shutil.copytree(tiny_run[0], out)
     res = train(tiny(16), out, resume=True)
     rows = read_curves(out / "curves.csv")
     assert res.steps == 16 and [r["iteration"] for r in rows] == [1.0, 2.0]
