@@ -93,7 +93,9 @@ KxOpt = typer.Option(
 )
 KyOpt = typer.Option(None, "--ky", help="Curvature along Y_c, the off-axis direction (1/m).")
 AllOpt = typer.Option(False, "--all-presets", help="All five presets (stock, flat, sphere, aligned, orth).")
-NameOpt = typer.Option(None, "--name", help="Name of a custom (--kx/--ky) design (default k<kx>_<ky>).")
+NameOpt = typer.Option(
+    None, "--name", help="Name of a custom (--kx/--ky) design (default kx<kx>_ky<ky>, the name eval and sweep give it)."
+)
 WidthOpt = typer.Option(None, "--width-mm", help="Envelope width along the tip y axis (mm; default 26.9).")
 DepthOpt = typer.Option(
     None, "--depth-mm", help="Envelope depth along the tip x axis, dorsal to palmar (mm; default 21.8)."

@@ -11,7 +11,7 @@ Public API (all SI: m, 1/m, kg; geometry in the Allegro tip frame, see :mod:`fin
 
 from .errors import FingertipError
 from .measure import MeasuredCurvature, fit_curvature
-from .presets import CAST_PRESETS, PRESET_NAMES, all_presets, custom, preset
+from .presets import CAST_PRESETS, PRESET_NAMES, all_presets, custom, pair_name, preset
 from .solid import FingertipSolid, build, insert_positions
 from .spec import ContactMapping, CoreSpec, FingertipSpec, InsertSpec
 
@@ -30,5 +30,6 @@ __all__ = [
     "custom",
     "fit_curvature",
     "insert_positions",
+    "pair_name",
     "preset",
 ]

@@ -37,18 +37,25 @@ def all_presets(**overrides) -> list[FingertipSpec]:
 
 
 def custom(kx: float, ky: float, name: str | None = None, **overrides) -> FingertipSpec:
-    """A cast fingertip with curvatures ``kx``, ``ky`` (1/m) on the shared preset envelope."""
+    """A cast fingertip with curvatures ``kx``, ``ky`` (1/m) on the shared preset envelope, named
+    :func:`pair_name` unless ``name`` is given."""
     if name is None:
-        name = f"k{_tag(kx)}_{_tag(ky)}"
+        name = pair_name(kx, ky)
     return FingertipSpec(name=name, kx=kx, ky=ky, **overrides)
 
 
-def _tag(k: float) -> str:
-    try:
-        s = f"{float(k):g}"
-    except (TypeError, ValueError):
-        return "nan"
-    return s.replace("-", "m").replace(".", "p")
+def pair_name(kx: float, ky: float) -> str:
+    """The one name of a custom curvature pair (1/m) in every command (``tipcast fingertip``, ``mold``,
+    ``hand``, ``eval``, ``sweep``): ``kx30_ky5``, ``kx-10_ky25``, ``kx12.5_ky0``."""
+
+    def tag(v) -> str:
+        try:
+            s = f"{float(v):.6g}"
+        except (TypeError, ValueError):
+            return "nan"
+        return "0" if s in ("-0", "+0") else s
+
+    return f"kx{tag(kx)}_ky{tag(ky)}"
 
 
 #: Envelope and material flags of the CLI: flag -> (spec field, scale to SI, lowest, highest, unit); the

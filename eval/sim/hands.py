@@ -39,14 +39,7 @@ VALID_ITEMS = (
 )
 
 
-def pair_name(kx: float, ky: float) -> str:
-    """Readable name of a custom curvature pair (1/m): ``kx30_ky5``, ``kx-10_ky25``, ``kx12.5_ky0``."""
-
-    def tag(v: float) -> str:
-        s = f"{float(v):.6g}"
-        return "0" if s in ("-0", "+0") else s
-
-    return f"kx{tag(kx)}_ky{tag(ky)}"
+pair_name = ft.pair_name  # the one name of a curvature pair (fingertips.presets.pair_name)
 
 
 def pair_spec(kx: float, ky: float, what: str = "--fingertips") -> ft.FingertipSpec:

@@ -26,7 +26,7 @@ def test_fingertip_preset_writes_meshes_and_design(tmp_path, capsys):
 def test_custom_pair_and_all_presets(tmp_path, capsys):
     code, _, err = run_cli(["fingertip", "--kx", "25", "--ky", "10", "--out", tmp_path], capsys)
     assert code == 0, err
-    assert (tmp_path / "k25_10" / "design.json").exists()
+    assert (tmp_path / "kx25_ky10" / "design.json").exists()  # the name eval and sweep give the pair too
     code, _, err = run_cli(["fingertip", "--all-presets", "--out", tmp_path / "all"], capsys)
     assert code == 0, err
     assert sorted(p.name for p in (tmp_path / "all").iterdir()) == sorted(
