@@ -13,8 +13,8 @@
    physics that follows it (1.00 = it does not).
    1b. The same in a child process whose numpy and OpenBLAS load without their AVX-512 kernels (on a CPU that has
    AVX-512): 512-bit instructions lower an Intel core's clock for a while afterwards, so numpy arithmetic in the
-   step would slow the ``mj_step`` that follows; the step does its small arithmetic in Python floats
-   (:mod:`eval.smalldot`), and 1b checks that switching the kernels off no longer gains anything.
+   step could slow the ``mj_step`` that follows; 1b measures what switching the kernels off would gain (the step
+   is plain numpy; the bit-exact float emulation that once avoided those kernels was removed, #23).
 2. 2 worker processes vs 1 (goal >= 1.7x): :class:`eval.rl.vec.ProcBatchEnv` with ``--envs-per-worker``
    environments per worker, random actions, env steps/s; the two run alternately in slices (medians). Beside
    it the machine's own ceiling: bare ``mj_step`` loops in 2 processes vs 1, measured the same way.
