@@ -15,6 +15,8 @@ import json
 import math
 import os
 import stat
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import EvalError
@@ -38,18 +40,20 @@ def _line(obj) -> bytes:
     return (json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True) + "\n").encode()
 
 
-def resumable(out_dir, config_hash: str, resume: bool) -> dict[str, dict]:
-    """The finished episodes (by key) of the journal in ``out_dir`` that a run of configuration ``config_hash``
+def resumable(out_dir, config_hash: str, resume: bool, kind: JournalKind | None = None) -> dict[str, dict]:
+    """The finished records (by key) of the journal in ``out_dir`` that a run of configuration ``config_hash``
     may continue (none when there is no journal yet); EvalError when it exists and ``resume`` is off, or it was
-    written for another configuration. Reads only."""
-    path = Path(out_dir) / JOURNAL_NAME
-    check_journal_path(path)
+    written for another configuration. Reads only. ``kind``: which journal (default :data:`EPISODES`, the
+    evaluation's)."""
+    kind = kind or EPISODES
+    path = Path(out_dir) / kind.name
+    check_journal_path(path, kind)
     if not (os.path.lexists(path) and os.path.getsize(path) > 0):
         return {}
-    header, episodes = read_journal(path)
+    header, episodes = read_journal(path, kind)
     if not resume:
         raise EvalError(
-            f"{path} already holds {len(episodes)} episode(s); pass --resume to continue it or choose another --out"
+            f"{path} already holds {len(episodes)} {kind.noun}(s); pass --resume to continue it or choose another --out"
         )
     if header is None or header.get("config_hash") != config_hash:
         raise EvalError(
@@ -60,11 +64,13 @@ def resumable(out_dir, config_hash: str, resume: bool) -> dict[str, dict]:
 
 
 class Journal:
-    """Append-only journal file in ``out_dir`` (opened for each line, so many journals may be in use at once)."""
+    """Append-only journal file in ``out_dir`` (opened for each line, so many journals may be in use at once).
+    ``kind``: which journal (default :data:`EPISODES`, the evaluation's ``journal.jsonl``)."""
 
-    def __init__(self, out_dir, config: dict, config_hash: str, resume: bool):
-        self.path = Path(out_dir) / JOURNAL_NAME
-        self.done: dict[str, dict] = resumable(out_dir, config_hash, resume)
+    def __init__(self, out_dir, config: dict, config_hash: str, resume: bool, kind: JournalKind | None = None):
+        self.kind = kind or EPISODES
+        self.path = Path(out_dir) / self.kind.name
+        self.done: dict[str, dict] = resumable(out_dir, config_hash, resume, self.kind)
         if os.path.lexists(self.path) and os.path.getsize(self.path) > 0:
             self._truncate_partial()
         else:
@@ -85,8 +91,9 @@ class Journal:
         os.fsync(fh.fileno())
 
     def append(self, record: dict) -> None:
-        """Append one finished episode (dict with at least ``key``) and fsync."""
-        rec = {"type": "episode", **record}
+        """Append one finished record (dict with at least ``key``; an episode for the evaluation's journal) and
+        fsync."""
+        rec = {"type": self.kind.record_type, **record}
         with open(self.path, "ab") as fh:
             self._write(rec, fh)
         self.done[rec["key"]] = rec
@@ -101,14 +108,15 @@ class Journal:
         self.close()
 
 
-def check_journal_path(path) -> None:
+def check_journal_path(path, kind: JournalKind | None = None) -> None:
     """Refuse (EvalError) a journal path that exists but is not a regular file (a folder, a link, a FIFO)."""
+    kind = kind or EPISODES
     path = Path(path)
     if os.path.lexists(path):
         mode = os.lstat(path).st_mode
         if not stat.S_ISREG(mode):
             raise EvalError(
-                f"{path} is not a regular file; valid: the journal.jsonl tipcast eval writes "
+                f"{path} is not a regular file; valid: the {kind.name} {kind.writer} writes "
                 "(move it away or choose another --out)"
             )
 
@@ -187,16 +195,19 @@ def check_episode(rec: dict) -> str | None:
     return None
 
 
-def read_journal(path) -> tuple[dict | None, list[dict]]:
-    """(header, episode records) of a journal file (or of the journal in folder ``path``); later duplicates
-    of a key replace earlier ones. Raises EvalError, naming the file and the line, on a damaged journal."""
+def read_journal(path, kind: JournalKind | None = None) -> tuple[dict | None, list[dict]]:
+    """(header, records) of a journal file (or of the journal in folder ``path``); later duplicates of a key
+    replace earlier ones. Raises EvalError, naming the file and the line, on a damaged journal. ``kind``: which
+    journal (default :data:`EPISODES`: the evaluation's, whose records are episodes)."""
+    kind = kind or EPISODES
     path = Path(path)
     if os.path.isdir(path):
-        path = path / JOURNAL_NAME
+        path = path / kind.name
     if not os.path.lexists(path):
-        raise EvalError(f"no results journal at {path}; valid: the --out folder of a tipcast eval run")
-    check_journal_path(path)
+        raise EvalError(f"no results journal at {path}; valid: the --out folder of a {kind.writer} run")
+    check_journal_path(path, kind)
     header, eps = None, {}
+    rtype = kind.record_type
     try:
         with open(path, "rb") as fh:
             for n, raw in enumerate(fh, start=1):
@@ -205,22 +216,26 @@ def read_journal(path) -> tuple[dict | None, list[dict]]:
                 problem, rec = _parse_line(raw)
                 if problem is None:
                     if rec.get("type") == "header":
-                        problem = "a second header" if n > 1 else check_header(rec)
+                        problem = "a second header" if n > 1 else kind.check_header(rec)
                         header = rec
-                    elif rec.get("type") == "episode":
-                        problem = "an episode before the header" if header is None else check_episode(rec)
+                    elif rec.get("type") == rtype:
+                        problem = f"{_a(rtype)} before the header" if header is None else kind.check_record(rec)
                     else:
-                        problem = f"a record of type {json.dumps(rec.get('type'))[:30]}; valid: header, episode"
+                        problem = f"a record of type {json.dumps(rec.get('type'))[:30]}; valid: header, {rtype}"
                 if problem is not None:
                     raise EvalError(
-                        f"journal {path} line {n} is damaged: {problem}; valid: the journal tipcast eval "
+                        f"journal {path} line {n} is damaged: {problem}; valid: the journal {kind.writer} "
                         "writes (repair or remove the line, or choose another --out)"
                     )
-                if rec["type"] == "episode":
+                if rec["type"] == rtype:
                     eps[rec["key"]] = rec
     except OSError as exc:
         raise EvalError(f"journal {path} cannot be read: {exc.strerror}") from None
     return header, list(eps.values())
+
+
+def _a(noun: str) -> str:
+    return ("an " if noun[:1] in "aeiou" else "a ") + noun
 
 
 def _parse_line(raw: bytes) -> tuple[str | None, dict | None]:
@@ -237,3 +252,22 @@ def _parse_line(raw: bytes) -> tuple[str | None, dict | None]:
     if not isinstance(rec, dict):
         return f"it holds a JSON {type(rec).__name__}, not an object", None
     return None, rec
+
+
+@dataclass(frozen=True)
+class JournalKind:
+    """Which journal a folder holds: its file ``name``, the ``type`` of its records, what a record is called
+    (``noun``, in messages), the command that writes it (``writer``) and the checks of its header and of each
+    record (a function returning what is wrong, or None). The evaluation's is :data:`EPISODES`; ``tipcast
+    perturb`` has its own (:mod:`eval.perturb.journal`), with the same guarantees."""
+
+    name: str
+    record_type: str
+    noun: str
+    writer: str
+    check_header: Callable[[dict], str | None]
+    check_record: Callable[[dict], str | None]
+
+
+#: The evaluation's journal: ``journal.jsonl``, one episode per line.
+EPISODES = JournalKind(JOURNAL_NAME, "episode", "episode", "tipcast eval", check_header, check_episode)
