@@ -2,6 +2,8 @@
 
 - ``builtin``: the built-in gait policy, entry point ``eval.policies.builtin:load()``; when that module is not
   present the registry returns the clearly labelled ``hold (builtin missing)`` fallback.
+- ``builtin-hold``: the built-in gait's hold mode (its static squeeze of the pads, zero sweep amplitude): the
+  default hold of ``tipcast perturb``.
 - ``hold``: holds the initial grasp (no rotation; a baseline). ``zero``: zero actions around the grasp.
 - ``*.npz``: a plain numpy MLP (:mod:`eval.policies.mlp`), or a learned residual on a base gait when the file
   holds ``residual_base`` (:mod:`eval.policies.residual`, written by ``tipcast policy train --residual``).
@@ -36,7 +38,14 @@ def _builtin(direction: int = 1):
     return mod.load(direction=direction)
 
 
+def _builtin_hold(direction: int = 1):
+    """The built-in gait's hold mode: its static squeeze, no sweep (:meth:`PadGaitPolicy.hold_mode`)."""
+    policy = _builtin(direction)
+    return policy.hold_mode() if hasattr(policy, "hold_mode") else policy
+
+
 REGISTRY["builtin"] = _builtin
+REGISTRY["builtin-hold"] = _builtin_hold
 
 
 def _shown(ref: str) -> str:
@@ -101,7 +110,7 @@ def policy_digest(ref: str) -> str | None:
     import hashlib
 
     ref = str(ref)
-    if ref == "builtin":
+    if ref in ("builtin", "builtin-hold"):
         try:
             from .builtin import DEFAULT_PATH
         except ModuleNotFoundError:

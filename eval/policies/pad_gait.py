@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -162,6 +162,15 @@ class PadGaitPolicy:
     def gait(self) -> PadGait:
         """The gait of the current direction."""
         return self.gaits[self.direction]
+
+    def hold_mode(self) -> PadGaitPolicy:
+        """The same policy in its hold mode: the static squeeze ``d_r`` of every pad kept, the sweep amplitudes
+        ``a_t`` and ``a_r`` zero, so its targets stay at grasp + squeeze (the perturbation tests' default hold,
+        ``load_policy("builtin-hold")``). Named ``builtin (hold)``."""
+        held = {k: PadGait(g.frequency_hz, g.phase, (0.0,) * 4, (0.0,) * 4, g.d_r) for k, g in self.gaits.items()}
+        out = PadGaitPolicy(held, self.task_axis_h, self.control_hz, self.ramp_s, self.direction, self.meta)
+        out.spec = replace(out.spec, name="builtin (hold)")
+        return out
 
     def with_direction(self, direction: int) -> PadGaitPolicy:
         """The same policy turning the other way (its own gait for that direction)."""
