@@ -318,3 +318,17 @@ def markdown(results: list[dict]) -> str:
             f"{'/'.join(y['response_after_release'])} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def probe_scene(tip: ft.FingertipSpec, obj_name: str, radius: float, s: ProbeSettings = ProbeSettings()):
+    """The probe's model for fingertip ``tip`` and object ``obj_name`` (``cylinder`` or ``sphere``) of ``radius`` (m):
+    the fingertip welded to the world with its patch up, the contact frame on the world axes (X_c = x, Y_c = y,
+    Z_c = z, from the tip into the object), the object free on the middle of the patch, gravity off. Returns
+    (MjModel, object radius m). The contact-level perturbation ramps (:mod:`eval.perturb.contact`) use it."""
+    return _scene(tip, ObjectSurface.named(obj_name, radius), s)
+
+
+def load_direction(m: mujoco.MjModel, d: mujoco.MjData, oid: int) -> np.ndarray:
+    """Unit direction (world) from the object into the fingertip along the current contact normal (-z before
+    contact): the probe's normal load follows it."""
+    return _load_direction(m, d, oid)
