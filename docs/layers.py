@@ -32,6 +32,7 @@ HOLDS = {
     "eval.render": "frames, overlay, video",
     "eval.report": "tables, plots, strips",
     "eval.api": "library facade",
+    "eval.perturb": "disturbance rejection",
     "eval.sweep": "(kx, ky) sweep",
     "eval.rl": "RL training",
     "eval.demo": "tipcast demo",

@@ -30,6 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("eval.render",),
     ("eval.report",),
     ("eval.api",),
+    ("eval.perturb",),
     ("eval.sweep", "eval.rl"),
     ("eval.demo",),
     ("cli",),
