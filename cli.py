@@ -216,7 +216,8 @@ def analyze_cmd(
         False,
         "--sim",
         help="Also run the MuJoCo rolling probe on the cylinder and the sphere "
-        "(press at --load-n, default 1 N; roll +-20 deg along X_c and Y_c) beside the analysis.",
+        "(press at --load-n, default 1 N; roll +-20 deg along X_c and Y_c) beside the analysis, and the "
+        "perturbation ramps of tipcast perturb on the same probe (the can; contact level: no hand, no policy).",
     ),
     theta_deg: float = typer.Option(20.0, "--theta-deg", help="Roll angle of the --sim probe (deg)."),
 ) -> None:
@@ -235,15 +236,22 @@ def analyze_cmd(
             ("cylinder", radius_mm * 1e-3 if obj == "cylinder" else 0.028),
             ("sphere", radius_mm * 1e-3 if obj == "sphere" else 0.025),
         )
+        from eval.perturb import contact
+        from eval.perturb.api import contact_analysis
+
+        can = radius_mm * 1e-3 if obj == "cylinder" else 0.028
         with progress() as bar:
             task = bar.add_task("rolling probe", total=len(specs) * len(objects))
             res = probe.probe_many(specs, objects, settings, on_done=lambda _r: bar.advance(task))
+            ramps_task = bar.add_task("contact-level ramps", total=len(specs) * len(contact.ContactSpec().directions))
+            ramps = contact_analysis(specs, can, settings.load, on_done=lambda _r: bar.advance(ramps_task))
         if as_json:
             from fingertips.common import json_bytes
 
-            sys.stdout.write(json_bytes(res).decode())
+            sys.stdout.write(json_bytes({"rolling": res, "ramps": ramps}).decode())
         else:
             sys.stdout.write(probe.markdown(res))
+            sys.stdout.write("\n" + contact.markdown(ramps))
         return
     result = analysis.analyze_many(
         specs,
@@ -609,9 +617,144 @@ def eval_cmd(
         out_console.print(line)
 
 
+@app.command("perturb")
+def perturb_cmd(
+    out: str = typer.Option(
+        ..., "--out", help="Output folder: perturb.jsonl, contact.json, report/ (replaced only if tipcast wrote it)."
+    ),
+    fingertips: str | None = typer.Option(
+        None,
+        "--fingertips",
+        help="Comma-separated fingertips, as tipcast eval takes them: presets, KX:KY pairs (1/m), design folders "
+        "(default: the five presets, none when --hand is given).",
+    ),
+    hand: list[str] | None = typer.Option(
+        None, "--hand", help="A variant folder written by tipcast hand, tested exactly as written; repeatable."
+    ),
+    objects: str = typer.Option("cylinder", "--objects", help="Comma-separated objects, as tipcast eval takes them."),
+    tilts: str = typer.Option("0,90,180", "--tilts", help="Comma-separated palm tilts (degrees; 0 = palm up)."),
+    grasps: int = typer.Option(
+        10,
+        "--grasps",
+        help="Distinct start grasps per (fingertip, object, tilt), dealt from the shared candidates as tipcast eval "
+        "deals its episodes (tips are paired by candidate).",
+    ),
+    seed: int = typer.Option(0, "--seed", help="Base seed (0..4294967295): which candidates each cell plays."),
+    policy: str = typer.Option(
+        "builtin-hold",
+        "--policy",
+        help="Hold policy during ramps and impulses: builtin-hold (the built-in gait's static squeeze, no sweep; "
+        "default), builtin, hold, zero, or a .onnx / .npz file.",
+    ),
+    push_policy: str = typer.Option(
+        "builtin", "--push-policy", help="Policy that turns the object under the random pushes (default builtin)."
+    ),
+    tests: str = typer.Option("ramp,impulse,push", "--tests", help="Comma-separated tests: ramp, impulse, push."),
+    directions: str = typer.Option(
+        "tangent12,+Z,-Z,+RX,+RY,+RZ",
+        "--directions",
+        help="Ramp directions in the task's contact frame (X_c rolling direction along the fingers, Y_c the "
+        "object's axis, Z_c into the palm): +X -X +Y -Y +Z -Z, tA (A deg from +X_c toward +Y_c), torques +RX -RX "
+        "+RY -RY +RZ -RZ; groups tangent8, tangent12, axes, torques, all.",
+    ),
+    impulse_directions: str = typer.Option(
+        "axes", "--impulse-directions", help="Impulse directions (forces only; default axes = +-X, +-Y, +-Z)."
+    ),
+    rate_n_per_s: float = typer.Option(15.0, "--rate-n-per-s", help="Force ramp rate (N/s)."),
+    torque_rate_nm_per_s: float = typer.Option(0.4, "--torque-rate-nm-per-s", help="Torque ramp rate (N m/s)."),
+    max_force_n: float = typer.Option(40.0, "--max-force-n", help="Largest ramp force (N)."),
+    max_torque_nm: float = typer.Option(1.0, "--max-torque-nm", help="Largest ramp torque (N m)."),
+    bound_mm: float = typer.Option(
+        10.0, "--bound-mm", help="Displacement bound: a ramp ends when the object's CoM moves this far (mm)."
+    ),
+    bound_deg: float = typer.Option(20.0, "--bound-deg", help="Rotation bound of the ramps (deg)."),
+    slip_speed_mm_per_s: float = typer.Option(
+        2.0, "--slip-speed-mm-per-s", help="Slip: the grip's tangential slip speed at the fingertips (mm/s) ..."
+    ),
+    slip_sustain_s: float = typer.Option(0.1, "--slip-sustain-s", help="... sustained at least this long (s)."),
+    hold_s: float = typer.Option(0.5, "--hold-s", help="Hold after the settle, before a ramp or impulse (s)."),
+    impulses_n_s: str = typer.Option(
+        "0.2,0.4,0.8", "--impulses-n-s", help="Impulse magnitudes (N s; each a 50 ms pulse at 20 Hz)."
+    ),
+    observe_s: float = typer.Option(1.0, "--observe-s", help="Hold after a pulse before the residual is read (s)."),
+    push_n: str = typer.Option("0,1,2,4", "--push-n", help="Random-push magnitudes (N; 0 = unpushed baseline)."),
+    push_cap_s: float = typer.Option(10.0, "--push-cap-s", help="Length of a pushed episode (s)."),
+    push_prob: float = typer.Option(
+        0.25, "--push-prob", help="Probability of a new push every 0.05 s (the paper gives none; HORA's 0.25)."
+    ),
+    workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
+    executor: str = typer.Option("process", "--executor", help="process or ray."),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in --out."),
+    cache_candidates: int = typer.Option(
+        1000, "--cache-candidates", help="Start-grasp candidates per object, shared by every fingertip (1..100000)."
+    ),
+    cache_seed: int = typer.Option(0, "--cache-seed", help="Seed of the candidate grasps (0..4294967295)."),
+    cache_dir: str | None = typer.Option(None, "--cache-dir", help="Grasp-cache folder."),
+    no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG plots."),
+) -> None:
+    """Disturbance rejection: controlled wrenches on the held object (ramps, impulses, random pushes) per fingertip
+    and push direction in the task's contact frame, paired over start grasps, then its report."""
+    from eval.perturb.api import make_perturb_grid, perturb
+
+    pgrid = make_perturb_grid(
+        fingertips=fingertips,
+        objects=objects,
+        tilts=tilts,
+        grasps=grasps,
+        seed=seed,
+        policy=policy,
+        push_policy=push_policy,
+        tests=tests,
+        directions=directions,
+        impulse_directions=impulse_directions,
+        rate_n_per_s=rate_n_per_s,
+        torque_rate_nm_per_s=torque_rate_nm_per_s,
+        max_force_n=max_force_n,
+        max_torque_nm=max_torque_nm,
+        bound_mm=bound_mm,
+        bound_deg=bound_deg,
+        slip_speed_mm_per_s=slip_speed_mm_per_s,
+        slip_sustain_s=slip_sustain_s,
+        hold_s=hold_s,
+        impulses_n_s=impulses_n_s,
+        observe_s=observe_s,
+        push_n=push_n,
+        push_cap_s=push_cap_s,
+        push_prob=push_prob,
+        cache_candidates=cache_candidates,
+        cache_seed=cache_seed,
+        cache_dir=cache_dir,
+        hands=tuple(hand or ()),
+    )
+    with progress() as bar:
+        caches = bar.add_task("grasp caches", total=None)
+        task = bar.add_task("starts", total=len(pgrid.starts()))
+        per = max(1, len(pgrid.record_keys(pgrid.starts()[0])))
+
+        def start(n_caches: int, n_starts: int) -> None:
+            bar.update(caches, total=n_caches)
+            bar.update(task, total=n_starts)
+
+        lines, _ = perturb(
+            pgrid,
+            out,
+            resume=resume,
+            workers=workers,
+            executor=executor,
+            on_start=start,
+            on_cache=lambda _l: bar.advance(caches),
+            on_record=lambda _r: bar.advance(task, 1.0 / per),
+            plots=not no_plots,
+        )
+    for line in lines:
+        out_console.print(line)
+
+
 @app.command("report")
 def report_cmd(
-    out: str = typer.Argument(..., help="Folder of a `tipcast eval` run (holds journal.jsonl)."),
+    out: str = typer.Argument(
+        ..., help="Folder of a `tipcast eval` run (holds journal.jsonl) or a `tipcast perturb` run (perturb.jsonl)."
+    ),
     no_plots: bool = typer.Option(False, "--no-plots", help="Skip the PNG plots."),
     strip_frames: int = typer.Option(
         6, "--strip-frames", help="Frames per time-lapse strip of the rendered episodes (1..24)."
@@ -620,6 +763,16 @@ def report_cmd(
     """Tables (Markdown, CSV, LaTeX) and PNG plots from a run's journal into OUT/report/ (replaced only if
     tipcast wrote it); when the run has videos (eval --video, tipcast video), time-lapse strips of each and
     side-by-side strips comparing fingertips on the same grasp index in OUT/report/strips/ (no GL needed)."""
+    from eval.perturb.api import is_perturb_run
+
+    if is_perturb_run(out):  # a tipcast perturb run: its own report
+        from eval.perturb.api import report as perturb_report
+
+        lines, files = perturb_report(out, plots=not no_plots)
+        for line in lines:
+            out_console.print(line)
+        out_console.print(f"report: {Path(out) / 'report'} ({len(files)} files)")
+        return
     from eval.api import report
 
     table, files = report(out, plots=not no_plots, strip_frames=strip_frames)

@@ -9,7 +9,6 @@ import fingertips as ft
 from eval.sim.probe import ProbeSettings, probe
 from tests.conftest import run_cli
 
-
 #: The mobility table's Y_c row per (fingertip, object): zero off-axis curvature on a can pivots, the rest roll.
 MOBILITY_Y = {("flat", "cylinder"): "zero", ("aligned", "cylinder"): "zero"}
 
@@ -35,7 +34,10 @@ def test_larger_roll_moves_the_contact_further():
 def test_cli_sim_json_and_bad_angle(capsys):
     code, out, _ = run_cli(["analyze", "--preset", "orth", "--sim", "--json"], capsys)
     assert code == 0
-    rows = json.loads(out)
+    got = json.loads(out)
+    rows = got["rolling"]
     assert [(r["fingertip"], r["object"]) for r in rows] == [("orth", "cylinder"), ("orth", "sphere")]
+    ramps = got["ramps"]  # the perturbation ramps on the same probe (contact level)
+    assert {r["direction"] for r in ramps} >= {"+X", "+Y", "-Y", "+RX"} and all(r["fingertip"] == "orth" for r in ramps)
     code, _, err = run_cli(["analyze", "--preset", "orth", "--sim", "--theta-deg", "0"], capsys)
     assert code == 2 and "--theta-deg = 0" in err and len(err.strip().splitlines()) == 1
