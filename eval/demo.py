@@ -1,7 +1,7 @@
 """``tipcast demo OUT``: the whole pipeline on the embedded defaults.
 
-Stages, each writing one sub-folder of OUT: fingertips/ -> molds/ -> hands/ -> eval/ (+ report) -> sweep/
-(a small (kx, ky) sweep with its heat maps and best design).
+Stages, each writing one sub-folder of OUT: fingertips/ -> molds/ -> hands/ -> eval/ (+ report) -> perturb/ (a small
+``tipcast perturb`` run and its report) -> sweep/ (a small (kx, ky) sweep with its heat maps and best design).
 Every stage function takes (out_dir, quick, progress) and returns summary lines; each stage folder is
 written whole (atomically) and replaces only a folder an earlier demo wrote (see :mod:`fingertips.common`).
 Every stage folder is checked before the first stage runs, so a refused OUT leaves nothing behind.
@@ -17,6 +17,7 @@ FOLDERS = {
     "molds": "demo molds stage",
     "hands": "demo hands stage",
     "eval": "demo eval stage",
+    "perturb": "demo perturb stage",
     "sweep": "demo sweep stage",
 }
 
@@ -93,6 +94,43 @@ def _eval(out: Path, quick: bool, progress) -> list[str]:
     ]
 
 
+def _perturb(out: Path, quick: bool, progress) -> list[str]:
+    """A small perturbation run (``tipcast perturb``: ramps, impulses and random pushes on the held can) of the five
+    fingertips and its report -> out/perturb/. Same tilts and grasp candidates as the eval stage, so it reuses its
+    grasp caches; quick: one start grasp, four ramp directions, one impulse, two short pushed episodes."""
+    import fingertips as ft
+    from eval.perturb.api import make_perturb_grid, perturb
+
+    pgrid = make_perturb_grid(
+        ",".join(ft.PRESET_NAMES),
+        "cylinder",
+        "0" if quick else "0,90",
+        1 if quick else 2,
+        directions="+X,+Y,-Y,+Z" if quick else "tangent8,+Z,-Z,+RX",
+        impulse_directions="+Y" if quick else "+X,+Y,-Y,-Z",
+        impulses_n_s="0.4" if quick else "0.2,0.8",
+        push_n="0,2",
+        push_cap_s=2.0 if quick else 5.0,
+        cache_candidates=8 if quick else 40,
+    )
+    task = progress.add_task("perturbation starts", total=len(pgrid.starts())) if progress else None
+    per = len(pgrid.record_keys(pgrid.starts()[0]))
+    with _stage_dir(out, "perturb") as tmp:
+        lines, _ = perturb(
+            pgrid,
+            tmp,
+            workers=2,
+            on_record=(lambda _r: progress.advance(task, 1.0 / per)) if progress else None,
+            plots=not quick,
+            contact=not quick,
+        )
+    return [
+        line.replace(str(tmp), str(out / "perturb"))
+        for line in lines
+        if not line.endswith("stable at all tilts (read from the disk cache)")
+    ]
+
+
 def _sweep(out: Path, quick: bool, progress) -> list[str]:
     """A small (kx, ky) grid sweep -> out/sweep/: the four cast presets' corners (kx, ky in {0, 25} 1/m; quick:
     ky = 0 only) x cylinder at the eval stage's tilts, short episodes, with heat maps, summary and best/
@@ -117,8 +155,9 @@ def _sweep(out: Path, quick: bool, progress) -> list[str]:
     return [line.replace(str(tmp), str(out / "sweep")) for line in lines[:2] + lines[-3:]]
 
 
-#: The pipeline, in order: fingertips -> molds -> hand variants -> swap evaluation + report -> (kx, ky) sweep.
-STAGES = [_fingertips, _molds, _hands, _eval, _sweep]
+#: The pipeline, in order: fingertips -> molds -> hand variants -> swap evaluation + report -> perturbation tests +
+#: report -> (kx, ky) sweep.
+STAGES = [_fingertips, _molds, _hands, _eval, _perturb, _sweep]
 
 
 def check_demo_out(out) -> Path:
