@@ -232,31 +232,33 @@ def markdown(results: list[dict]) -> str:
 
 
 def beside_md(results: list[dict], s) -> list[str]:
-    """The report's contact-level section: the probe's thresholds beside the hand's (same directions), and where
-    the two orders of the tips disagree, why (the hand's grip is four contacts and the palm, squeezed by the gait,
-    not one contact under 1 N)."""
+    """The report's contact-level section: the probe's thresholds beside the hand's (same directions, the run's
+    first object and tilt), and per direction whether the two levels agree: both find the tips alike (the probe's
+    spread within 15 % of its mean; on the hand no pair of tips differs beyond its paired CI) or both rank the same
+    tip highest; where they disagree, why."""
     from .summary import Cell
 
     out = [
         "## Contact level beside the hand",
         "",
         "The same ramps on the fingertip-only probe (`tipcast analyze --sim`: the patch pressed on the can at 1 N, "
-        "no hand, no policy) isolate the contact geometry. Hand: mean threshold over the start grasps at the first "
-        "tilt of the run.",
+        "no hand, no policy) isolate the contact geometry. Hand: mean threshold over the start grasps "
+        f"({s.objects[0]}, tilt {s.tilts[0]:g} deg). Alike: probe spread within 15 % of its mean / no paired hand "
+        "difference beyond its CI.",
         "",
-        "| direction | " + " | ".join(f"{t} probe / hand" for t in s.tips) + " | same order |",
-        "|---|" + "---|" * (len(s.tips) + 1),
+        "| direction | " + " | ".join(f"{t} probe / hand" for t in s.tips) + " | probe | hand | agree |",
+        "|---|" + "---|" * (len(s.tips) + 3),
     ]
     by = {(r["fingertip"], r["direction"]): r["summary"] for r in results if r["object"] == "cylinder"}
-    obj = s.objects[0]
-    tilt = s.tilts[0]
+    obj, tilt = s.objects[0], s.tilts[0]
     disagree = []
     for dname in ("+X", "-X", "+Y", "-Y", "+Z", "-Z", "+RX", "+RY", "+RZ"):
+        cell = Cell(obj, tilt, "ramp", dname, None)
         probe_v, hand_v, cells = {}, {}, []
         for t in s.tips:
             pr = by.get((t, dname))
             pv = threshold_of(pr)[0] if pr else None
-            n, hv, _lo, _hi = s.mean(Cell(obj, tilt, "ramp", dname, None), t, "threshold")
+            n, hv, _lo, _hi = s.mean(cell, t, "threshold")
             if pv is not None:
                 probe_v[t] = pv
             if n:
@@ -265,22 +267,29 @@ def beside_md(results: list[dict], s) -> list[str]:
         both = [t for t in s.tips if t in probe_v and t in hand_v]
         if len(both) < 2:
             continue
-        po = sorted(both, key=lambda t: -probe_v[t])
-        ho = sorted(both, key=lambda t: -hand_v[t])
-        same = po == ho
-        if not same:
+        pvals = [probe_v[t] for t in both]
+        p_alike = (max(pvals) - min(pvals)) <= 0.15 * float(np.mean(pvals))
+        sep = [(a, b) for i, a in enumerate(both) for b in both[i + 1 :] if s.paired(cell, a, b, "threshold").separates]
+        h_alike = not sep
+        p_top, h_top = max(both, key=lambda t: probe_v[t]), max(both, key=lambda t: hand_v[t])
+        agree = p_alike == h_alike and (p_alike or p_top == h_top)
+        if not agree:
             disagree.append(dname)
-        out.append(f"| {dname} | " + " | ".join(cells) + f" | {'yes' if same else 'no'} |")
+        p_txt = "alike" if p_alike else f"{p_top} highest"
+        h_txt = "alike" if h_alike else f"{h_top} highest"
+        out.append(f"| {dname} | " + " | ".join(cells) + f" | {p_txt} | {h_txt} | {'yes' if agree else 'no'} |")
     out += [
         "",
-        "Where the orders disagree ("
+        "Where they disagree ("
         + (", ".join(disagree) if disagree else "nowhere")
-        + "): the probe holds one contact under a fixed 1 N with the object's rotation held (forces) or its "
-        "translation free (torques), so its force thresholds are mu x load for every curvature and only the "
-        "torque about X_c (off-axis rolling) shows the geometry; on the hand the object is held by four pads and "
-        "the palm, squeezed by the gait's static press (several newtons per pad), and a push is resisted by the "
-        "whole grip: which pads carry the load, their normal forces and the finger compliance depend on where "
-        "each tip's surface meets the object, not on the contact's curvature alone.",
+        + "), why: the probe is one contact under a fixed 1 N with the object's rotation held (forces) or its "
+        "translation free (torques), so its force thresholds are mu x load whatever the curvature, and only the "
+        "torque about X_c (off-axis rolling: a line contact pivots only at load x its half length, a point contact "
+        "rolls at once) shows the geometry; on the hand the object is held by four pads and the palm, squeezed by "
+        "the gait's static press (about 13 N of fingertip normal force on the can), so pushes of 10-40 N are "
+        "resisted by the whole grip: where each tip's surface meets the object sets which pads carry the load, their "
+        "normal forces and the fingers' compliance, and the off-axis torques stay far below what the palm and four "
+        "pads resist (the hand's +RX ramps hold to the maximum on every tip).",
     ]
     return out
 

@@ -38,15 +38,15 @@ def impulse(
         outcome = held.ended() or "dropped"
     for k in range(1 + n_obs) if outcome is None else ():
         done = held.step(d.wrench_world(sc.R_wh, force, episode) if k == 0 else None)
+        dc = held.com() - c0
+        r = float(np.linalg.norm(dc))
+        if math.isfinite(r) and r > peak:
+            peak, peak_along = r, float(dc @ u)
+        residual = r
         ended = held.ended()
         if ended is not None:
             outcome = ended
             break
-        dc = held.com() - c0
-        r = float(np.linalg.norm(dc))
-        if r > peak:
-            peak, peak_along = r, float(dc @ u)
-        residual = r
         if done:
             break
     if outcome is None:

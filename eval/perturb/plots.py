@@ -103,7 +103,10 @@ def direction_per_tip(s: Summary, obj: str) -> bytes | None:
         ax.set_title(tip, fontsize=10)
     for k in range(len(tips)):
         _polar_axes(axes[0][k], top)
-    axes[0][-1].legend(loc="lower left", bbox_to_anchor=(0.85, -0.12), fontsize=7, title="palm tilt", title_fontsize=7)
+    if axes[0][-1].get_legend_handles_labels()[0]:
+        axes[0][-1].legend(
+            loc="lower left", bbox_to_anchor=(0.85, -0.12), fontsize=7, title="palm tilt", title_fontsize=7
+        )
     fig.suptitle(
         f"{obj}: ramp threshold (N) vs push direction in the contact tangent plane (mean, 95 % CI)", fontsize=10
     )
@@ -123,7 +126,8 @@ def direction_overlaid(s: Summary, obj: str, tilt: float) -> bytes | None:
         top = max(top, _polar_line(ax, s, cells, tip, _colour(tip, k), "-", tip))
     _polar_axes(ax, top)
     n = max((s.mean(c, t, "threshold")[0] for c in cells for t in s.tips), default=0)
-    ax.legend(loc="lower left", bbox_to_anchor=(0.92, -0.1), fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="lower left", bbox_to_anchor=(0.92, -0.1), fontsize=8)
     ax.set_title(
         f"{obj}, palm tilt {tilt:g} deg: threshold (N) vs direction\n(n <= {n} grasps per tip, 95 % CI)", fontsize=9
     )
@@ -159,7 +163,8 @@ def curves(s: Summary, obj: str, tilt: float) -> bytes | None:
         if i == 0:
             ax.set_ylabel("load (N)", fontsize=8)
         ax.tick_params(labelsize=7)
-    axes[0][-1].legend(fontsize=7)
+    if axes[0][-1].get_legend_handles_labels()[0]:
+        axes[0][-1].legend(fontsize=7)
     fig.suptitle(
         f"{obj}, palm tilt {tilt:g} deg: load-displacement curves (thin: each grasp; bold: median)", fontsize=9
     )
@@ -194,7 +199,8 @@ def pushes(s: Summary, obj: str) -> bytes | None:
     a1.set_ylabel("rotation kept (turns / unpushed)")
     a2.set_xlabel("push magnitude (x object weight)")
     a2.set_ylabel("dropped (fraction)")
-    a1.legend(fontsize=6, ncol=2)
+    if a1.get_legend_handles_labels()[0]:
+        a1.legend(fontsize=6, ncol=2)
     fig.suptitle(f"{obj}: random pushes while the gait turns it (line style = palm tilt)", fontsize=9)
     fig.tight_layout()
     return _png(fig)
