@@ -98,7 +98,10 @@ def report(out, plots: bool = True) -> tuple[list[str], list[Path]]:
 def is_perturb_run(out) -> bool:
     """Whether folder ``out`` holds a perturbation journal (and no evaluation journal)."""
     p = Path(out)
-    return (p / "perturb.jsonl").is_file() and not (p / "journal.jsonl").exists()
+    try:
+        return (p / "perturb.jsonl").is_file() and not (p / "journal.jsonl").exists()
+    except (OSError, ValueError):  # a path the system refuses (too long, NUL): the eval report says why
+        return False
 
 
 def contact_analysis(specs, radius: float = 0.028, load: float = 1.0, on_done=None) -> list[dict]:
