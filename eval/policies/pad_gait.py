@@ -117,6 +117,9 @@ def pad_frames(q: np.ndarray, task_axis_h: Sequence[float], direction: int = 1):
     return out
 
 
+_LOW, _HIGH = JOINT_RANGES[:, 0].copy(), JOINT_RANGES[:, 1].copy()  # joint limits (rad), THE joint order
+
+
 class PadGaitPolicy:
     """The built-in fixed policy (eval Policy interface): proprioception in, 16 absolute joint targets (rad) out,
     at ``control_hz`` (20 Hz). ``gaits`` {direction: PadGait}; ``task_axis_h``: the axis (F_h) the gait turns
@@ -187,20 +190,20 @@ class PadGaitPolicy:
         self._n = np.array([n for n, _, _ in frames])  # (4, 3) pad normals, F_h
         self._t = np.array([t for _, t, _ in frames])  # (4, 3) sweep directions, F_h
         self._pinv = np.array([p for _, _, p in frames])  # (4, 4, 3) rad/m
+        g = self.gait
+        self._arrays = tuple(np.asarray(v, float) for v in (g.phase, g.a_t, g.a_r, g.d_r))
 
     def act(self, obs: np.ndarray | None = None) -> np.ndarray:
         """Joint position targets (rad, THE joint order, within the joint ranges) for the next control step."""
-        g = self.gait
         t = self._step / self.control_hz
         self._step += 1
         ramp = min(1.0, t / self.ramp_s) if self.ramp_s > 0 else 1.0
-        psi = 2.0 * math.pi * g.frequency_hz * t + np.asarray(g.phase)
-        sweep = (np.asarray(g.a_t) * np.sin(psi))[:, None] * self._t + (np.asarray(g.a_r) * np.cos(psi))[
-            :, None
-        ] * self._n
-        dp = ramp * sweep + np.asarray(g.d_r)[:, None] * self._n  # (4, 3) pad displacements (m, F_h)
+        phase, a_t, a_r, d_r = self._arrays  # the gait's per-finger parameters as arrays (set at reset)
+        psi = 2.0 * math.pi * self.gait.frequency_hz * t + phase
+        sweep = (a_t * np.sin(psi))[:, None] * self._t + (a_r * np.cos(psi))[:, None] * self._n
+        dp = ramp * sweep + d_r[:, None] * self._n  # (4, 3) pad displacements (m, F_h)
         dq = np.einsum("kij,kj->ki", self._pinv, dp).reshape(16)  # through each finger's damped pseudo-inverse
-        return np.clip(self._g + dq, JOINT_RANGES[:, 0], JOINT_RANGES[:, 1])
+        return np.clip(self._g + dq, _LOW, _HIGH)
 
 
 def policy_dict(

@@ -377,7 +377,7 @@ class Scene:
 
     def warnings(self, d) -> int:
         """Total count of MuJoCo warnings so far (bad qacc/qpos/qvel, contact/constraint buffer full, ...)."""
-        return int(d.warning.number.sum())
+        return sum(d.warning.number.tolist())  # a Python sum: numpy's reduce costs more on 8 counters
 
 
 def per_sample_contacts(n: int, steps: np.ndarray, tips: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
