@@ -448,22 +448,9 @@ VideoViewsOpt = typer.Option(
 StripFramesOpt = typer.Option(6, "--strip-frames", help="Frames in each time-lapse strip (1..24).")
 
 
-def video_settings(width_px: int, height_px: int, fps: float, views: str, strip_frames: int):
-    """VideoSettings from the shared video options (raises EvalError naming the flag)."""
-    from eval.render.render_frames import FrameSettings
-    from eval.render.render_view import parse_views
-    from eval.render.video import VideoSettings
-
-    if not (32 <= width_px <= 3840):
-        raise EvalError(f"--width-px = {width_px}; valid: 32..3840 px")
-    if not (32 <= height_px <= 2160):
-        raise EvalError(f"--height-px = {height_px}; valid: 32..2160 px")
-    names = tuple(v.name for v in parse_views(views))
-    return VideoSettings(FrameSettings(width_px, height_px, names), fps=fps, strip_frames=strip_frames)
-
-
 @app.command("eval")
 def eval_cmd(
+    ctx: typer.Context,
     out: str = typer.Option(
         ...,
         "--out",
@@ -570,50 +557,19 @@ def eval_cmd(
     ),
 ) -> None:
     """Fixed-policy fingertip-swap evaluation over fingertips x objects x tilts x episodes, then its report."""
-    from eval.api import evaluate, make_grid
+    from eval.commands import EvalOptions
 
-    grid = make_grid(
-        fingertips=fingertips,
-        objects=objects,
-        tilts=tilts,
-        episodes=episodes,
-        seed=seed,
-        policy=policy,
-        cap_s=cap_s,
-        direction=direction,
-        task_axis=task_axis,
-        randomize=randomize,
-        grasp_cache=not no_grasp_cache,
-        cache_candidates=cache_candidates,
-        cache_dir=cache_dir,
-        hands=tuple(hand or ()),
-        cache_seed=cache_seed,
-        replicates=replicates,
-    )
-    if video and video_grasp is not None and not (0 <= video_grasp < grid.cache_candidates):
-        raise EvalError(f"--video-grasp = {video_grasp}; valid: a candidate index 0..{grid.cache_candidates - 1}")
-    if video:
-        video_settings(width_px, height_px, fps, views, strip_frames)  # refuse bad settings before any episode
+    opts = EvalOptions(**ctx.params)  # every option checked before any work
     with progress() as bar:
         caches = bar.add_task("grasp caches", total=None)
-        task = bar.add_task("episodes", total=len(grid.tasks()))
+        task = bar.add_task("episodes", total=len(opts.grid.tasks()))
 
         def start(n_caches: int, n_episodes: int) -> None:
             bar.update(caches, total=n_caches)
             bar.update(task, total=n_episodes)
 
-        lines, _ = evaluate(
-            grid,
-            out,
-            resume=resume,
-            workers=workers,
-            executor=executor,
-            save_trajectories=save_trajectories,
-            video=video_settings(width_px, height_px, fps, views, strip_frames) if video else False,
-            video_grasp=video_grasp,
-            on_start=start,
-            on_cache=lambda _l: bar.advance(caches),
-            on_episode=lambda _r: bar.advance(task),
+        lines, _ = opts.run(
+            on_start=start, on_cache=lambda _l: bar.advance(caches), on_episode=lambda _r: bar.advance(task)
         )
     for line in lines:
         out_console.print(line)
@@ -621,6 +577,7 @@ def eval_cmd(
 
 @app.command("perturb")
 def perturb_cmd(
+    ctx: typer.Context,
     out: str = typer.Option(
         ..., "--out", help="Output folder: perturb.jsonl, contact.json, report/ (replaced only if tipcast wrote it)."
     ),
@@ -696,38 +653,10 @@ def perturb_cmd(
 ) -> None:
     """Disturbance rejection: controlled wrenches on the held object (ramps, impulses, random pushes) per fingertip
     and push direction in the task's contact frame, paired over start grasps, then its report."""
-    from eval.perturb.api import make_perturb_grid, perturb
+    from eval.commands import PerturbOptions
 
-    pgrid = make_perturb_grid(
-        fingertips=fingertips,
-        objects=objects,
-        tilts=tilts,
-        grasps=grasps,
-        seed=seed,
-        policy=policy,
-        push_policy=push_policy,
-        tests=tests,
-        directions=directions,
-        impulse_directions=impulse_directions,
-        rate_n_per_s=rate_n_per_s,
-        torque_rate_nm_per_s=torque_rate_nm_per_s,
-        max_force_n=max_force_n,
-        max_torque_nm=max_torque_nm,
-        bound_mm=bound_mm,
-        bound_deg=bound_deg,
-        slip_speed_mm_per_s=slip_speed_mm_per_s,
-        slip_sustain_s=slip_sustain_s,
-        hold_s=hold_s,
-        impulses_n_s=impulses_n_s,
-        observe_s=observe_s,
-        push_n=push_n,
-        push_cap_s=push_cap_s,
-        push_prob=push_prob,
-        cache_candidates=cache_candidates,
-        cache_seed=cache_seed,
-        cache_dir=cache_dir,
-        hands=tuple(hand or ()),
-    )
+    opts = PerturbOptions(**ctx.params)  # every option checked before any work
+    pgrid = opts.pgrid
     with progress() as bar:
         caches = bar.add_task("grasp caches", total=None)
         task = bar.add_task("starts", total=len(pgrid.starts()))
@@ -737,16 +666,8 @@ def perturb_cmd(
             bar.update(caches, total=n_caches)
             bar.update(task, total=n_starts)
 
-        lines, _ = perturb(
-            pgrid,
-            out,
-            resume=resume,
-            workers=workers,
-            executor=executor,
-            on_start=start,
-            on_cache=lambda _l: bar.advance(caches),
-            on_record=lambda _r: bar.advance(task, 1.0 / per),
-            plots=not no_plots,
+        lines, _ = opts.run(
+            on_start=start, on_cache=lambda _l: bar.advance(caches), on_record=lambda _r: bar.advance(task, 1.0 / per)
         )
     for line in lines:
         out_console.print(line)
@@ -784,6 +705,7 @@ def report_cmd(
 
 @app.command("sweep")
 def sweep_cmd(
+    ctx: typer.Context,
     out: str = typer.Option(
         ...,
         "--out",
@@ -853,31 +775,10 @@ def sweep_cmd(
     hand variant -> grasp cache -> episodes; heat maps, prior maps, summary, and the best design in OUT/best/."""
     from rich.progress import TimeRemainingColumn
 
-    from eval.sweep import Hooks, make_sweep, sweep
+    from eval.commands import SweepOptions
+    from eval.sweep import Hooks
 
-    spec = make_sweep(
-        kx,
-        ky,
-        objects,
-        tilts,
-        episodes,
-        seed,
-        policy,
-        cap_s,
-        direction,
-        task_axis,
-        randomize,
-        cache_candidates,
-        cache_dir,
-        objective,
-        search,
-        trials,
-        sampler,
-        batch,
-        min_episodes,
-        eta,
-        bed_mm,
-    )
+    opts = SweepOptions(**ctx.params)  # every option checked before any work
     console = Console(stderr=True)
     bar = Progress(
         TextColumn("{task.description}"),
@@ -919,16 +820,7 @@ def sweep_cmd(
             episode=lambda _r: bar.advance(t_eps),
             trial=trial if search else None,
         )
-        lines, _ = sweep(
-            spec,
-            out,
-            resume=resume,
-            workers=workers,
-            executor=executor,
-            address=address,
-            hooks=hooks,
-            plots=not no_plots,
-        )
+        lines, _ = opts.run(hooks)
     for line in lines:
         out_console.print(line, soft_wrap=True, highlight=False)
 
@@ -964,6 +856,7 @@ def video_cmd(
     """Render episodes of a finished run again, exactly (same grasp and seed), to MP4 + time-lapse strip PNG +
     JSON (headless), then refresh OUT/report/ so its strips include them."""
     from eval.api import render_run
+    from eval.commands import video_settings
 
     settings = video_settings(width_px, height_px, fps, views, strip_frames)
     with progress() as bar:
@@ -981,6 +874,7 @@ app.add_typer(policy_app, name="policy")
 
 @policy_app.command("tune")
 def policy_tune_cmd(
+    ctx: typer.Context,
     seed: int = typer.Option(
         0, "--seed", help="Tuning seed (CMA-ES and episode seeds); 0 reproduces the shipped file's gaits."
     ),
@@ -1001,19 +895,13 @@ def policy_tune_cmd(
 ) -> None:
     """Tune the built-in policy with CMA-ES on the stock fingertip (one gait per direction, scored through the
     evaluation's own episode loop on held-out grasp caches) and write the policy JSON."""
-    from eval.policies import tuning
+    from eval.commands import TuneOptions
 
-    cfg = tuning.check_request(seed, evals, workers, out)
+    opts = TuneOptions(**ctx.params)  # every option checked before any work
+    cfg = opts.config
     with progress() as bar:
         task = bar.add_task("tuning (candidate evaluations)", total=cfg.evals * len(cfg.directions))
-        d = tuning.tune(
-            seed=seed,
-            out=out,
-            evals=evals,
-            workers=workers,
-            log=lambda s: bar.console.print(s, highlight=False),
-            tick=lambda: bar.advance(task),
-        )
+        d = opts.run(log=lambda s: bar.console.print(s, highlight=False), tick=lambda: bar.advance(task))
     for rec in d["provenance"]["directions"]:
         out_console.print(
             f"direction {rec['direction']:+d}: {rec['evaluations']} evaluations, selected {rec['selected']}, "
@@ -1022,52 +910,19 @@ def policy_tune_cmd(
     out_console.print(f"policy -> {out}")
 
 
-def _train_config(
-    fingertip,
-    obj,
-    gq,
-    steps,
-    seed,
-    residual,
-    workers,
-    envs_per_worker,
-    cap_s,
-    action_scale,
-    residual_scale,
-    weights: dict,
-):
-    """TrainConfig from the CLI options (every value checked by the settings; errors name the flag)."""
-    from eval.rl.ppo import PPOSettings
-    from eval.rl.settings import EnvSettings, RewardWeights
-    from eval.rl.train import TrainConfig
-
-    reward = RewardWeights(gq=gq, **{k: v for k, v in weights.items() if v is not None})
-    env = EnvSettings(
-        fingertip=fingertip,
-        object=obj,
-        cap_s=cap_s,
-        action_scale=action_scale,
-        residual=residual,
-        residual_scale=residual_scale,
-        reward=reward,
-    )
-    return TrainConfig(
-        env=env, ppo=PPOSettings(workers=workers, envs_per_worker=envs_per_worker), steps=steps, seed=seed
-    )
-
-
 WeightOpt = lambda flag, what: typer.Option(None, flag, help=what)  # noqa: E731
 
 
 @policy_app.command("train")
 def policy_train_cmd(
+    ctx: typer.Context,
     out: str = typer.Option(
         ..., "--out", help="Run folder: run.json, curves.csv, checkpoint.*, policy.npz, provenance.json."
     ),
     fingertip: str = typer.Option(
         "stock", "--fingertip", help="Fingertip preset trained on (stock, flat, sphere, aligned, orth)."
     ),
-    obj: str = typer.Option(
+    object: str = typer.Option(  # named as the field of TrainOptions
         "cylinder", "--object", help="Object trained on (cylinder, cuboid, ball or a spec string)."
     ),
     gq: bool = typer.Option(
@@ -1107,32 +962,10 @@ def policy_train_cmd(
     evaluation's own episode loop, with or without the paper's grasp-quality prior; export it for tipcast eval."""
     from rich.progress import TimeRemainingColumn
 
-    from eval.rl.train import train
+    from eval.commands import TrainOptions
 
-    weights = {
-        "alpha_par": alpha_par,
-        "alpha_perp": alpha_perp,
-        "beta_gq": beta_gq,
-        "lambda_vel": lambda_vel,
-        "lambda_pose": lambda_pose,
-        "lambda_tau": lambda_tau,
-        "lambda_work": lambda_work,
-        "drop_penalty": drop_penalty,
-    }
-    cfg = _train_config(
-        fingertip,
-        obj,
-        gq,
-        steps,
-        seed,
-        residual,
-        workers,
-        envs_per_worker,
-        cap_s,
-        action_scale,
-        residual_scale,
-        weights,
-    )
+    opts = TrainOptions(**ctx.params)  # every option checked before any work
+    cfg = opts.config
     console = Console(stderr=True)
     bar = Progress(
         TextColumn("{task.description}"),
@@ -1155,7 +988,7 @@ def policy_train_cmd(
             )
             bar.update(task, completed=done, total=total, note=note)
 
-        res = train(cfg, out, resume=resume, on_progress=tick, log=lambda s: bar.console.print(s, highlight=False))
+        res = opts.run(on_progress=tick, log=lambda s: bar.console.print(s, highlight=False))
     last = res.last
     out_console.print(
         f"trained {res.steps} env steps ({res.steps / 20 / 3600:.2f} simulated h) in "
@@ -1170,6 +1003,7 @@ def policy_train_cmd(
 
 @policy_app.command("study")
 def policy_study_cmd(
+    ctx: typer.Context,
     out: str = typer.Option(..., "--out", help="Study folder: runs/, eval/, summary/ (resumable)."),
     steps: int = typer.Option(
         100_000,
@@ -1194,26 +1028,10 @@ def policy_study_cmd(
 ) -> None:
     """The paper's vanilla-vs-GQ comparison at this machine's scale: train both rewards for every seed on the
     stock tip, swap-evaluate every policy zero-shot on the fingertips (cylinder), summarise with CIs."""
-    from eval.experiment.options import parse_list, parse_tilts
-    from eval.rl.study import StudyConfig, run_study
+    from eval.commands import StudyOptions
 
-    try:
-        seed_list = tuple(int(x) for x in parse_list(seeds, "seeds"))
-    except ValueError:
-        raise EvalError(f"--seeds = {seeds!r}; valid: comma-separated integers like 0,1,2") from None
-    tips = tuple(parse_list(fingertips, "fingertips"))
-    cfg = StudyConfig(
-        steps=steps,
-        seeds=seed_list,
-        residual=None if residual == "none" else residual,
-        workers=workers,
-        fingertips=tips,
-        tilts=tuple(parse_tilts(tilts)),
-        episodes=episodes,
-    )
-    for s_ in seed_list:  # every run's settings are checked before any training starts
-        cfg.train_config("gq", s_)
-    path = run_study(cfg, out, log=lambda s_: out_console.print(s_, highlight=False), evaluate_policies=not skip_eval)
+    opts = StudyOptions(**ctx.params)  # every option checked before any training starts
+    path = opts.run(log=lambda s_: out_console.print(s_, highlight=False))
     out_console.print(f"summary -> {path}")
 
 
@@ -1242,7 +1060,22 @@ def _interrupt(signum, frame) -> None:
     raise Interrupted()
 
 
-def _one_line(exc: BaseException) -> str:
+def flag(name: str) -> str:
+    """The one convention from an option's field name to what the user typed: ``cache_seed`` is ``--cache-seed``
+    (every command's parameters are named as its options object's fields, eval.commands); an upper-case name is
+    a positional argument (``OUT``)."""
+    return name if name.isupper() else "--" + name.replace("_", "-")
+
+
+def _flagged(exc: BaseException) -> str:
+    """The message of a user error with its option places (eval.errors.opt) spelled as flags."""
+    from eval.errors import render
+
+    raw = exc.args[0] if isinstance(exc, EvalError) and exc.args and isinstance(exc.args[0], str) else str(exc)
+    return render(raw, flag)
+
+
+def _one_line(exc: BaseException | str) -> str:
     return " ".join(str(exc).splitlines())
 
 
@@ -1263,7 +1096,7 @@ def main(argv: list[str] | None = None) -> None:
             raise EnvironmentProblem(problem)
         rv = command.main(args=argv, prog_name="tipcast", standalone_mode=False)
     except (EnvironmentProblem, *USER_ERRORS) as exc:
-        print(f"tipcast: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"tipcast: error: {_one_line(_flagged(exc))}", file=sys.stderr)
         sys.exit(2)
     except _clickx.NoArgsIsHelpError as exc:
         print(exc.ctx.get_help() if exc.ctx else str(exc))

@@ -37,7 +37,13 @@ def _spec(a: dict):
 
     rng = f"-10:50:{a['points']}"
     return make_sweep(
-        rng, rng, "cylinder", "0,90,180", a["episodes"], cap_s=a["cap_s"], cache_candidates=a["candidates"]
+        kx=rng,
+        ky=rng,
+        objects="cylinder",
+        tilts="0,90,180",
+        episodes=a["episodes"],
+        cap_s=a["cap_s"],
+        cache_candidates=a["candidates"],
     )
 
 
@@ -72,7 +78,12 @@ def phase_eval(a: dict) -> dict:
 
     walls = {}
     grid = make_grid(
-        ",".join(a["pairs"]), "cylinder", "0,90,180", a["episodes"], cap_s=a["cap_s"], cache_candidates=a["candidates"]
+        fingertips=",".join(a["pairs"]),
+        objects="cylinder",
+        tilts="0,90,180",
+        episodes=a["episodes"],
+        cap_s=a["cap_s"],
+        cache_candidates=a["candidates"],
     )
     t0 = time.perf_counter()
     run = run_grid(grid, a["out"], workers=a["workers"], on_phase=lambda k, v: walls.__setitem__(k, v))

@@ -10,12 +10,12 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from .errors import EvalError
+from .errors import EvalError, opt
 from .experiment.checks import check_run
 from .experiment.driver import run_grid
 from .experiment.options import parse_axis, parse_list, parse_tilts
-from .experiment.spec import SEED_MAX, GridSpec
-from .sim.hands import fingertip_spec
+from .experiment.spec import GridSpec
+from .sim.hands import parse_fingertip
 from .sim.objects import parse_object
 from .sim.runner import EpisodeSpec, Randomization
 from .sim.scene import PhysicsSpec
@@ -25,6 +25,7 @@ DEFAULT_FINGERTIPS = "stock,aligned,orth,sphere,flat"
 
 
 def make_grid(
+    *,
     fingertips: str | None = DEFAULT_FINGERTIPS,
     objects: str = "cylinder,cuboid,ball",
     tilts: str = "0,45,90,180",
@@ -38,41 +39,37 @@ def make_grid(
     grasp_cache: bool = True,
     cache_candidates: int = 1000,
     cache_dir: str | None = None,
-    timestep: float = 0.002,
+    physics: PhysicsSpec = PhysicsSpec(),
     hands=(),
     cache_seed: int = 0,
     replicates: int = 1,
 ) -> GridSpec:
-    """A GridSpec from comma-separated CLI-style options (tilts in degrees, cap in s, axis in F_h, seed
-    0..2^32-1, timestep in s). ``fingertips``: items as :func:`eval.sim.hands.fingertip_spec` reads them (presets,
-    ``KX:KY`` pairs in 1/m, design folders; None = the five presets unless ``hands`` are given); ``hands``:
-    ``tipcast hand`` variant folders, each evaluated as written (:func:`eval.sim.variants.hand_ref`). Nothing is
-    written; a bad option raises EvalError naming its flag."""
-    if not (0 <= seed <= SEED_MAX):
-        raise EvalError(f"--seed = {seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
-    if not (1 <= episodes <= 100000):
-        raise EvalError(f"--episodes = {episodes}; valid: 1..100000")
-    if not (1 <= cache_candidates <= 100000):
-        raise EvalError(f"--cache-candidates = {cache_candidates}; valid: 1..100000")
-    if not (0 <= cache_seed <= SEED_MAX):
-        raise EvalError(f"--cache-seed = {cache_seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
-    if not (1 <= replicates <= 100):
-        raise EvalError(f"--replicates = {replicates}; valid: 1..100")
+    """A GridSpec from comma-separated CLI-style options, by keyword (tilts in degrees, cap in s, axis in F_h, seed
+    0..2^32-1). ``fingertips``: items of the fingertip grammar (:func:`eval.sim.hands.parse_fingertip`: presets,
+    ``KX:KY`` pairs in 1/m, design folders, hand variant folders; None = the five presets unless ``hands`` are
+    given); ``hands``: more ``tipcast hand`` variant folders (``--hand``), each evaluated as written. Nothing is
+    written; a bad option raises EvalError naming its option (:func:`eval.errors.opt`)."""
     if cache_dir is not None:
         from fingertips.common import check_out_dir
 
-        check_out_dir(cache_dir, "--cache-dir")
-    from .sim.variants import hand_ref
-
+        check_out_dir(cache_dir, opt("cache_dir"))
     if fingertips is None and not hands:
         fingertips = DEFAULT_FINGERTIPS
-    tips = tuple(fingertip_spec(t) for t in parse_list(fingertips, "fingertips")) if fingertips is not None else ()
-    refs = [hand_ref(h) for h in hands]
-    tips += tuple(spec for _ref, spec in refs)
+    items = [parse_fingertip(t) for t in parse_list(fingertips, "fingertips")] if fingertips is not None else []
+    for h in hands:
+        spec, ref = parse_fingertip(h, "hand")
+        if ref is None:
+            from .sim.variants import hand_ref
+
+            hand_ref(h, opt("hand"))  # not a variant folder: its own one-line refusal
+        items.append((spec, ref))
+    tips = tuple(spec for spec, _ref in items)
     names = [t.name for t in tips]
     for n in names:
         if names.count(n) > 1:
-            raise EvalError(f"--fingertips/--hand: {n!r} appears twice; valid: each fingertip or hand once")
+            raise EvalError(
+                f"{opt('fingertips')}/{opt('hand')}: {n!r} appears twice; valid: each fingertip or hand once"
+            )
     objs = tuple(parse_object(o) for o in parse_list(objects, "objects"))
     axis = parse_axis(task_axis)
     ep = EpisodeSpec(
@@ -86,13 +83,13 @@ def make_grid(
         seed=seed,
         policy=policy,
         episode=ep,
-        physics=PhysicsSpec(timestep=timestep),
+        physics=physics,
         grasp_cache=grasp_cache,
         cache_candidates=cache_candidates,
         cache_dir=cache_dir,
         cache_seed=cache_seed,
         replicates=replicates,
-        hands=tuple(r for r, _spec in refs),
+        hands=tuple(ref for _spec, ref in items if ref is not None),
     )
 
 
@@ -114,10 +111,10 @@ def check_evaluate(
     from .report import REPORT_KIND
 
     out = check_run(grid, out, workers, executor, save_trajectories)
-    check_replaceable(out / "report", REPORT_KIND, "--out")
+    check_replaceable(out / "report", REPORT_KIND, "⟦out⟧")
     videos = out / "videos"
     if video and os.path.lexists(videos) and (os.path.islink(videos) or not os.path.isdir(videos)):
-        raise EvalError(f"--out: {videos} is not a folder; valid: a folder for the videos (move it away)")
+        raise EvalError(f"⟦out⟧: {videos} is not a folder; valid: a folder for the videos (move it away)")
     if video:
         from .policies import load_policy
         from .render.video import VideoSettings
@@ -208,7 +205,7 @@ def report(out, plots: bool = True, strip_frames: int = 6) -> tuple[str, list[Pa
     from .report import REPORT_KIND, tables, write_report
 
     if not (1 <= strip_frames <= 24):
-        raise EvalError(f"--strip-frames = {strip_frames}; valid: 1..24")
+        raise EvalError(f"⟦strip_frames⟧ = {strip_frames}; valid: 1..24")
     out = check_out_dir(out, "OUT")
     read_journal(out)  # no folder or no journal: "no results journal at ..."
     check_replaceable(out / "report", REPORT_KIND, "OUT")
@@ -244,7 +241,7 @@ def render_run(
     if header is None:
         raise EvalError(f"journal in {out} has no header line")
     if cache_dir is not None:
-        check_out_dir(cache_dir, "--cache-dir")
+        check_out_dir(cache_dir, "⟦cache_dir⟧")
     grid = grid_from_config(header["config"], cache_dir)
     if grid.config_hash() != header["config_hash"]:
         raise EvalError(
@@ -255,18 +252,18 @@ def render_run(
     tips = parse_list(fingertips, "fingertips") if fingertips is not None else names
     for t in tips:
         if t not in names:
-            raise EvalError(f"--fingertips: {t!r} is not in the run; valid: {', '.join(names)}")
+            raise EvalError(f"⟦fingertips⟧: {t!r} is not in the run; valid: {', '.join(names)}")
     objs = [o.name for o in grid.objects]
     obj = obj if obj is not None else objs[0]
     if obj not in objs:
-        raise EvalError(f"--object = {obj!r} is not in the run; valid: {', '.join(objs)}")
+        raise EvalError(f"⟦object⟧ = {obj!r} is not in the run; valid: {', '.join(objs)}")
     tilt = float(tilt) if tilt is not None else float(grid.tilts[0])
     if tilt not in [float(t) for t in grid.tilts]:
-        raise EvalError(f"--tilt = {tilt:g} is not in the run; valid: {', '.join(f'{t:g}' for t in grid.tilts)}")
+        raise EvalError(f"⟦tilt⟧ = {tilt:g} is not in the run; valid: {', '.join(f'{t:g}' for t in grid.tilts)}")
     if episode is not None and not (0 <= episode <= 100000):
-        raise EvalError(f"--episode = {episode}; valid: 0..100000")
+        raise EvalError(f"⟦episode⟧ = {episode}; valid: 0..100000")
     if grasp is not None and not (0 <= grasp < grid.cache_candidates):
-        raise EvalError(f"--grasp = {grasp}; valid: a candidate index 0..{grid.cache_candidates - 1}")
+        raise EvalError(f"⟦grasp⟧ = {grasp}; valid: a candidate index 0..{grid.cache_candidates - 1}")
     videos = out / "videos"
     if os.path.lexists(videos) and (os.path.islink(videos) or not os.path.isdir(videos)):
         raise EvalError(f"OUT: {videos} is not a folder; valid: a folder for the videos (move it away)")

@@ -78,10 +78,10 @@ def _eval(out: Path, quick: bool, progress) -> list[str]:
     from eval.api import evaluate, make_grid
 
     grid = make_grid(
-        ",".join(ft.PRESET_NAMES),
-        "cylinder",
-        "0" if quick else "0,90",
-        2 if quick else 3,
+        fingertips=",".join(ft.PRESET_NAMES),
+        objects="cylinder",
+        tilts="0" if quick else "0,90",
+        episodes=2 if quick else 3,
         policy="builtin",
         cap_s=12.0 if quick else 35.0,
         cache_candidates=8 if quick else 40,
@@ -139,11 +139,11 @@ def _sweep(out: Path, quick: bool, progress) -> list[str]:
     from eval.sweep import Hooks, make_sweep, sweep
 
     spec = make_sweep(
-        "0:25:2",
-        "0" if quick else "0:25:2",
-        "cylinder",
-        "0" if quick else "0,90",
-        1 if quick else 2,
+        kx="0:25:2",
+        ky="0" if quick else "0:25:2",
+        objects="cylinder",
+        tilts="0" if quick else "0,90",
+        episodes=1 if quick else 2,
         cap_s=2.0 if quick else 10.0,
         cache_candidates=8 if quick else 40,
     )

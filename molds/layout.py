@@ -129,3 +129,23 @@ def layout_for(spec: ft.FingertipSpec, params: MoldParams) -> Layout:
         insert_hole_depth=float(ins.hole_depth),
         mount_z=float(z0),
     )
+
+
+def check_bed_floor(spec: ft.FingertipSpec, params: MoldParams) -> None:
+    """Refuse a print bed (``params.bed``, m) too small for **every** design of ``spec``'s family, before any mold
+    is made: the base plate (printed flat: the mold block's x-y extent, at least the plate thick) and each cavity
+    half (printed on its parting face: the block's y-z face) are at least that large whatever the curvatures.
+    Raises MoldError naming the bed and the smallest footprint it must hold."""
+    L = layout_for(spec, params)
+    ext = np.array(L.block_hi) - np.array(L.block_lo)
+    bed_foot = sorted(params.bed[:2])
+    for name, foot, height in (
+        ("the base plate", sorted((float(ext[0]), float(ext[1]))), L.base_thickness),
+        ("a cavity half", sorted((float(ext[1]), float(ext[2]))), 0.0),
+    ):
+        if foot[0] > bed_foot[0] or foot[1] > bed_foot[1] or height > params.bed[2]:
+            raise MoldError(
+                f"bed = {' x '.join(f'{v * 1e3:g}' for v in params.bed)} mm is too small for {name} of any "
+                f"design on this envelope (at least {foot[1] * 1e3:.1f} x {foot[0] * 1e3:.1f} mm as printed); "
+                "valid: a bed at least that size (--bed-mm)"
+            )

@@ -32,7 +32,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("eval.api",),
     ("eval.perturb",),
     ("eval.sweep", "eval.rl"),
-    ("eval.demo",),
+    ("eval.demo", "eval.commands"),
     ("cli",),
 )
 

@@ -22,7 +22,7 @@ def require_ray():
         import ray
     except Exception as exc:  # noqa: BLE001 - ImportError, or a broken installation
         raise EvalError(
-            f"--executor = 'ray' needs Ray ({type(exc).__name__}: {str(exc)[:80]}); valid: process, "
+            f"⟦executor⟧ = 'ray' needs Ray ({type(exc).__name__}: {str(exc)[:80]}); valid: process, "
             "or ray after pip install 'tipcast[ray]'".replace("\n", " ")
         ) from None
     return ray
@@ -47,7 +47,7 @@ class RaySession:
                 ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **kw)
             except (ConnectionError, RuntimeError, ValueError) as exc:
                 raise EvalError(
-                    f"--address = {address!r}: cannot connect to Ray ({' '.join(str(exc).split())[:120]}); "
+                    f"⟦address⟧ = {address!r}: cannot connect to Ray ({' '.join(str(exc).split())[:120]}); "
                     "valid: the address of a running Ray cluster (ray start --head), or none for a "
                     "local runtime"
                 ) from None

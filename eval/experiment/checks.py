@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..errors import EvalError
+from ..errors import EvalError, opt
 from ..exec import EXECUTORS
 from .journal import JOURNAL_NAME, check_journal_path
 from .spec import GridSpec, _is_int
@@ -21,20 +21,20 @@ def check_run(
     from fingertips.common import check_out_dir
 
     if executor not in EXECUTORS:
-        raise EvalError(f"executor = {executor!r}; valid: process, ray")
+        raise EvalError(f"{opt('executor')} = {executor!r}; valid: process, ray")
     if not _is_int(workers) or not (1 <= workers <= 256):
-        raise EvalError(f"workers = {workers}; valid: 1..256")
-    out_dir = check_out_dir(out_dir, "--out")
+        raise EvalError(f"{opt('workers')} = {workers}; valid: 1..256")
+    out_dir = check_out_dir(out_dir, "⟦out⟧")
     check_journal_path(out_dir / JOURNAL_NAME)
     traj = out_dir / "trajectories"
     if save_trajectories and os.path.lexists(traj) and (os.path.islink(traj) or not os.path.isdir(traj)):
-        raise EvalError(f"--out: {traj} is not a folder; valid: a folder for the trajectories (move it away)")
+        raise EvalError(f"⟦out⟧: {traj} is not a folder; valid: a folder for the trajectories (move it away)")
     if grid.grasp_cache:
         from ..sim.grasp_cache import default_cache_dir
 
         check_out_dir(
             grid.cache_dir if grid.cache_dir else default_cache_dir(),
-            "--cache-dir" if grid.cache_dir else "grasp cache folder ($TIPCAST_CACHE/grasps)",
+            opt("cache_dir") if grid.cache_dir else "grasp cache folder ($TIPCAST_CACHE/grasps)",
         )
     if executor == "ray":
         from ..exec import require_ray

@@ -53,12 +53,12 @@ def resumable(out_dir, config_hash: str, resume: bool, kind: JournalKind | None 
     header, episodes = read_journal(path, kind)
     if not resume:
         raise EvalError(
-            f"{path} already holds {len(episodes)} {kind.noun}(s); pass --resume to continue it or choose another --out"
+            f"{path} already holds {len(episodes)} {kind.noun}(s); pass ⟦resume⟧ to continue it or choose another ⟦out⟧"
         )
     if header is None or header.get("config_hash") != config_hash:
         raise EvalError(
             f"{path} was written for a different grid configuration; "
-            f"resume needs the same options (or choose another --out)"
+            f"resume needs the same options (or choose another ⟦out⟧)"
         )
     return {e["key"]: e for e in episodes}
 
@@ -117,7 +117,7 @@ def check_journal_path(path, kind: JournalKind | None = None) -> None:
         if not stat.S_ISREG(mode):
             raise EvalError(
                 f"{path} is not a regular file; valid: the {kind.name} {kind.writer} writes "
-                "(move it away or choose another --out)"
+                "(move it away or choose another ⟦out⟧)"
             )
 
 
@@ -204,7 +204,7 @@ def read_journal(path, kind: JournalKind | None = None) -> tuple[dict | None, li
     if os.path.isdir(path):
         path = path / kind.name
     if not os.path.lexists(path):
-        raise EvalError(f"no results journal at {path}; valid: the --out folder of a {kind.writer} run")
+        raise EvalError(f"no results journal at {path}; valid: the ⟦out⟧ folder of a {kind.writer} run")
     check_journal_path(path, kind)
     header, eps = None, {}
     rtype = kind.record_type
@@ -225,7 +225,7 @@ def read_journal(path, kind: JournalKind | None = None) -> tuple[dict | None, li
                 if problem is not None:
                     raise EvalError(
                         f"journal {path} line {n} is damaged: {problem}; valid: the journal {kind.writer} "
-                        "writes (repair or remove the line, or choose another --out)"
+                        "writes (repair or remove the line, or choose another ⟦out⟧)"
                     )
                 if rec["type"] == rtype:
                     eps[rec["key"]] = rec

@@ -5,18 +5,18 @@ from __future__ import annotations
 
 import math
 
-from ..errors import EvalError
+from ..errors import EvalError, opt
 
 
 def parse_list(text: str, what: str) -> list[str]:
-    """Split a comma-separated CLI value (spaces around items ignored); raises EvalError naming ``--what``
-    when it is empty or has an empty item (``a,,b``, ``0,``): nothing is dropped silently."""
+    """Split a comma-separated CLI value (spaces around items ignored); raises EvalError naming option ``what``
+    (:func:`eval.errors.opt`) when it is empty or has an empty item (``a,,b``, ``0,``): nothing is dropped silently."""
     items = [s.strip() for s in str(text).split(",")]
     if not any(items):
-        raise EvalError(f"--{what} = {str(text)!r} is empty; valid: comma-separated items like a,b")
+        raise EvalError(f"{opt(what)} = {str(text)!r} is empty; valid: comma-separated items like a,b")
     if not all(items):
         raise EvalError(
-            f"--{what} = {str(text)!r} has an empty item; valid: comma-separated items like a,b "
+            f"{opt(what)} = {str(text)!r} has an empty item; valid: comma-separated items like a,b "
             "(no empty item, no trailing comma)"
         )
     return items
@@ -33,18 +33,18 @@ def parse_tilts(text: str) -> tuple[float, ...]:
     return tuple(out)
 
 
-def parse_axis(text: str, what: str = "--task-axis") -> tuple[float, float, float]:
+def parse_axis(text: str, what: str = "task_axis") -> tuple[float, float, float]:
     """Three finite numbers, not all zero, from ``"x,y,z"`` (a direction in the hand frame, unitless)."""
     valid = "three finite numbers, not all zero, like 0,-1,0 (hand frame)"
-    parts = parse_list(text, what.lstrip("-"))
+    parts = parse_list(text, what)
     try:
         axis = tuple(float(v) for v in parts)
     except ValueError:
-        raise EvalError(f"{what} = {text!r} is not numbers; valid: {valid}") from None
+        raise EvalError(f"{opt(what)} = {text!r} is not numbers; valid: {valid}") from None
     if len(axis) != 3 or not all(math.isfinite(v) for v in axis) or not any(axis):
-        raise EvalError(f"{what} = {text!r}; valid: {valid}")
+        raise EvalError(f"{opt(what)} = {text!r}; valid: {valid}")
     if not 0.0 < sum(v * v for v in axis) < math.inf:
         raise EvalError(
-            f"{what} = {text!r} cannot be normalised (its squared length over- or underflows); valid: {valid}"
+            f"{opt(what)} = {text!r} cannot be normalised (its squared length over- or underflows); valid: {valid}"
         )
     return axis

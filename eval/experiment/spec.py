@@ -12,15 +12,12 @@ from dataclasses import dataclass
 import fingertips as ft
 from fingertips.common import sha256_json
 
-from ..errors import EvalError
+from ..errors import SEED_MAX, EvalError, check_seed, opt  # noqa: F401  (SEED_MAX: re-exported)
 from ..sim.episode import EpisodeSpec
 from ..sim.objects import PRESET_OBJECTS, ObjectSpec
 from ..sim.scene import PhysicsSpec
 from .keys import episode_key
 from .seeding import SEEDING, episode_seed
-
-#: Seeds are 32-bit: 0 .. SEED_MAX.
-SEED_MAX = 2**32 - 1
 
 
 def _is_int(v) -> bool:
@@ -54,15 +51,13 @@ class GridSpec:
         if not self.fingertips or not self.objects or not self.tilts:
             raise EvalError("the grid needs at least one fingertip, one object and one tilt")
         if not _is_int(self.episodes) or not (1 <= self.episodes <= 100000):
-            raise EvalError(f"episodes = {self.episodes}; valid: 1..100000")
-        if not _is_int(self.seed) or not (0 <= self.seed <= SEED_MAX):
-            raise EvalError(f"seed = {self.seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
-        if not _is_int(self.cache_seed) or not (0 <= self.cache_seed <= SEED_MAX):
-            raise EvalError(f"cache_seed = {self.cache_seed}; valid: 0..{SEED_MAX} (a 32-bit seed)")
+            raise EvalError(f"{opt('episodes')} = {self.episodes}; valid: 1..100000")
+        check_seed(self.seed)
+        check_seed(self.cache_seed, "cache_seed")
         if not _is_int(self.cache_candidates) or not (1 <= self.cache_candidates <= 100000):
-            raise EvalError(f"cache_candidates = {self.cache_candidates}; valid: 1..100000")
+            raise EvalError(f"{opt('cache_candidates')} = {self.cache_candidates}; valid: 1..100000")
         if not _is_int(self.replicates) or not (1 <= self.replicates <= 100):
-            raise EvalError(f"replicates = {self.replicates}; valid: 1..100")
+            raise EvalError(f"{opt('replicates')} = {self.replicates}; valid: 1..100")
         for t in self.tilts:
             if not (-360.0 <= t <= 360.0):
                 raise EvalError(f"tilt = {t} deg; valid: [-360, 360]")
@@ -78,7 +73,7 @@ class GridSpec:
             if h.tip not in tips:
                 raise EvalError(f"hand {h.folder!r} serves fingertip {h.tip!r}, which is not in the grid")
         if len({h.tip for h in self.hands}) != len(self.hands):
-            raise EvalError(f"duplicate --hand in the grid: {', '.join(h.tip for h in self.hands)}")
+            raise EvalError(f"duplicate ⟦hand⟧ in the grid: {', '.join(h.tip for h in self.hands)}")
 
     def hand(self, tip: str):
         """The :class:`eval.sim.variants.HandRef` fingertip ``tip`` is evaluated on (None: the embedded hand)."""
@@ -145,7 +140,7 @@ def grid_from_config(cfg: dict, cache_dir: str | None = None) -> GridSpec:
     from ..sim.variants import HandRef
 
     ep = EpisodeSpec.from_dict(cfg["episode"])
-    ph = {k: (tuple(v) if isinstance(v, list) else v) for k, v in cfg["physics"].items() if k != "mujoco"}
+
     return GridSpec(
         fingertips=tuple(ft.FingertipSpec.from_dict(d) for d in cfg["fingertips"]),
         objects=tuple(ObjectSpec(**{**o, "size": tuple(o["size"])}) for o in cfg["objects"]),
@@ -154,7 +149,7 @@ def grid_from_config(cfg: dict, cache_dir: str | None = None) -> GridSpec:
         seed=cfg["seed"],
         policy=cfg["policy"],
         episode=ep,
-        physics=PhysicsSpec(**ph),
+        physics=PhysicsSpec.from_dict(cfg["physics"]),
         grasp_cache=cfg["grasp_cache"],
         cache_candidates=cfg["cache_candidates"],
         cache_dir=cache_dir,

@@ -21,7 +21,7 @@ def check_run(pgrid: PerturbGrid, out, resume: bool = False, workers: int = 2, e
     from fingertips.common import check_replaceable
 
     out = check_perturb(pgrid, out, workers, executor, resume)
-    check_replaceable(out / "report", REPORT_KIND, "--out")
+    check_replaceable(out / "report", REPORT_KIND, "⟦out⟧")
     return out
 
 
@@ -110,7 +110,7 @@ def contact_analysis(specs, radius: float = 0.028, load: float = 1.0, on_done=No
     from .contact import ContactSpec, contact_ramps
 
     if not (0.005 <= radius <= 0.2):
-        raise EvalError(f"--radius-mm = {radius * 1e3:g}; valid: 5 to 200 mm")
+        raise EvalError(f"⟦radius_mm⟧ = {radius * 1e3:g}; valid: 5 to 200 mm")
     return contact_ramps(specs, (("cylinder", radius),), ContactSpec(load=load), on_done=on_done)
 
 

@@ -55,7 +55,7 @@ class ContactSpec:
 
     def __post_init__(self):
         if not (0.01 <= self.load <= 20.0):
-            raise EvalError(f"--load-n = {self.load}; valid: 0.01 to 20 N")
+            raise EvalError(f"⟦load_n⟧ = {self.load}; valid: 0.01 to 20 N")
         for n in self.directions:
             parse_directions(n)
 

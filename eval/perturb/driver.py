@@ -56,7 +56,7 @@ def check_perturb(pgrid: PerturbGrid, out_dir, workers: int = 1, executor: str =
             from ..errors import EvalError
 
             raise EvalError(
-                f"--push-interval-s = {pgrid.tests.push.interval:g} s is not a multiple of the push policy's "
+                f"⟦push_interval_s⟧ = {pgrid.tests.push.interval:g} s is not a multiple of the push policy's "
                 f"control period ({period:g} s); valid: a multiple of it"
             )
     resumable(out_dir, pgrid.config_hash(), resume, PERTURB)

@@ -125,7 +125,7 @@ GROUPS = {
 }
 
 
-def parse_directions(text: str, flag: str = "--directions") -> tuple[Direction, ...]:
+def parse_directions(text: str, flag: str = "⟦directions⟧") -> tuple[Direction, ...]:
     """Directions from a comma list of names and groups (duplicates kept once, in first order); EvalError
     naming ``flag``, the item and the valid names on anything else."""
     items = [s.strip() for s in str(text).split(",")]

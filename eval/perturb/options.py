@@ -20,7 +20,7 @@ DEFAULT_IMPULSES = "axes"
 def parse_numbers(text: str, flag: str, unit: str) -> tuple[float, ...]:
     """Numbers from a comma list (EvalError naming ``flag`` on an item that is not a finite number)."""
     out = []
-    for s in parse_list(text, flag.lstrip("-")):
+    for s in parse_list(text, flag):
         try:
             v = float(s)
         except ValueError:
@@ -34,6 +34,7 @@ def parse_numbers(text: str, flag: str, unit: str) -> tuple[float, ...]:
 
 
 def make_perturb_grid(
+    *,
     fingertips: str | None = DEFAULT_FINGERTIPS,
     objects: str = "cylinder",
     tilts: str = "0,90,180",
@@ -71,7 +72,7 @@ def make_perturb_grid(
 ) -> PerturbGrid:
     """The run ``tipcast perturb`` makes of its options (SI conversions from the flags' units here)."""
     if not (1 <= grasps <= 10000):
-        raise EvalError(f"--grasps = {grasps}; valid: 1..10000")
+        raise EvalError(f"⟦grasps⟧ = {grasps}; valid: 1..10000")
     grid = make_grid(
         fingertips=fingertips,
         objects=objects,
@@ -87,7 +88,7 @@ def make_perturb_grid(
         cache_seed=cache_seed,
     )
     ramps = RampSpec(
-        directions=tuple(d.name for d in parse_directions(directions, "--directions")),
+        directions=tuple(d.name for d in parse_directions(directions, "⟦directions⟧")),
         rate=rate_n_per_s,
         torque_rate=torque_rate_nm_per_s,
         max_force=max_force_n,
@@ -99,13 +100,13 @@ def make_perturb_grid(
         slip_sustain=slip_sustain_s,
     )
     imp = ImpulseSpec(
-        directions=tuple(d.name for d in parse_directions(impulse_directions, "--impulse-directions")),
-        impulses=parse_numbers(impulses_n_s, "--impulses-n-s", "N s"),
+        directions=tuple(d.name for d in parse_directions(impulse_directions, "⟦impulse_directions⟧")),
+        impulses=parse_numbers(impulses_n_s, "⟦impulses_n_s⟧", "N s"),
         observe_s=observe_s,
         recover=recover_mm * 1e-3,
     )
     push = PushSpec(
-        magnitudes=parse_numbers(push_n, "--push-n", "N"),
+        magnitudes=parse_numbers(push_n, "⟦push_n⟧", "N"),
         cap_s=push_cap_s,
         interval=push_interval_s,
         decay=push_decay,

@@ -42,7 +42,7 @@ def push_episode(
     n_int = int(round(every))
     if n_int < 1 or abs(every - n_int) > 1e-6:
         raise EvalError(
-            f"--push-interval-s = {spec.interval:g} s is not a multiple of the push policy's control period "
+            f"⟦push_interval_s⟧ = {spec.interval:g} s is not a multiple of the push policy's control period "
             f"({ep.dt:g} s); valid: a multiple of it"
         )
     rng = np.random.default_rng(push_seed)

@@ -73,27 +73,27 @@ class RampSpec:
 
     def __post_init__(self):
         if not self.directions:
-            raise EvalError("--directions is empty; valid: at least one direction")
+            raise EvalError("⟦directions⟧ is empty; valid: at least one direction")
         for n in self.directions:
             direction(n)
-        _check("--rate-n-per-s", self.rate, 0.0, 1000.0, "N/s", open_lo=True)
-        _check("--torque-rate-nm-per-s", self.torque_rate, 0.0, 100.0, "N m/s", open_lo=True)
-        _check("--max-force-n", self.max_force, 0.0, 1000.0, "N", open_lo=True)
-        _check("--max-torque-nm", self.max_torque, 0.0, 100.0, "N m", open_lo=True)
-        _check("--bound-mm", self.bound, 0.0005, 0.08, "mm", 1e3)
-        _check("--bound-deg", self.bound_angle, math.radians(1.0), math.radians(90.0), "deg", 180.0 / math.pi)
-        _check("--fit-fraction", self.fit_fraction, 0.05, 1.0, "")
-        _check("--slip-speed-mm-per-s", self.slip_speed, 0.0, 1.0, "mm/s", 1e3, open_lo=True)
-        _check("--slip-sustain-s", self.slip_sustain, 0.0, 2.0, "s", open_lo=True)
+        _check("⟦rate_n_per_s⟧", self.rate, 0.0, 1000.0, "N/s", open_lo=True)
+        _check("⟦torque_rate_nm_per_s⟧", self.torque_rate, 0.0, 100.0, "N m/s", open_lo=True)
+        _check("⟦max_force_n⟧", self.max_force, 0.0, 1000.0, "N", open_lo=True)
+        _check("⟦max_torque_nm⟧", self.max_torque, 0.0, 100.0, "N m", open_lo=True)
+        _check("⟦bound_mm⟧", self.bound, 0.0005, 0.08, "mm", 1e3)
+        _check("⟦bound_deg⟧", self.bound_angle, math.radians(1.0), math.radians(90.0), "deg", 180.0 / math.pi)
+        _check("⟦fit_fraction⟧", self.fit_fraction, 0.05, 1.0, "")
+        _check("⟦slip_speed_mm_per_s⟧", self.slip_speed, 0.0, 1.0, "mm/s", 1e3, open_lo=True)
+        _check("⟦slip_sustain_s⟧", self.slip_sustain, 0.0, 2.0, "s", open_lo=True)
         dirs = [direction(n) for n in self.directions]
         if any(not d.torque for d in dirs) and self.max_force / self.rate > MAX_RAMP_S:
             raise EvalError(
-                f"--max-force-n / --rate-n-per-s = {self.max_force:g} N / {self.rate:g} N/s = "
+                f"⟦max_force_n⟧ / ⟦rate_n_per_s⟧ = {self.max_force:g} N / {self.rate:g} N/s = "
                 f"{self.max_force / self.rate:g} s: the ramp never ends; valid: at most {MAX_RAMP_S:g} s per ramp"
             )
         if any(d.torque for d in dirs) and self.max_torque / self.torque_rate > MAX_RAMP_S:
             raise EvalError(
-                f"--max-torque-nm / --torque-rate-nm-per-s = {self.max_torque:g} N m / {self.torque_rate:g} N m/s "
+                f"⟦max_torque_nm⟧ / ⟦torque_rate_nm_per_s⟧ = {self.max_torque:g} N m / {self.torque_rate:g} N m/s "
                 f"= {self.max_torque / self.torque_rate:g} s: the ramp never ends; valid: at most {MAX_RAMP_S:g} s "
                 "per ramp"
             )
@@ -123,20 +123,20 @@ class ImpulseSpec:
 
     def __post_init__(self):
         if not self.directions:
-            raise EvalError("--impulse-directions is empty; valid: at least one direction")
+            raise EvalError("⟦impulse_directions⟧ is empty; valid: at least one direction")
         for n in self.directions:
             if direction(n).torque:
                 raise EvalError(
-                    f"--impulse-directions: {n!r} is a torque; valid: force directions (+X, -X, +Y, -Y, +Z, -Z, tA)"
+                    f"⟦impulse_directions⟧: {n!r} is a torque; valid: force directions (+X, -X, +Y, -Y, +Z, -Z, tA)"
                 )
         if not self.impulses:
-            raise EvalError("--impulses-n-s is empty; valid: at least one impulse")
+            raise EvalError("⟦impulses_n_s⟧ is empty; valid: at least one impulse")
         for j in self.impulses:
-            _check("--impulses-n-s", j, 0.0, 10.0, "N s", open_lo=True)
+            _check("⟦impulses_n_s⟧", j, 0.0, 10.0, "N s", open_lo=True)
         if len(set(self.impulses)) != len(self.impulses):
-            raise EvalError(f"--impulses-n-s = {','.join(f'{j:g}' for j in self.impulses)} repeats a value")
-        _check("--observe-s", self.observe_s, 0.05, 10.0, "s")
-        _check("--recover-mm", self.recover, 0.0, 0.08, "mm", 1e3)
+            raise EvalError(f"⟦impulses_n_s⟧ = {','.join(f'{j:g}' for j in self.impulses)} repeats a value")
+        _check("⟦observe_s⟧", self.observe_s, 0.05, 10.0, "s")
+        _check("⟦recover_mm⟧", self.recover, 0.0, 0.08, "mm", 1e3)
 
     def dirs(self) -> tuple[Direction, ...]:
         return tuple(direction(n) for n in self.directions)
@@ -160,18 +160,18 @@ class PushSpec:
 
     def __post_init__(self):
         if not self.magnitudes:
-            raise EvalError("--push-n is empty; valid: at least one magnitude")
+            raise EvalError("⟦push_n⟧ is empty; valid: at least one magnitude")
         for m in self.magnitudes:
-            _check("--push-n", m, 0.0, 100.0, "N")
+            _check("⟦push_n⟧", m, 0.0, 100.0, "N")
         if len(set(self.magnitudes)) != len(self.magnitudes):
-            raise EvalError(f"--push-n = {','.join(f'{m:g}' for m in self.magnitudes)} repeats a value")
+            raise EvalError(f"⟦push_n⟧ = {','.join(f'{m:g}' for m in self.magnitudes)} repeats a value")
         if 0.0 not in self.magnitudes:
             object.__setattr__(self, "magnitudes", (0.0, *self.magnitudes))
         object.__setattr__(self, "magnitudes", tuple(sorted(float(m) for m in self.magnitudes)))
-        _check("--push-cap-s", self.cap_s, 0.5, 120.0, "s")
-        _check("--push-interval-s", self.interval, 0.001, 10.0, "s")
-        _check("--push-decay", self.decay, 0.0, 1.0, "")
-        _check("--push-prob", self.prob, 0.0, 1.0, "")
+        _check("⟦push_cap_s⟧", self.cap_s, 0.5, 120.0, "s")
+        _check("⟦push_interval_s⟧", self.interval, 0.001, 10.0, "s")
+        _check("⟦push_decay⟧", self.decay, 0.0, 1.0, "")
+        _check("⟦push_prob⟧", self.prob, 0.0, 1.0, "")
 
 
 @dataclass(frozen=True)
@@ -188,14 +188,14 @@ class PerturbSpec:
 
     def __post_init__(self):
         if not self.tests:
-            raise EvalError(f"--tests is empty; valid: a comma list of {', '.join(TESTS)}")
+            raise EvalError(f"⟦tests⟧ is empty; valid: a comma list of {', '.join(TESTS)}")
         for t in self.tests:
             if t not in TESTS:
-                raise EvalError(f"--tests: {t!r} is not a test; valid: {', '.join(TESTS)}")
+                raise EvalError(f"⟦tests⟧: {t!r} is not a test; valid: {', '.join(TESTS)}")
         if len(set(self.tests)) != len(self.tests):
-            raise EvalError(f"--tests = {','.join(self.tests)} repeats a test")
+            raise EvalError(f"⟦tests⟧ = {','.join(self.tests)} repeats a test")
         object.__setattr__(self, "tests", tuple(t for t in TESTS if t in self.tests))
-        _check("--hold-s", self.hold_s, 0.0, 10.0, "s")
+        _check("⟦hold_s⟧", self.hold_s, 0.0, 10.0, "s")
 
     def to_dict(self) -> dict:
         def fields(o) -> dict:
@@ -253,7 +253,7 @@ class PerturbGrid:
 
     def __post_init__(self):
         if self.grid.replicates != 1:
-            raise EvalError("a perturbation grid has no replicates; valid: --grasps N distinct start grasps")
+            raise EvalError("a perturbation grid has no replicates; valid: ⟦grasps⟧ N distinct start grasps")
 
     def config(self) -> dict:
         """JSON-able description: the evaluation grid's configuration plus the tests (the journal header)."""

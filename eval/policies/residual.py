@@ -60,12 +60,12 @@ def load_base(ref: str, direction: int = 1) -> tuple:
     valid = "builtin or a pad-gait policy JSON file (as tipcast policy tune --out writes)"
     path = DEFAULT_PATH if ref == "builtin" else Path(ref)
     if ref != "builtin" and (path.suffix.lower() != ".json" or not path.is_file()):
-        raise EvalError(f"--residual = {ref!r} does not exist or is not a .json file; valid: {valid}")
+        raise EvalError(f"⟦residual⟧ = {ref!r} does not exist or is not a .json file; valid: {valid}")
     try:
         text = path.read_text(encoding="utf-8")
         d = json.loads(text)
     except (OSError, ValueError) as exc:
-        raise EvalError(f"--residual = {ref!r} cannot be read ({type(exc).__name__}); valid: {valid}") from None
+        raise EvalError(f"⟦residual⟧ = {ref!r} cannot be read ({type(exc).__name__}); valid: {valid}") from None
     return policy_from_dict(d, str(path), direction), text
 
 

@@ -30,7 +30,7 @@ def parse_views(text: str) -> tuple[View, ...]:
     """Views from ``"palm"`` or ``"palm,end"`` (one or two names of :data:`VIEWS`)."""
     names = [s.strip() for s in str(text).split(",")]
     if not (1 <= len(names) <= 2) or any(n not in VIEWS for n in names) or len(set(names)) != len(names):
-        raise EvalError(f"--views = {text!r}; valid: one or two distinct of {', '.join(VIEWS)} (e.g. palm,end)")
+        raise EvalError(f"⟦views⟧ = {text!r}; valid: one or two distinct of {', '.join(VIEWS)} (e.g. palm,end)")
     return tuple(VIEWS[n] for n in names)
 
 

@@ -53,9 +53,9 @@ class VideoSettings:
 
     def __post_init__(self):
         if not (0.1 <= self.fps <= 1000.0):
-            raise EvalError(f"--fps = {self.fps:g}; valid: the control rate (20 Hz) divided by a whole number")
+            raise EvalError(f"⟦fps⟧ = {self.fps:g}; valid: the control rate (20 Hz) divided by a whole number")
         if not (1 <= self.strip_frames <= 24):
-            raise EvalError(f"--strip-frames = {self.strip_frames}; valid: 1..24")
+            raise EvalError(f"⟦strip_frames⟧ = {self.strip_frames}; valid: 1..24")
         if not (0.0 <= self.hold_end_s <= 10.0):
             raise EvalError(f"hold_end_s = {self.hold_end_s} s; valid: 0..10 s")
 
@@ -65,7 +65,7 @@ class VideoSettings:
         if abs(k - round(k)) > 1e-6 or round(k) < 1:
             ok = ", ".join(f"{control_hz / n:g}" for n in range(1, 6))
             raise EvalError(
-                f"--fps = {self.fps:g}; valid: the control rate {control_hz:g} Hz divided by a whole number ({ok}, ...)"
+                f"⟦fps⟧ = {self.fps:g}; valid: the control rate {control_hz:g} Hz divided by a whole number ({ok}, ...)"
             )
         return int(round(k))
 
@@ -124,7 +124,7 @@ def episode_for_candidate(grid, tip: str, obj: str, tilt: float, candidate: int,
     if candidate not in mine:
         shown = ", ".join(str(c) for c in mine[:8]) + (", ..." if len(mine) > 8 else "")
         raise EvalError(
-            f"--video-grasp = {candidate}: {tip}/{obj} at {tilt:g} deg plays no episode from that candidate in this "
+            f"⟦video_grasp⟧ = {candidate}: {tip}/{obj} at {tilt:g} deg plays no episode from that candidate in this "
             f"run; valid: a candidate it played ({shown or 'none'})"
         )
     return mine.index(candidate)

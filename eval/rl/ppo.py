@@ -15,7 +15,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import EvalError
+from ..errors import EvalError, opt
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,7 @@ class PPOSettings:
         for key, (lo, hi) in ints.items():
             v = getattr(self, key)
             if not isinstance(v, int) or isinstance(v, bool) or not lo <= v <= hi:
-                raise EvalError(f"--{key.replace('_', '-')} = {v!r}; valid: an integer {lo}..{hi}")
+                raise EvalError(f"{opt(key)} = {v!r}; valid: an integer {lo}..{hi}")
         if (self.rollout * self.num_envs) % self.minibatches:
             raise EvalError(
                 f"minibatches = {self.minibatches} does not divide rollout x environments = "

@@ -8,32 +8,23 @@ the value and the valid range.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields
 
-from ..errors import EvalError
+from ..errors import EvalError, check_number, check_seed, opt
 
-#: CLI flag of each reward weight (``--alpha-par`` ...): the names the errors use.
-WEIGHT_FLAGS = {
-    "alpha_par": "--alpha-par",
-    "alpha_perp": "--alpha-perp",
-    "beta_gq": "--beta-gq",
-    "lambda_vel": "--lambda-vel",
-    "lambda_pose": "--lambda-pose",
-    "lambda_tau": "--lambda-tau",
-    "lambda_work": "--lambda-work",
-    "drop_penalty": "--drop-penalty",
-}
+#: The reward weights that are options of ``tipcast policy train`` (errors name them by :func:`eval.errors.opt`).
+WEIGHTS = (
+    "alpha_par",
+    "alpha_perp",
+    "beta_gq",
+    "lambda_vel",
+    "lambda_pose",
+    "lambda_tau",
+    "lambda_work",
+    "drop_penalty",
+)
 
-
-def _finite(value, name: str, low: float = 0.0, high: float = math.inf, low_open: bool = False) -> None:
-    """Raise EvalError unless ``low <= value <= high`` (``low < value`` when ``low_open``) and finite."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value > low if low_open else value >= low) and value <= high
-    if not ok:
-        lo = f"> {low:g}" if low_open else f">= {low:g}"
-        hi = "" if high == math.inf else f" and <= {high:g}"
-        raise EvalError(f"{name} = {value!r}; valid: a finite number {lo}{hi}")
+_finite = check_number
 
 
 @dataclass(frozen=True)
@@ -71,14 +62,14 @@ class RewardWeights:
     drop_penalty: float = 0.0
 
     def __post_init__(self):
-        for key, flag in WEIGHT_FLAGS.items():
-            _finite(getattr(self, key), flag)
+        for key in WEIGHTS:
+            _finite(getattr(self, key), opt(key))
         _finite(self.gq_eps, "gq_eps")
         _finite(self.gq_r_max, "gq_r_max", low_open=True)
         _finite(self.gq_m_star, "gq_m_star", low_open=True)
         _finite(self.gq_beta_ema, "gq_beta_ema", 0.0, 1.0)
         if not isinstance(self.gq, bool):
-            raise EvalError(f"gq = {self.gq!r}; valid: True (--gq) or False (--no-gq)")
+            raise EvalError(f"gq = {self.gq!r}; valid: True (⟦gq⟧) or False (⟦no_gq⟧)")
 
     def to_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -196,17 +187,20 @@ class EnvSettings:
         except EvalError:
             import fingertips as ft
 
-            raise EvalError(f"--fingertip = {self.fingertip!r}; valid: {', '.join(ft.PRESET_NAMES)}") from None
+            raise EvalError(f"⟦fingertip⟧ = {self.fingertip!r}; valid: {', '.join(ft.PRESET_NAMES)}") from None
         parse_object(self.object)
-        _finite(self.cap_s, "cap_s", 0.05, 3600.0)
-        _finite(self.action_scale, "action_scale", 0.0, 3.0, low_open=True)
-        _finite(self.residual_scale, "residual_scale", 0.0, 3.0, low_open=True)
+        if self.residual is not None:
+            from ..policies.residual import load_base
+
+            load_base(self.residual)  # a missing or garbage base gait is refused before any work
+        _finite(self.cap_s, opt("cap_s"), 0.05, 3600.0)
+        _finite(self.action_scale, opt("action_scale"), 0.0, 3.0, low_open=True)
+        _finite(self.residual_scale, opt("residual_scale"), 0.0, 3.0, low_open=True)
         _finite(self.scale_jitter, "scale_jitter", 0.0, 0.5)
         _finite(self.grasp_noise, "grasp_noise", 0.0, 0.5)
         if not isinstance(self.cache_candidates, int) or not (1 <= self.cache_candidates <= 100000):
             raise EvalError(f"cache_candidates = {self.cache_candidates!r}; valid: 1..100000")
-        if not isinstance(self.cache_seed, int) or not (0 <= self.cache_seed <= 2**32 - 1):
-            raise EvalError(f"cache_seed = {self.cache_seed!r}; valid: 0..4294967295")
+        check_seed(self.cache_seed, "cache_seed")
 
     def to_dict(self) -> dict:
         d = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -222,5 +216,5 @@ __all__ = [
     "PRIVILEGED_FIELDS",
     "PushSettings",
     "RewardWeights",
-    "WEIGHT_FLAGS",
+    "WEIGHTS",
 ]

@@ -23,11 +23,11 @@ import numpy as np
 
 from fingertips.common import atomic_write_bytes
 
-from ..errors import EvalError
+from ..errors import EvalError, check_seed, opt
 from ..experiment.stats import binom_ci, mean_ci, unpaired_diff
 from .ppo import PPOSettings
 from .settings import EnvSettings, RewardWeights
-from .train import TrainConfig, read_curves, train
+from .train import TrainConfig, check_train, read_curves, train
 
 ARMS = ("vanilla", "gq")
 BASE = "base"  # the evaluation of the residual's base gait (no training), for reference
@@ -51,23 +51,44 @@ class StudyConfig:
     episodes: int = 10
 
     def __post_init__(self):
-        from ..sim.hands import fingertip_spec
-
         if not self.seeds or len(set(self.seeds)) != len(self.seeds):
-            raise EvalError(f"--seeds = {self.seeds}; valid: one or more distinct seeds")
-        for tip in (self.fingertip, *self.fingertips):
-            try:
-                fingertip_spec(tip)
-            except EvalError:
-                raise EvalError(f"--fingertips: {tip!r} is not a fingertip; valid: {', '.join(ALL_TIPS)}") from None
-        if not isinstance(self.episodes, int) or not 1 <= self.episodes <= 100000:
-            raise EvalError(f"--episodes = {self.episodes!r}; valid: 1..100000")
+            raise EvalError(f"{opt('seeds')} = {self.seeds}; valid: one or more distinct seeds")
+        for s in self.seeds:
+            check_seed(s, "seeds")
+        self.eval_grid("builtin")  # the evaluation's options are checked even when the study skips it
+        for arm in ARMS:  # and every training run's (the fingertip, the residual's base gait, ...)
+            self.train_config(arm, self.seeds[0])
+
+    def eval_grid(self, policy: str):
+        """The swap-evaluation grid of ``policy`` (:func:`eval.api.make_grid`; EvalError naming the option)."""
+        from ..api import make_grid
+
+        return make_grid(
+            fingertips=",".join(self.fingertips),
+            objects=self.object,
+            tilts=",".join(f"{t:g}" for t in self.tilts),
+            episodes=self.episodes,
+            seed=0,
+            policy=policy,
+        )
 
     def train_config(self, arm: str, seed: int) -> TrainConfig:
         env = EnvSettings(
             fingertip=self.fingertip, object=self.object, residual=self.residual, reward=RewardWeights(gq=(arm == "gq"))
         )
         return TrainConfig(env=env, ppo=PPOSettings(workers=self.workers), steps=self.steps, seed=seed)
+
+
+def check_study(cfg: StudyConfig, out) -> Path:
+    """Everything :func:`run_study` checks before any work: ``out`` and every training run folder in it
+    (:func:`eval.rl.train.check_train`, as resumed). Returns ``out`` as a Path."""
+    from fingertips.common import check_out_dir
+
+    out = check_out_dir(out, "⟦out⟧")
+    for arm in ARMS:
+        for s in cfg.seeds:
+            check_train(cfg.train_config(arm, s), out / "runs" / f"{arm}-s{s}", resume=True)
+    return out
 
 
 def run_study(
@@ -78,12 +99,10 @@ def run_study(
     evaluate_policies: bool = True,
 ) -> Path:
     """Train every arm x seed (resuming), evaluate each policy, write ``summary/``. Returns the summary file."""
-    from fingertips.common import check_out_dir
+    from ..api import evaluate
 
-    from ..api import evaluate, make_grid
-
-    out = check_out_dir(out, "--out")
-    configs = {(arm, s): cfg.train_config(arm, s) for arm in ARMS for s in cfg.seeds}  # all checked first
+    out = check_study(cfg, out)
+    configs = {(arm, s): cfg.train_config(arm, s) for arm in ARMS for s in cfg.seeds}
     for (arm, seed), tc in configs.items():
         name = f"{arm}-s{seed}"
         log(f"train {name}: {cfg.steps} env steps")
@@ -100,9 +119,7 @@ def run_study(
         if cfg.residual:  # the reference: the residual's base gait alone, on the same cells and seeds
             evals.append((BASE, cfg.residual))
         for name, policy in evals:
-            grid = make_grid(
-                ",".join(cfg.fingertips), cfg.object, ",".join(f"{t:g}" for t in cfg.tilts), cfg.episodes, 0, policy
-            )
+            grid = cfg.eval_grid(policy)
             lines, _ = evaluate(grid, out / "eval" / name, resume=True, workers=max(1, cfg.workers), plots=False)
             log(f"eval {name}: {lines[-2] if len(lines) > 1 else lines[-1]}")
     return write_summary(cfg, out)

@@ -31,7 +31,7 @@ import numpy as np
 
 from fingertips.common import atomic_write_bytes, json_bytes, sha256_json
 
-from ..errors import EvalError
+from ..errors import EvalError, check_seed
 from .curriculum import Curriculum
 from .ppo import PPOSettings
 from .settings import CurriculumSettings, EnvSettings
@@ -89,9 +89,8 @@ class TrainConfig:
 
     def __post_init__(self):
         if not isinstance(self.steps, int) or isinstance(self.steps, bool) or not 1 <= self.steps <= MAX_STEPS:
-            raise EvalError(f"--steps = {self.steps!r}; valid: an integer 1..{MAX_STEPS} (env steps)")
-        if not isinstance(self.seed, int) or not 0 <= self.seed <= 2**32 - 1:
-            raise EvalError(f"--seed = {self.seed!r}; valid: 0..4294967295 (a 32-bit seed)")
+            raise EvalError(f"⟦steps⟧ = {self.steps!r}; valid: an integer 1..{MAX_STEPS} (env steps)")
+        check_seed(self.seed)
 
     def identity(self) -> dict:
         """Everything that defines the run except the budget (so ``--resume --steps`` may extend it)."""
@@ -125,7 +124,7 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
     not write, an existing run without --resume, a run of another configuration under --resume."""
     from fingertips.common import check_out_dir, shown
 
-    out = check_out_dir(out, "--out")
+    out = check_out_dir(out, "⟦out⟧")
     if cfg.env.residual is not None:
         from ..policies.residual import load_base
 
@@ -136,13 +135,13 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
     foreign = [n for n in names if n not in FILES]
     if foreign:
         raise EvalError(
-            f"--out = {shown(str(out))} holds files a training run does not write ({', '.join(foreign[:3])}"
+            f"⟦out⟧ = {shown(str(out))} holds files a training run does not write ({', '.join(foreign[:3])}"
             f"{' ...' if len(foreign) > 3 else ''}); valid: a new or empty folder, or a run folder"
         )
     if RUN_FILE not in names:
         if names:
             raise EvalError(
-                f"--out = {shown(str(out))} holds {', '.join(names)} but no {RUN_FILE}; valid: a new or "
+                f"⟦out⟧ = {shown(str(out))} holds {', '.join(names)} but no {RUN_FILE}; valid: a new or "
                 "empty folder, or a run folder"
             )
         return out, None
@@ -151,18 +150,18 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
         run_hash = run["config_hash"]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise EvalError(
-            f"--out: {out / RUN_FILE} is damaged ({type(exc).__name__}); valid: a run folder tipcast wrote"
+            f"⟦out⟧: {out / RUN_FILE} is damaged ({type(exc).__name__}); valid: a run folder tipcast wrote"
         ) from None
     if not resume:
         raise EvalError(
-            f"--out = {shown(str(out))} already holds a training run; pass --resume to continue it or "
-            "choose another --out"
+            f"⟦out⟧ = {shown(str(out))} already holds a training run; pass ⟦resume⟧ to continue it or "
+            "choose another ⟦out⟧"
         )
     if run_hash != cfg.config_hash():
         diff = _differences(run.get("config", {}), json.loads(json_bytes(cfg.identity())))
         raise EvalError(
-            f"--resume: {out / RUN_FILE} was written for another configuration (differs in: "
-            f"{', '.join(diff) or 'settings'}); valid: the same options as that run, or another --out"
+            f"⟦resume⟧: {out / RUN_FILE} was written for another configuration (differs in: "
+            f"{', '.join(diff) or 'settings'}); valid: the same options as that run, or another ⟦out⟧"
         )
     if CKPT_META not in names or CKPT not in names:
         return out, None  # nothing to resume yet: start over in the same folder
@@ -171,7 +170,7 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
         int(meta["steps"]), int(meta["iteration"])
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise EvalError(
-            f"--resume: {out / CKPT_META} is damaged ({type(exc).__name__}); valid: a checkpoint "
+            f"⟦resume⟧: {out / CKPT_META} is damaged ({type(exc).__name__}); valid: a checkpoint "
             "tipcast wrote (or remove checkpoint.* to start over)"
         ) from None
     return out, meta

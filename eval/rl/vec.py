@@ -131,7 +131,7 @@ class ProcBatchEnv(gymnasium.vector.VectorEnv):
 
     def __init__(self, settings: EnvSettings, workers: int, n_per_worker: int, grasps=None, max_angle_deg: float = 0.0):
         if not (1 <= workers <= 256):
-            raise EvalError(f"--workers = {workers}; valid: 1..256")
+            raise EvalError(f"⟦workers⟧ = {workers}; valid: 1..256")
         if grasps is None:
             from .env import training_grasps
 

@@ -1,9 +1,10 @@
 """Fingertips and hand models for evaluation, from stages 1 and 3.
 
-A fingertip item (``tipcast eval --fingertips``) is a preset name (``stock``, ``aligned``, ...), a curvature pair
-``KX:KY`` in 1/m (``30:5``, ``-10:25``; negative = concave), named ``kx30_ky5`` / ``kx-10_ky25``
-(:func:`pair_name`), or the path of a ``tipcast fingertip`` design folder or its ``design.json``
-(:func:`fingertip_spec`).
+**The fingertip grammar**, the one every command reads (``--fingertips`` items, ``--hand``, ``--fingertip``), parsed
+here only (:func:`parse_fingertip`): a preset name (``stock``, ``aligned``, ...), a curvature pair ``KX:KY`` in 1/m
+(``30:5``, ``-10:25``; negative = concave), named ``kx30_ky5`` / ``kx-10_ky25`` (:func:`pair_name`), the path of a
+``tipcast fingertip`` design folder or its ``design.json``, or a ``tipcast hand`` variant folder (evaluated as
+written, :mod:`eval.sim.variants`).
 
 The evaluation hand of a fingertip spec is the embedded (builtin) Allegro model with the tip spliced in
 (``hand_models.variant_spec(tip, base="builtin")``). It is built from the spec's **geometry only**: the spec's
@@ -26,7 +27,7 @@ import mujoco
 
 import fingertips as ft
 
-from ..errors import EvalError
+from ..errors import EvalError, opt
 
 #: Name every fingertip spec gets inside an evaluation hand model (see :func:`geometry_spec`).
 CANONICAL_NAME = "tip"
@@ -34,17 +35,18 @@ _NUM = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|[+-]?nan|[+-]?inf(?:inity
 _PAIR = re.compile(rf"\s*({_NUM})\s*:\s*({_NUM})\s*", re.IGNORECASE)
 #: What a fingertip item may be (for error messages).
 VALID_ITEMS = (
-    f"a preset ({', '.join(ft.PRESET_NAMES)}), a curvature pair KX:KY in 1/m (e.g. 30:5, -10:25), or a "
-    "tipcast fingertip design folder / design.json"
+    f"a preset ({', '.join(ft.PRESET_NAMES)}), a curvature pair KX:KY in 1/m (e.g. 30:5, -10:25), a "
+    "tipcast fingertip design folder / design.json, or a tipcast hand variant folder"
 )
 
 
 pair_name = ft.pair_name  # the one name of a curvature pair (fingertips.presets.pair_name)
 
 
-def pair_spec(kx: float, ky: float, what: str = "--fingertips") -> ft.FingertipSpec:
+def pair_spec(kx: float, ky: float, what: str = "fingertips") -> ft.FingertipSpec:
     """The cast fingertip of curvatures ``kx``, ``ky`` (1/m) on the preset envelope, named :func:`pair_name`.
-    Raises EvalError naming ``what`` when a value is not finite or outside the envelope's valid range."""
+    Raises EvalError naming option ``what`` when a value is not finite or outside the envelope's valid range."""
+    what = opt(what)
     for axis, v in (("kx", kx), ("ky", ky)):
         if not math.isfinite(v):
             raise EvalError(
@@ -56,11 +58,12 @@ def pair_spec(kx: float, ky: float, what: str = "--fingertips") -> ft.FingertipS
         raise EvalError(f"{what}: {exc}") from None
 
 
-def design_spec(path, what: str = "--fingertips") -> ft.FingertipSpec:
+def design_spec(path, what: str = "fingertips") -> ft.FingertipSpec:
     """The spec of a ``tipcast fingertip`` design (its folder or its ``design.json``); EvalError otherwise."""
     from fingertips.common import shown
     from fingertips.design import SCHEMA
 
+    what = opt(what)
     p = Path(path)
     if os.path.isdir(p):
         p = p / "design.json"
@@ -88,11 +91,27 @@ def design_spec(path, what: str = "--fingertips") -> ft.FingertipSpec:
         ) from None
 
 
-def fingertip_spec(tip: str | ft.FingertipSpec, what: str = "--fingertips") -> ft.FingertipSpec:
-    """A FingertipSpec from a spec or a fingertip item (preset name, ``KX:KY`` pair or design path, see the
-    module docstring). Raises EvalError naming ``what`` and the valid forms for anything else."""
+def parse_fingertip(item: str, what: str = "fingertips"):
+    """One fingertip item of the grammar (module docstring) -> (FingertipSpec, HandRef or None): the HandRef of a
+    ``tipcast hand`` variant folder (:func:`eval.sim.variants.hand_ref`; its spec is named ``<variant>-<base>``),
+    None for the rest (:func:`fingertip_spec`). Raises EvalError naming option ``what`` (:func:`eval.errors.opt`)
+    and the valid forms."""
+    from .variants import is_variant_folder
+
+    if is_variant_folder(item):
+        from .variants import hand_ref
+
+        return tuple(reversed(hand_ref(item, opt(what))))
+    return fingertip_spec(item, what), None
+
+
+def fingertip_spec(tip: str | ft.FingertipSpec, what: str = "fingertips") -> ft.FingertipSpec:
+    """A FingertipSpec from a spec or a fingertip item that is simulated on the embedded hand (preset name,
+    ``KX:KY`` pair or design path, see the module docstring; a hand variant folder is refused: it is evaluated as
+    written, :func:`parse_fingertip`). Raises EvalError naming option ``what`` and the valid forms otherwise."""
     if isinstance(tip, ft.FingertipSpec):
         return tip
+    what = opt(what)
     text = str(tip)
     if text in ft.PRESET_NAMES:
         return ft.preset(text)
@@ -105,6 +124,13 @@ def fingertip_spec(tip: str | ft.FingertipSpec, what: str = "--fingertips") -> f
             "(e.g. 30:5, -10:25)"
         )
     if "/" in text or text.endswith(".json") or os.path.exists(text):
+        from .variants import is_variant_folder
+
+        if is_variant_folder(text):
+            raise EvalError(
+                f"{what}: {text!r} is a tipcast hand variant folder, evaluated as written only by tipcast eval / "
+                "perturb / policy study; valid here: a preset, a curvature pair KX:KY or a design folder"
+            )
         return design_spec(text, what)
     raise EvalError(f"{what}: fingertip = {text!r} is not known; valid: {VALID_ITEMS}")
 

@@ -54,9 +54,9 @@ class ProbeSettings:
 
     def __post_init__(self):
         if not (0.01 <= self.load <= 20.0):
-            raise EvalError(f"--load-n = {self.load}; valid: 0.01 to 20 N")
+            raise EvalError(f"⟦load_n⟧ = {self.load}; valid: 0.01 to 20 N")
         if not (math.radians(1.0) <= self.theta <= math.radians(60.0)):
-            raise EvalError(f"--theta-deg = {math.degrees(self.theta):g}; valid: 1 to 60 deg")
+            raise EvalError(f"⟦theta_deg⟧ = {math.degrees(self.theta):g}; valid: 1 to 60 deg")
 
 
 def _scene(tip: ft.FingertipSpec, obj: ObjectSurface, s: ProbeSettings) -> tuple[mujoco.MjModel, float]:

@@ -25,6 +25,7 @@ import fingertips as ft
 from fingertips.frames import FINGER_TIP_OFFSET, THUMB_TIP_OFFSET
 from fingertips.patch import designed_patch
 from hand_models.kinematics import ACTUATOR_NAMES, FINGERS, JOINT_NAMES
+from hand_models.physics import SimOptions
 
 from ..errors import EvalError
 from .frames import axis_angle, mat_to_quat, quat_to_mat
@@ -38,23 +39,14 @@ LINK_PRIORITY = 10
 
 @dataclass(frozen=True)
 class PhysicsSpec:
-    """Simulation settings (SI): the global MuJoCo options (:class:`hand_models.physics.SimOptions`: timestep
-    (s), integrator, cone, impratio, solver, multiccd, nativeccd, ...), the control rate (Hz), the hand-object
-    contact parameters (the object geom has priority, so its condim/friction/solref/solimp rule every contact
-    it makes) and the PD parameters."""
+    """Simulation settings (SI): ``sim``, the global MuJoCo options (:class:`hand_models.physics.SimOptions`, the
+    one type of them: timestep (s), integrator, cone, impratio, solver, multiccd, nativeccd, ...), the control
+    rate (Hz), the hand-object contact parameters (the object geom has priority, so its condim/friction/solref/
+    solimp rule every contact it makes) and the PD parameters. :meth:`to_dict` is flat (the MuJoCo options beside
+    the rest, as journals and caches have always keyed them); :meth:`from_dict` reads it back."""
 
-    timestep: float = 0.002
+    sim: SimOptions = SimOptions()
     control_hz: float = 20.0
-    integrator: str = "implicitfast"
-    cone: str = "elliptic"
-    impratio: float = 10.0
-    solver: str = "newton"
-    iterations: int = 100
-    ls_iterations: int = 50
-    tolerance: float = 1e-8
-    noslip_iterations: int = 0
-    multiccd: bool = True
-    nativeccd: bool = True
     condim: int = 4
     solref: tuple[float, float] = (0.004, 1.0)
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
@@ -68,12 +60,8 @@ class PhysicsSpec:
     frictionloss: float = 0.0  # N m, hand joints (likewise: e.g. the SimLab URDF's 5-12 N m would lock 0.5 N m motors)
 
     def __post_init__(self):
-        from hand_models import HandModelError
-
-        try:
-            self.sim_options()
-        except HandModelError as exc:
-            raise EvalError(str(exc)) from None
+        if not isinstance(self.sim, SimOptions):
+            raise EvalError(f"sim = {self.sim!r}; valid: a hand_models.physics.SimOptions")
         for name in ("armature", "frictionloss"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v <= 10.0):
@@ -83,11 +71,14 @@ class PhysicsSpec:
         if not (0.5 <= self.control_hz <= 1.0 / self.timestep):
             raise EvalError(f"control_hz = {self.control_hz}; valid: [0.5, {1 / self.timestep:g}] Hz")
 
-    def sim_options(self):
-        """The global MuJoCo options of this spec (:class:`hand_models.physics.SimOptions`)."""
-        from hand_models.physics import SimOptions
+    @property
+    def timestep(self) -> float:
+        """Physics step (s), the MuJoCo option's."""
+        return self.sim.timestep
 
-        return SimOptions(**{k: getattr(self, k) for k in SimOptions.__dataclass_fields__})
+    def sim_options(self) -> SimOptions:
+        """The global MuJoCo options of this spec."""
+        return self.sim
 
     @property
     def substeps(self) -> int:
@@ -95,10 +86,27 @@ class PhysicsSpec:
         return max(1, int(round(1.0 / (self.control_hz * self.timestep))))
 
     def to_dict(self) -> dict:
-        """Every field, plus the MuJoCo version (part of the grid's config hash: --resume never mixes builds)."""
-        from fingertips.common import version_of
+        """Every field, the MuJoCo options flat among them, plus the MuJoCo version (part of the grid's config hash:
+        --resume never mixes builds)."""
+        own = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "sim"}
+        return {**self.sim.to_dict(), **own}
 
-        return {**{k: getattr(self, k) for k in self.__dataclass_fields__}, "mujoco": version_of("mujoco")}
+    @classmethod
+    def from_dict(cls, d: dict) -> PhysicsSpec:
+        """The spec of a flat :meth:`to_dict` (its ``mujoco`` entry ignored; lists read as tuples). Raises
+        EvalError on an unknown or invalid entry."""
+        from hand_models import HandModelError
+
+        sim_keys = set(SimOptions.__dataclass_fields__)
+        d = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items() if k != "mujoco"}
+        unknown = sorted(k for k in d if k not in sim_keys and (k == "sim" or k not in cls.__dataclass_fields__))
+        if unknown:
+            raise EvalError(f"physics: unknown settings {', '.join(unknown)}")
+        try:
+            sim = SimOptions(**{k: v for k, v in d.items() if k in sim_keys})
+        except HandModelError as exc:
+            raise EvalError(str(exc)) from None
+        return cls(sim=sim, **{k: v for k, v in d.items() if k not in sim_keys})
 
 
 #: The hand axis (F_h) the palm tilt turns about: z, along the middle finger (the forearm).

@@ -21,12 +21,13 @@ from pathlib import Path
 import mujoco
 
 import fingertips as ft
+from hand_models.variant import KIND as VARIANT_KIND
+from hand_models.variant import MANIFEST_NAME, MJCF_NAME
 
-from ..errors import EvalError
+from ..errors import EvalError, opt
 
 #: Kind of folder (ownership marker) that ``tipcast hand`` writes (hand_models.variant.KIND).
-VARIANT_KIND = "hand variant"
-VALID = "a variant folder written by tipcast hand (hand.xml, manifest.json, .tipcast marker)"
+VALID = f"a variant folder written by tipcast hand ({MJCF_NAME}, {MANIFEST_NAME}, .tipcast marker)"
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class HandRef:
 
     @property
     def mjcf(self) -> Path:
-        return Path(self.folder) / "hand.xml"
+        return Path(self.folder) / MJCF_NAME
 
     def to_dict(self) -> dict:
         return {
@@ -63,6 +64,16 @@ class HandRef:
         return _load(self.folder, self.digest).copy()
 
 
+def is_variant_folder(path) -> bool:
+    """Whether ``path`` names a folder that claims to be a ``tipcast hand`` variant (holds a manifest and no
+    fingertip design): the fingertip grammar then reads it with :func:`hand_ref`, which checks it."""
+    try:
+        p = Path(str(path))
+        return os.path.isdir(p) and os.path.lexists(p / MANIFEST_NAME) and not os.path.lexists(p / "design.json")
+    except (OSError, ValueError):
+        return False
+
+
 def folder_digest(folder: Path) -> str:
     """sha256 of the listing (relative path, sha256) of every file under ``folder`` but the marker."""
     from fingertips.common.paths import marker_bytes
@@ -70,13 +81,14 @@ def folder_digest(folder: Path) -> str:
     return hashlib.sha256(marker_bytes(folder, VARIANT_KIND)).hexdigest()
 
 
-def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
+def hand_ref(path, what: str = "hand") -> tuple[HandRef, ft.FingertipSpec]:
     """Check ``path`` is a tipcast hand variant folder (see the module docstring) and load its fingertip spec,
     renamed ``<variant>-<base>`` (``aligned-builtin``, ``kx30_ky5-right_hand``) so tables tell hands apart.
     Raises EvalError naming ``what``, the value and what is valid."""
     from fingertips.common import sha256_file
     from fingertips.common.paths import folder_entries, read_marker, shown
 
+    what = opt(what)
     text = os.fspath(path)
     p = Path(text)
     if not text.strip():
@@ -103,15 +115,15 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
             f"{what} = {shown(text)} changed since tipcast wrote it ({', '.join(names[:3])}"
             f"{' and more' if len(names) > 3 else ''}); valid: {VALID}, unchanged (write it again)"
         )
-    if "hand.xml" not in files or "manifest.json" not in files:
-        raise EvalError(f"{what} = {shown(text)} lacks hand.xml or manifest.json; valid: {VALID}")
+    if MJCF_NAME not in files or MANIFEST_NAME not in files:
+        raise EvalError(f"{what} = {shown(text)} lacks {MJCF_NAME} or {MANIFEST_NAME}; valid: {VALID}")
     try:
-        man = json.loads((p / "manifest.json").read_bytes().decode("utf-8"))
+        man = json.loads((p / MANIFEST_NAME).read_bytes().decode("utf-8"))
         spec = ft.FingertipSpec.from_dict(man["fingertip"])
         variant, base = str(man["variant"]), str(man["base"]["name"])
     except (ValueError, KeyError, TypeError, ft.FingertipError) as exc:
         raise EvalError(
-            f"{what} = {shown(text)}: manifest.json is not a tipcast variant manifest "
+            f"{what} = {shown(text)}: {MANIFEST_NAME} is not a tipcast variant manifest "
             f"({type(exc).__name__}); valid: {VALID}"
         ) from None
     name = re.sub(r"[^A-Za-z0-9_.+-]", "_", f"{variant}-{base}")
@@ -122,7 +134,7 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
         raise
     except Exception as exc:  # noqa: BLE001 - MuJoCo's own parse / compile errors
         raise EvalError(
-            f"{what} = {shown(text)}: hand.xml does not load in MuJoCo: {' '.join(str(exc).split())[:200]}"
+            f"{what} = {shown(text)}: {MJCF_NAME} does not load in MuJoCo: {' '.join(str(exc).split())[:200]}"
             f"; valid: {VALID}"
         ) from None
     return ref, spec.with_(name=name)
@@ -134,9 +146,9 @@ def _load(folder: str, digest: str) -> mujoco.MjSpec:
     p = Path(folder)
     if not os.path.isdir(p) or folder_digest(p) != digest:
         raise EvalError(
-            f"--hand = {folder!r} changed since the evaluation was configured; valid: the same files "
-            "for the whole run (choose another --out for new files)"
+            f"⟦hand⟧ = {folder!r} changed since the evaluation was configured; valid: the same files "
+            "for the whole run (choose another ⟦out⟧ for new files)"
         )
-    spec = mujoco.MjSpec.from_file(str(p / "hand.xml"))
+    spec = mujoco.MjSpec.from_file(str(p / MJCF_NAME))
     spec.compile()
     return spec

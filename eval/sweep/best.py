@@ -44,14 +44,14 @@ def write_best(spec: SweepSpec, out: Path, row: dict, verdict: dict) -> tuple[Pa
     current = target / "best.json"
     try:
         if current.is_file() and json.loads(current.read_text()) == json.loads(json_bytes(doc)):
-            check_replaceable(target, BEST_KIND, "--out")
+            check_replaceable(target, BEST_KIND, "⟦out⟧")
             return target, False
     except (OSError, ValueError):
         pass
     spec_tip = pair_spec(row["kx"], row["ky"])
     solid = ft.build(spec_tip)
     ms = molds.make_mold(spec_tip, spec.molds)
-    with atomic_dir(target, kind=BEST_KIND, what="--out") as tmp:
+    with atomic_dir(target, kind=BEST_KIND, what="⟦out⟧") as tmp:
         write_design(solid, tmp / "fingertip")
         molds.write_mold(ms, tmp / "molds")
         write_variant(spec_tip, tmp / "hand", base="builtin")

@@ -20,7 +20,7 @@ import fingertips as ft
 from fingertips.common import sha256_json
 from fingertips.spec import max_curvature
 
-from ..errors import EvalError
+from ..errors import EvalError, check_int, opt
 from ..experiment.spec import GridSpec
 
 SCHEMA = "tipcast.sweep/1"
@@ -59,48 +59,49 @@ def envelope_limits() -> tuple[float, float]:
 def parse_range(text: str, what: str, search: bool = False) -> Range:
     """``MIN:MAX:N`` (grid; ``V`` alone = one value) or ``MIN:MAX`` (search) in 1/m, checked against the
     envelope's valid curvature range."""
-    limit = dict(zip(("--kx", "--ky"), envelope_limits()))[what]
+    limit = dict(zip(("kx", "ky"), envelope_limits()))[what]
+    flag = opt(what)
     form = "MIN:MAX" if search else "MIN:MAX:N (or one value)"
-    valid = f"{form} in 1/m with MIN <= MAX inside |{what[2:]}| < {limit:.1f} 1/m"
+    valid = f"{form} in 1/m with MIN <= MAX inside |{what}| < {limit:.1f} 1/m"
     raw = str(text).strip()
     if not raw:
-        raise EvalError(f"{what} = {text!r} is empty; valid: {valid}")
+        raise EvalError(f"{flag} = {text!r} is empty; valid: {valid}")
     parts = [p.strip() for p in raw.split(":")]
     if search and len(parts) == 3:
-        raise EvalError(f"{what} = {text!r}: N is for grid sweeps; valid with --search: MIN:MAX in 1/m")
+        raise EvalError(f"{flag} = {text!r}: N is for grid sweeps; valid with ⟦search⟧: MIN:MAX in 1/m")
     if len(parts) not in ((2,) if search else (1, 3)) or not all(parts):
-        raise EvalError(f"{what} = {text!r} is not {form}; valid: {valid}")
+        raise EvalError(f"{flag} = {text!r} is not {form}; valid: {valid}")
     try:
         lo, hi = float(parts[0]), float(parts[-1] if len(parts) == 1 else parts[1])
     except ValueError:
-        raise EvalError(f"{what} = {text!r} holds something that is not a number; valid: {valid}") from None
+        raise EvalError(f"{flag} = {text!r} holds something that is not a number; valid: {valid}") from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise EvalError(f"{what} = {text!r} is not finite (NaN or inf); valid: {valid}")
+        raise EvalError(f"{flag} = {text!r} is not finite (NaN or inf); valid: {valid}")
     n = 1
     if len(parts) == 3:
         try:
             n = int(parts[2])
         except ValueError:
-            raise EvalError(f"{what} = {text!r}: N = {parts[2]!r} is not a whole number; valid: N >= 1") from None
+            raise EvalError(f"{flag} = {text!r}: N = {parts[2]!r} is not a whole number; valid: N >= 1") from None
         if n < 1:
-            raise EvalError(f"{what} = {text!r}: N = {n} points; valid: N >= 1")
+            raise EvalError(f"{flag} = {text!r}: N = {n} points; valid: N >= 1")
         if n > 1000:
-            raise EvalError(f"{what} = {text!r}: N = {n} points; valid: 1 to 1000")
+            raise EvalError(f"{flag} = {text!r}: N = {n} points; valid: 1 to 1000")
     if lo > hi:
-        raise EvalError(f"{what} = {text!r} is reversed (MIN {lo:g} > MAX {hi:g}); valid: {valid}")
+        raise EvalError(f"{flag} = {text!r} is reversed (MIN {lo:g} > MAX {hi:g}); valid: {valid}")
     if n > 1 and lo == hi:
-        raise EvalError(f"{what} = {text!r} is an empty range for N = {n} (MIN = MAX); valid: MIN < MAX, or N = 1")
+        raise EvalError(f"{flag} = {text!r} is an empty range for N = {n} (MIN = MAX); valid: MIN < MAX, or N = 1")
     if n == 1 and len(parts) == 3 and lo != hi:
         raise EvalError(
-            f"{what} = {text!r}: N = 1 gives one value but MIN != MAX; valid: MIN = MAX (or one value V), or N >= 2"
+            f"{flag} = {text!r}: N = 1 gives one value but MIN != MAX; valid: MIN = MAX (or one value V), or N >= 2"
         )
     if search and not lo < hi:
-        raise EvalError(f"{what} = {text!r} is an empty range (MIN = MAX); valid: MIN < MAX")
+        raise EvalError(f"{flag} = {text!r} is an empty range (MIN = MAX); valid: MIN < MAX")
     for v in (lo, hi):
         if abs(v) >= limit:
             raise EvalError(
-                f"{what} = {text!r}: {v:g} 1/m is outside the envelope's valid curvature range; "
-                f"valid: |{what[2:]}| < {limit:.1f} 1/m"
+                f"{flag} = {text!r}: {v:g} 1/m is outside the envelope's valid curvature range; "
+                f"valid: |{what}| < {limit:.1f} 1/m"
             )
     return Range(lo, hi, n)
 
@@ -165,19 +166,19 @@ def parse_objective(text: str) -> Objective:
     raw = str(text).strip().lower()
     terms, pos = [], 0
     if not raw:
-        raise EvalError(f"--objective = {text!r} is empty; valid: {valid}")
+        raise EvalError(f"⟦objective⟧ = {text!r} is empty; valid: {valid}")
     while pos < len(raw):
         m = _TERM.match(raw, pos)
         if not m or m.end() == pos or (terms and not m.group(1)):
-            raise EvalError(f"--objective = {text!r} is not known; valid: {valid}")
+            raise EvalError(f"⟦objective⟧ = {text!r} is not known; valid: {valid}")
         sign, weight, name = m.groups()
         if name not in METRICS:
-            raise EvalError(f"--objective = {text!r}: {name!r} is not a metric; valid: {valid}")
+            raise EvalError(f"⟦objective⟧ = {text!r}: {name!r} is not a metric; valid: {valid}")
         w = (-1.0 if sign == "-" else 1.0) * (float(weight) if weight else 1.0)
         if not math.isfinite(w) or w == 0:
-            raise EvalError(f"--objective = {text!r}: weight {w:g} of {name}; valid: a finite non-zero weight")
+            raise EvalError(f"⟦objective⟧ = {text!r}: weight {w:g} of {name}; valid: a finite non-zero weight")
         if any(n == name for _w, n in terms):
-            raise EvalError(f"--objective = {text!r} weighs {name} twice; valid: each metric once")
+            raise EvalError(f"⟦objective⟧ = {text!r} weighs {name} twice; valid: each metric once")
         terms.append((w, name))
         pos = m.end()
     return Objective(tuple(terms))
@@ -262,6 +263,7 @@ class SweepSpec:
 
 
 def make_sweep(
+    *,
     kx: str,
     ky: str,
     objects: str = "cylinder",
@@ -284,46 +286,48 @@ def make_sweep(
     eta: int = 2,
     bed_mm: str = "180",
 ) -> SweepSpec:
-    """A SweepSpec from CLI-style options (curvature ranges in 1/m, tilts in degrees, cap in s). Nothing is
-    written; a bad option raises EvalError (or MoldError for ``--bed-mm``) naming its flag."""
+    """A SweepSpec from CLI-style options, by keyword (curvature ranges in 1/m, tilts in degrees, cap in s).
+    Nothing is written; every option is checked here whatever the sweep later skips (the policy file is loaded,
+    the print bed must hold the molds of the envelope): a bad one raises EvalError naming its option
+    (:func:`eval.errors.opt`)."""
     import molds
+    from molds.layout import check_bed_floor
 
     from ..api import make_grid
+    from ..policies import load_policy
 
-    rx, ry = parse_range(kx, "--kx", search), parse_range(ky, "--ky", search)
+    rx, ry = parse_range(kx, "kx", search), parse_range(ky, "ky", search)
     obj = parse_objective(objective)
-    grid = make_grid(
-        "stock",
-        objects,
-        tilts,
-        episodes,
-        seed,
-        policy,
-        cap_s,
-        direction,
-        task_axis,
-        randomize,
-        True,
-        cache_candidates,
-        cache_dir,
+    grid = make_grid(  # its fingertip is the ranges' lower corner; every point replaces it (SweepSpec.point_grid)
+        fingertips=f"{rx.lo!r}:{ry.lo!r}",
+        objects=objects,
+        tilts=tilts,
+        episodes=episodes,
+        seed=seed,
+        policy=policy,
+        cap_s=cap_s,
+        direction=direction,
+        task_axis=task_axis,
+        randomize=randomize,
+        grasp_cache=True,
+        cache_candidates=cache_candidates,
+        cache_dir=cache_dir,
     )
+    load_policy(grid.policy, direction=grid.episode.direction)  # a missing or damaged file: refused now
     if not search and rx.n * ry.n > 10000:
-        raise EvalError(f"--kx/--ky: {rx.n} x {ry.n} = {rx.n * ry.n} points; valid: at most 10000")
-    spec_search = None
-    if search:
-        if not (1 <= trials <= 10000):
-            raise EvalError(f"--trials = {trials}; valid: 1..10000")
-        if sampler not in SAMPLERS:
-            raise EvalError(f"--sampler = {sampler!r}; valid: {', '.join(SAMPLERS)}")
-        if not (1 <= batch <= 256):
-            raise EvalError(f"--batch = {batch}; valid: 1..256")
-        if not (1 <= min_episodes <= episodes):
-            raise EvalError(f"--min-episodes = {min_episodes}; valid: 1..{episodes} (--episodes)")
-        if not (2 <= eta <= 10):
-            raise EvalError(f"--eta = {eta}; valid: 2..10")
-        spec_search = SearchSpec(trials, sampler, batch, min_episodes, eta)
+        raise EvalError(f"{opt('kx')}/{opt('ky')}: {rx.n} x {ry.n} = {rx.n * ry.n} points; valid: at most 10000")
+    # the search's options are checked without --search too: nothing typed is ignored unchecked
+    check_int(trials, opt("trials"), 1, 10000)
+    if sampler not in SAMPLERS:
+        raise EvalError(f"{opt('sampler')} = {sampler!r}; valid: {', '.join(SAMPLERS)}")
+    check_int(batch, opt("batch"), 1, 256)
+    if not (1 <= min_episodes <= episodes):
+        raise EvalError(f"{opt('min_episodes')} = {min_episodes}; valid: 1..{episodes} ({opt('episodes')})")
+    check_int(eta, opt("eta"), 2, 10)
+    spec_search = SearchSpec(trials, sampler, batch, min_episodes, eta) if search else None
     try:
         params = molds.params_from_cli(bed_mm=bed_mm)
+        check_bed_floor(ft.custom(0.0, 0.0), params)
     except molds.MoldError as exc:
-        raise EvalError(f"--bed-mm: {exc}") from None
+        raise EvalError(f"{opt('bed_mm')}: {exc}") from None
     return SweepSpec(rx, ry, grid, obj, spec_search, params)

@@ -162,11 +162,11 @@ def write_report(spec: SweepSpec, out: Path, rows: list[dict], verdict: dict, pl
     marker = target / "inputs.sha256"
     try:
         if marker.is_file() and marker.read_text().strip() == digest:
-            check_replaceable(target, REPORT_KIND, "--out")
+            check_replaceable(target, REPORT_KIND, "⟦out⟧")
             return target, False
     except OSError:
         pass
-    with atomic_dir(target, kind=REPORT_KIND, what="--out") as tmp:
+    with atomic_dir(target, kind=REPORT_KIND, what="⟦out⟧") as tmp:
         (tmp / "points.csv").write_text(points_csv(public))
         (tmp / "points.json").write_bytes(
             json_bytes(

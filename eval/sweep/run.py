@@ -64,13 +64,13 @@ def check_sweep(
 ) -> Path:
     """Every check :func:`run_sweep` needs, before anything is written (EvalError / PathError)."""
     if executor not in ("process", "ray"):
-        raise EvalError(f"--executor = {executor!r}; valid: process, ray")
+        raise EvalError(f"⟦executor⟧ = {executor!r}; valid: process, ray")
     if not isinstance(workers, int) or not (1 <= workers <= 256):
-        raise EvalError(f"--workers = {workers}; valid: 1..256")
+        raise EvalError(f"⟦workers⟧ = {workers}; valid: 1..256")
     if address is not None and executor != "ray":
-        raise EvalError(f"--address = {address!r} needs --executor ray; valid: --executor ray --address HOST:PORT")
+        raise EvalError(f"⟦address⟧ = {address!r} needs ⟦executor⟧ ray; valid: ⟦executor⟧ ray ⟦address⟧ HOST:PORT")
     if address is not None and not str(address).strip():
-        raise EvalError("--address = '' is empty; valid: the address of a running Ray cluster (HOST:PORT or auto)")
+        raise EvalError("⟦address⟧ = '' is empty; valid: the address of a running Ray cluster (HOST:PORT or auto)")
     out = store.check_out(spec, out, resume)
     check_run(spec.grid, out, workers, executor)
     if spec.search is not None:

@@ -28,13 +28,13 @@ def require_optuna(sampler: str):
     try:
         import optuna
     except Exception as exc:  # noqa: BLE001
-        raise EvalError(f"--search needs Optuna ({type(exc).__name__}); valid: pip install optuna") from None
+        raise EvalError(f"⟦search⟧ needs Optuna ({type(exc).__name__}); valid: pip install optuna") from None
     if sampler == "cmaes":
         try:
             import cmaes  # noqa: F401
         except Exception as exc:  # noqa: BLE001
             raise EvalError(
-                f"--sampler = 'cmaes' needs the cmaes package ({type(exc).__name__}); valid: tpe, or "
+                f"⟦sampler⟧ = 'cmaes' needs the cmaes package ({type(exc).__name__}); valid: tpe, or "
                 "cmaes after pip install cmaes"
             ) from None
     return optuna

@@ -31,11 +31,11 @@ REPORT_KIND = "sweep report"
 BEST_KIND = "sweep best"
 
 
-def _regular_or_absent(path: Path, what: str = "--out") -> None:
+def _regular_or_absent(path: Path, what: str = "⟦out⟧") -> None:
     if os.path.lexists(path) and not stat.S_ISREG(os.lstat(path).st_mode):
         raise EvalError(
             f"{what}: {path} is not a regular file; valid: the {path.name} tipcast sweep writes (move "
-            "it away or choose another --out)"
+            "it away or choose another ⟦out⟧)"
         )
 
 
@@ -50,7 +50,7 @@ def read_header(out: Path) -> dict | None:
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise EvalError(
             f"{path} is damaged ({type(exc).__name__}); valid: the sweep.json tipcast sweep writes "
-            "(move it away or choose another --out)"
+            "(move it away or choose another ⟦out⟧)"
         ) from None
     if (
         not isinstance(doc, dict)
@@ -75,35 +75,35 @@ def check_out(spec, out, resume: bool) -> Path:
     one; ``resume`` needs the same sweep there (same configuration hash). Raises EvalError / PathError."""
     from fingertips.common import check_out_dir, check_replaceable
 
-    out = check_out_dir(out, "--out")
+    out = check_out_dir(out, "⟦out⟧")
     header = read_header(out)
     if header is None:
         if resume:
             raise EvalError(
-                f"--resume: {out} holds no sweep (no {SWEEP_FILE}); valid: the --out of an earlier "
-                "tipcast sweep, or leave out --resume"
+                f"⟦resume⟧: {out} holds no sweep (no {SWEEP_FILE}); valid: the ⟦out⟧ of an earlier "
+                "tipcast sweep, or leave out ⟦resume⟧"
             )
         for name in (POINTS_DIR, STUDY_FILE):
             if os.path.lexists(out / name):
                 raise EvalError(
-                    f"--out: {out / name} exists without a {SWEEP_FILE}; valid: a folder without a "
-                    "foreign sweep (move it away or choose another --out)"
+                    f"⟦out⟧: {out / name} exists without a {SWEEP_FILE}; valid: a folder without a "
+                    "foreign sweep (move it away or choose another ⟦out⟧)"
                 )
     else:
         if not resume:
-            raise EvalError(f"--out: {out} already holds a sweep; pass --resume to continue it or choose another --out")
+            raise EvalError(f"⟦out⟧: {out} already holds a sweep; pass ⟦resume⟧ to continue it or choose another ⟦out⟧")
         if header["config_hash"] != spec.config_hash():
             what = _first_difference(header["config"], json.loads(json_bytes(spec.config())))
             raise EvalError(
-                f"--resume: {out / SWEEP_FILE} was written by another sweep (its {what} differs); "
-                "valid: the same options as that sweep, or another --out"
+                f"⟦resume⟧: {out / SWEEP_FILE} was written by another sweep (its {what} differs); "
+                "valid: the same options as that sweep, or another ⟦out⟧"
             )
     points = out / POINTS_DIR
     if os.path.lexists(points) and (os.path.islink(points) or not os.path.isdir(points)):
-        raise EvalError(f"--out: {points} is not a folder; valid: the points/ folder tipcast sweep writes")
+        raise EvalError(f"⟦out⟧: {points} is not a folder; valid: the points/ folder tipcast sweep writes")
     _regular_or_absent(out / STUDY_FILE)
-    check_replaceable(out / REPORT_DIR, REPORT_KIND, "--out")
-    check_replaceable(out / BEST_DIR, BEST_KIND, "--out")
+    check_replaceable(out / REPORT_DIR, REPORT_KIND, "⟦out⟧")
+    check_replaceable(out / BEST_DIR, BEST_KIND, "⟦out⟧")
     return out
 
 

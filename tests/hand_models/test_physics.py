@@ -42,10 +42,11 @@ def test_grid_config_hash_follows_physics_and_version():
     from eval.api import make_grid
     from eval.experiment.spec import GridSpec
     from eval.sim.scene import PhysicsSpec
+    from hand_models.physics import SimOptions
 
-    g = make_grid("stock", "cylinder", "0", 1, policy="hold")
+    g = make_grid(fingertips="stock", objects="cylinder", tilts="0", episodes=1, policy="hold")
     assert g.config()["physics"]["mujoco"] == mujoco.__version__
-    other = replace(g, physics=PhysicsSpec(multiccd=False))
+    other = replace(g, physics=PhysicsSpec(sim=SimOptions(multiccd=False)))
     assert isinstance(other, GridSpec) and other.config_hash() != g.config_hash()
 
 
@@ -56,7 +57,7 @@ def test_joint_dynamics_are_part_of_the_physics_and_checked():
     from eval.api import make_grid
     from eval.sim.scene import PhysicsSpec
 
-    g = make_grid("stock", "cylinder", "0", 1, policy="hold")
+    g = make_grid(fingertips="stock", objects="cylinder", tilts="0", episodes=1, policy="hold")
     assert g.config()["physics"]["frictionloss"] == 0.0 and g.config()["physics"]["armature"] == 0.0
     assert replace(g, physics=PhysicsSpec(frictionloss=0.01)).config_hash() != g.config_hash()
     for bad in ({"armature": -1.0}, {"frictionloss": float("nan")}, {"frictionloss": 11.0}):

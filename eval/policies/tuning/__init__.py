@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from ...errors import EvalError
+from ...errors import EvalError, check_seed
 from ...exec import Executor
 from ...sim.episode import TASK_AXIS_H  # the axis (hand frame) the built-in gait turns the object about
 from .coding import N_CODE, decode  # noqa: F401
@@ -31,13 +31,12 @@ def check_request(
     ``.json`` path outside the installed packages (the shipped policy file is never overwritten)."""
     from dataclasses import replace
 
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
-        raise EvalError(f"--seed = {seed!r}; valid: an integer 0 to 4294967295")
+    check_seed(seed)
     cfg = replace(base, seed=seed, workers=int(workers), evals=base.evals if evals is None else int(evals))
     if cfg.evals < cfg.popsize:
-        raise EvalError(f"--evals = {cfg.evals}; valid: >= {cfg.popsize} (one generation)")
+        raise EvalError(f"⟦evals⟧ = {cfg.evals}; valid: >= {cfg.popsize} (one generation)")
     if not 1 <= cfg.workers <= 64:
-        raise EvalError(f"--workers = {workers}; valid: 1 to 64")
+        raise EvalError(f"⟦workers⟧ = {workers}; valid: 1 to 64")
     check_out_path(out)
     return cfg
 
@@ -52,17 +51,17 @@ def check_out_path(out: Path | None) -> None:
 
     if out is None:
         raise EvalError(
-            "--out is missing; valid: a .json path for the tuned policy (the shipped "
+            "⟦out⟧ is missing; valid: a .json path for the tuned policy (the shipped "
             "eval/policies/builtin_gait.json is package data and is never overwritten)"
         )
-    check_out_file(out, "--out", (".json",))
+    check_out_file(out, "⟦out⟧", (".json",))
     target = os.path.realpath(out)
     for pkg in PACKAGES:
         for root in find_spec(pkg).submodule_search_locations:
             root = os.path.realpath(root)
             if os.path.commonpath([target, root]) == root:
                 raise EvalError(
-                    f"--out = {str(out)!r} is inside the installed {pkg} package; valid: a .json path "
+                    f"⟦out⟧ = {str(out)!r} is inside the installed {pkg} package; valid: a .json path "
                     "outside tipcast's packages (the shipped policy file is never overwritten)"
                 )
 

@@ -11,10 +11,10 @@ from eval.experiment.journal import read_journal
 @pytest.mark.slow
 def test_ray_matches_local_processes(tmp_path):
     g = make_grid(
-        "stock",
-        "cylinder",
-        "0",
-        3,
+        fingertips="stock",
+        objects="cylinder",
+        tilts="0",
+        episodes=3,
         seed=11,
         policy="hold",
         cap_s=0.5,

@@ -22,10 +22,10 @@ ROOT = Path(__file__).resolve().parents[3]
 
 def small(cache_dir, episodes=2, tilts="0,90", cap=1.0, policy="hold", **kw):
     return make_grid(
-        "stock",
-        "cylinder",
-        tilts,
-        episodes,
+        fingertips="stock",
+        objects="cylinder",
+        tilts=tilts,
+        episodes=episodes,
         seed=3,
         policy=policy,
         cap_s=cap,
@@ -60,10 +60,10 @@ def test_every_fingertip_meets_the_same_draws(tmp_path):
     """Common random numbers: a preset and its KX:KY twin (the same solid under another name) give identical
     episodes, randomisation included; another tip gets the same randomisation draws."""
     g = make_grid(
-        "aligned,25:0,flat",
-        "cylinder",
-        "0",
-        2,
+        fingertips="aligned,25:0,flat",
+        objects="cylinder",
+        tilts="0",
+        episodes=2,
         seed=3,
         policy="builtin",
         cap_s=1.0,
@@ -205,7 +205,15 @@ def test_trajectories(tmp_path):
     from eval.api import evaluate
 
     g = make_grid(
-        "stock", "ball", "0", 1, seed=0, policy="hold", cap_s=0.5, cache_candidates=3, cache_dir=str(tmp_path / "cache")
+        fingertips="stock",
+        objects="ball",
+        tilts="0",
+        episodes=1,
+        seed=0,
+        policy="hold",
+        cap_s=0.5,
+        cache_candidates=3,
+        cache_dir=str(tmp_path / "cache"),
     )
     evaluate(g, tmp_path / "run", workers=1, save_trajectories=True, plots=False)
     z = np.load(tmp_path / "run" / "trajectories" / "stock__ball__0__0.npz")

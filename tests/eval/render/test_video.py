@@ -129,10 +129,10 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     import imageio.v2 as imageio
 
     g = make_grid(
-        "stock,aligned",
-        "ball",
-        "90",
-        1,
+        fingertips="stock,aligned",
+        objects="ball",
+        tilts="90",
+        episodes=1,
         seed=0,
         policy="hold",
         cap_s=0.5,
@@ -201,7 +201,15 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
 
 def test_report_without_videos_writes_no_strips(tmp_path):
     g = make_grid(
-        "stock", "ball", "0", 1, seed=0, policy="hold", cap_s=0.3, cache_candidates=3, cache_dir=str(tmp_path / "cache")
+        fingertips="stock",
+        objects="ball",
+        tilts="0",
+        episodes=1,
+        seed=0,
+        policy="hold",
+        cap_s=0.3,
+        cache_candidates=3,
+        cache_dir=str(tmp_path / "cache"),
     )
     evaluate(g, tmp_path / "run", workers=1, plots=False)
     _table, files = report(tmp_path / "run", plots=False)

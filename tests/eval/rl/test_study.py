@@ -57,7 +57,7 @@ def test_summary_swap_table_with_the_base_gait(tmp_path):
     from eval.experiment.worker import no_grasp_summary
 
     cfg = StudyConfig(steps=300, seeds=(0, 1), fingertips=("stock", "orth"))
-    grid = make_grid("stock,orth", "cylinder", "0", 3, policy="hold")
+    grid = make_grid(fingertips="stock,orth", objects="cylinder", tilts="0", episodes=3, policy="hold")
     rot = {"vanilla": 1.0, "gq": 1.5, "base": 0.5}
     for name in ("vanilla-s0", "vanilla-s1", "gq-s0", "gq-s1", "base"):
         arm = name.split("-")[0]

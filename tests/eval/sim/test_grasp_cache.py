@@ -120,7 +120,7 @@ def test_every_input_of_the_cache_key_changes_it():
         "tip": ft.preset("orth"),
         "obj": CYL.with_(mass=0.03),
         "tilts": (0.0, 45.0),
-        "physics": replace(phys, timestep=0.001),
+        "physics": replace(phys, sim=replace(phys.sim, timestep=0.001)),
         "task_axis_h": (0.0, 1.0, 0.0),
         "seed": 1,
         "settings": replace(cs, hold_s=0.5),

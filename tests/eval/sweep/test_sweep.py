@@ -24,9 +24,9 @@ TINY = ["--objects", "cylinder", "--tilts", "0", "--episodes", "1", "--cap-s", "
 
 # ---------------------------------------------------------------- options
 def test_ranges_objectives_and_names():
-    assert parse_range("-10:50:5", "--kx").values() == [-10.0, 5.0, 20.0, 35.0, 50.0]
-    assert parse_range("25", "--ky").values() == [25.0]
-    assert parse_range("-10:40", "--kx", search=True).lo == -10.0
+    assert parse_range("-10:50:5", "kx").values() == [-10.0, 5.0, 20.0, 35.0, 50.0]
+    assert parse_range("25", "ky").values() == [25.0]
+    assert parse_range("-10:40", "kx", search=True).lo == -10.0
     for bad, needle in (
         ("", "empty"),
         ("10:0:3", "reversed"),
@@ -39,14 +39,14 @@ def test_ranges_objectives_and_names():
         ("a:b:2", "not a number"),
         ("1:2:3:4", "MIN:MAX:N"),
     ):
-        with pytest.raises(EvalError, match="--kx"):
-            parse_range(bad, "--kx")
+        with pytest.raises(EvalError, match="kx"):
+            parse_range(bad, "kx")
         with pytest.raises(EvalError, match=needle.replace("|", r"\|")):
-            parse_range(bad, "--kx")
+            parse_range(bad, "kx")
     with pytest.raises(EvalError, match="N is for grid sweeps"):
-        parse_range("0:10:3", "--kx", search=True)
+        parse_range("0:10:3", "kx", search=True)
     with pytest.raises(EvalError, match=r"\|ky\| < 74.3"):
-        parse_range("-80:0:2", "--ky")
+        parse_range("-80:0:2", "ky")
     o = parse_objective("sr + 0.1*rot - 2*drift")
     assert o.terms == ((1.0, "sr"), (0.1, "rot"), (-2.0, "drift")) and "score = sr + 0.1*rot - 2*drift" in o.describe()
     s = {"success": True, "rot_turns": 2.0, "drift": 0.05, "duration": 35.0}
@@ -104,10 +104,10 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
 
     folder = write_variant(ft.preset("aligned"), tmp_path / "hands" / "aligned")
     grid = make_grid(
-        "aligned",
-        "cylinder",
-        "0",
-        1,
+        fingertips="aligned",
+        objects="cylinder",
+        tilts="0",
+        episodes=1,
         policy="hold",
         cap_s=0.5,
         cache_candidates=2,
@@ -118,7 +118,7 @@ def test_hand_folder_is_evaluated_as_written(tmp_path):
     cfg = grid.config()
     assert cfg["hands"][0]["tip"] == "aligned-builtin" and len(cfg["hands"][0]["digest"]) == 64
     assert grid_from_config(cfg).config_hash() == grid.config_hash()
-    only = make_grid(None, "cylinder", "0", 1, hands=[str(folder)])
+    only = make_grid(fingertips=None, objects="cylinder", tilts="0", episodes=1, hands=[str(folder)])
     assert [s.name for s in only.fingertips] == ["aligned-builtin"]  # --hand alone: no default presets
     run = run_grid(grid, tmp_path / "run", workers=1)
     assert run.n_run == 2
@@ -176,7 +176,14 @@ def test_hand_folder_of_an_upstream_base_runs_under_the_evaluation_physics(tmp_p
     assert links and np.allclose(m.geom_solref[links], ph.solref)
     # and it is evaluated end to end (its own grasp cache, one short episode of the built-in gait)
     grid = make_grid(
-        None, "cylinder", "0", 1, cap_s=1.0, cache_candidates=2, cache_dir=str(tmp_path / "grasps"), hands=[str(folder)]
+        fingertips=None,
+        objects="cylinder",
+        tilts="0",
+        episodes=1,
+        cap_s=1.0,
+        cache_candidates=2,
+        cache_dir=str(tmp_path / "grasps"),
+        hands=[str(folder)],
     )
     run = run_grid(grid, tmp_path / "run", workers=1)
     assert run.n_run == 1 and read_journal(tmp_path / "run")[1][0]["tip"].startswith("aligned-")
@@ -329,11 +336,11 @@ def test_search_with_successive_halving_and_resume(tmp_path, capsys):
     assert code == 0, err
     assert (out / "study.journal").is_file()
     spec = make_sweep(
-        "0:30",
-        "0:30",
-        "cylinder",
-        "0",
-        2,
+        kx="0:30",
+        ky="0:30",
+        objects="cylinder",
+        tilts="0",
+        episodes=2,
         cap_s=1.0,
         cache_candidates=3,
         cache_dir=str(tmp_path / "grasps"),
@@ -365,7 +372,7 @@ def test_interrupted_trials_are_asked_again(tmp_path):
 
     from eval.sweep import search
 
-    spec = make_sweep("0:30", "0:30", search=True, trials=3, sampler="cmaes")
+    spec = make_sweep(kx="0:30", ky="0:30", search=True, trials=3, sampler="cmaes")
     study = search.open_study(spec, tmp_path)
     t = study.ask(search.distributions(spec))
     t.set_user_attr("owner", {"host": socket.gethostname(), "pid": 2**22 + 12345})  # a process that is gone

@@ -25,7 +25,7 @@ def sandbox(tmp_path_factory):
 
     b = tmp_path_factory.mktemp("sweep_cli") / "box"
     (b / "OUT").mkdir(parents=True)
-    write_header(make_sweep("0:25:2", "0", "cylinder", "0", 1, cap_s=1.0), b / "OUT")
+    write_header(make_sweep(kx="0:25:2", ky="0", objects="cylinder", tilts="0", episodes=1, cap_s=1.0), b / "OUT")
     (b / "OUT" / "notes.txt").write_text("mine\n")
     (b / "FOREIGN" / "points").mkdir(parents=True)
     (b / "FOREIGN2").mkdir()
