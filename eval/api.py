@@ -19,6 +19,7 @@ from .sim.hands import parse_fingertip
 from .sim.objects import parse_object
 from .sim.runner import EpisodeSpec, Randomization
 from .sim.scene import PhysicsSpec
+from .sim.variants import hand_ref
 
 #: The fingertips ``tipcast eval`` evaluates when neither ``--fingertips`` nor ``--hand`` is given.
 DEFAULT_FINGERTIPS = "stock,aligned,orth,sphere,flat"
@@ -56,12 +57,8 @@ def make_grid(
     if fingertips is None and not hands:
         fingertips = DEFAULT_FINGERTIPS
     items = [parse_fingertip(t) for t in parse_list(fingertips, "fingertips")] if fingertips is not None else []
-    for h in hands:
-        spec, ref = parse_fingertip(h, "hand")
-        if ref is None:
-            from .sim.variants import hand_ref
-
-            hand_ref(h, opt("hand"))  # not a variant folder: its own one-line refusal
+    for h in hands:  # --hand: the grammar's variant folders only
+        ref, spec = hand_ref(h, "hand")
         items.append((spec, ref))
     tips = tuple(spec for spec, _ref in items)
     names = [t.name for t in tips]

@@ -282,12 +282,72 @@ CASES += [
 ]
 
 
+# every option of every command is checked before any work, whatever later steps the run skips (#26 item 2): a
+# missing policy file when no sweep point is feasible, --tilts of a study that skips its evaluation, video settings
+# without --video, search settings without --search; each names the flag the user typed (eval.commands)
+SW = ["sweep", "--kx", "0", "--ky", "0", "--tilts", "0", "--episodes", "1", "--out", "{NEW}"]
+ST = ["policy", "study", "--skip-eval", "--out", "{NEW}"]
+TR = ["policy", "train", "--out", "{NEW}"]
+PT = ["perturb", "--fingertips", "stock", "--tilts", "0", "--out", "{NEW}"]
+OPTION_CASES = [
+    ("sweep-policy-missing", [*SW, "--policy", "{IN}/missing.npz"], "polic"),
+    ("sweep-policy-garbage", [*SW, "--policy", "{IN}/truncated.npz"], "polic"),
+    ("sweep-policy-nan", [*SW, "--policy", "{IN}/nan.npz"], "NaN"),
+    ("sweep-bed-impossible", [*SW, "--bed-mm", "30"], "--bed-mm"),
+    ("sweep-bed-flat", [*SW, "--bed-mm", "300,300,1"], "--bed-mm"),
+    ("sweep-trials-without-search", [*SW, "--trials", "0"], "--trials = 0"),
+    ("sweep-sampler-without-search", [*SW, "--sampler", "grid"], "--sampler = 'grid'"),
+    ("sweep-eta-without-search", [*SW, "--eta", "1"], "--eta = 1"),
+    ("sweep-seed-negative", [*SW, "--seed", "-1"], "--seed = -1"),
+    ("sweep-kx-nan", ["sweep", "--kx", "nan", "--ky", "0", "--out", "{NEW}"], "--kx = 'nan'"),
+    ("sweep-address-without-ray", [*SW, "--address", "127.0.0.1:1"], "--address"),
+    ("study-skip-eval-tilt-nan", [*ST, "--tilts", "nan"], "tilt = nan"),
+    ("study-skip-eval-duplicate-tips", [*ST, "--fingertips", "stock,stock"], "appears twice"),
+    ("study-skip-eval-unknown-tip", [*ST, "--fingertips", "stock,nosuch"], "--fingertips"),
+    ("study-skip-eval-episodes-0", [*ST, "--episodes", "0"], "--episodes = 0"),
+    ("study-residual-missing", [*ST, "--residual", "{IN}/missing.json"], "--residual"),
+    ("study-residual-garbage", [*ST, "--residual", "{IN}/side_truncated.json"], "--residual"),
+    ("study-seeds-negative", [*ST, "--seeds", "-1"], "--seeds = -1"),
+    ("study-seeds-2-32", [*ST, "--seeds", "0,4294967296"], "--seeds = 4294967296"),
+    ("study-seeds-twice", [*ST, "--seeds", "1,1"], "--seeds"),
+    ("study-seeds-not-numbers", [*ST, "--seeds", "a"], "--seeds"),
+    ("study-steps-0", [*ST, "--steps", "0"], "--steps = 0"),
+    ("train-residual-missing", [*TR, "--residual", "{IN}/missing.json"], "--residual"),
+    ("train-seed-negative", [*TR, "--seed", "-1"], "--seed = -1"),
+    ("train-weight-nan", [*TR, "--beta-gq", "nan"], "--beta-gq = nan"),
+    ("train-cap-negative", [*TR, "--cap-s", "-1"], "--cap-s = -1"),
+    ("train-fingertip-unknown", [*TR, "--fingertip", "nosuch"], "--fingertip"),
+    ("train-object-bad", [*TR, "--object", "cylinder:-5x130:17"], "size = -5x130 mm"),
+    ("tune-seed-negative", ["policy", "tune", "--seed", "-1", "--out", "{NEW}/p.json"], "--seed = -1"),
+    ("tune-workers-0", ["policy", "tune", "--workers", "0", "--out", "{NEW}/p.json"], "--workers = 0"),
+    ("eval-width-without-video", ["eval", *EV, "--width-px", "5", "--out", "{NEW}"], "--width-px = 5"),
+    ("eval-views-without-video", ["eval", *EV, "--views", "top", "--out", "{NEW}"], "--views"),
+    ("eval-strip-without-video", ["eval", *EV, "--strip-frames", "0", "--out", "{NEW}"], "--strip-frames = 0"),
+    ("eval-video-grasp-without-video", ["eval", *EV, "--video-grasp", "-1", "--out", "{NEW}"], "--video-grasp = -1"),
+    ("eval-cache-seed-negative", ["eval", *EV, "--cache-seed", "-1", "--out", "{NEW}"], "--cache-seed = -1"),
+    ("eval-replicates-0", ["eval", *EV, "--replicates", "0", "--out", "{NEW}"], "--replicates = 0"),
+    ("eval-hand-not-a-variant", ["eval", *EV, "--hand", "{BOX}", "--out", "{NEW}"], "--hand"),
+    ("perturb-push-policy-missing", [*PT, "--push-policy", "{IN}/missing.npz"], "polic"),
+    ("perturb-seed-negative", [*PT, "--seed", "-1"], "--seed = -1"),
+    ("perturb-ramp-rate-without-ramps", [*PT, "--tests", "push", "--rate-n-per-s", "nan"], "--rate-n-per-s"),
+    ("perturb-push-n-without-pushes", [*PT, "--tests", "ramp", "--push-n", "-1"], "--push-n"),
+]
+CASES += OPTION_CASES
+
+
 @pytest.mark.parametrize("args,needle", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_input_is_one_line_exit_2_and_changes_nothing(box, inputs, capsys, args, needle):
     before = snapshot(box)
     code, _, err = run_cli(_fill(args, box, inputs), capsys)
     _check_refused(code, err, needle, before, snapshot(box))
     assert not (box / "new").exists()
+
+
+@pytest.mark.parametrize("args", [c[1] for c in OPTION_CASES], ids=[c[0] for c in OPTION_CASES])
+def test_options_are_refused_before_any_work_is_reported(box, inputs, capsys, args):
+    """A refused option prints nothing but its error: no training or evaluation line comes first."""
+    code, out, _err = run_cli(_fill(args, box, inputs), capsys)
+    assert code == 2 and out.strip() == "", out
 
 
 def test_named_files_in_errors(box, inputs, capsys):

@@ -63,3 +63,25 @@ def test_joint_dynamics_are_part_of_the_physics_and_checked():
     for bad in ({"armature": -1.0}, {"frictionloss": float("nan")}, {"frictionloss": 11.0}):
         with pytest.raises(EvalError, match=next(iter(bad))):
             PhysicsSpec(**bad)
+
+
+def test_physics_spec_holds_the_one_sim_options_type_and_keys_journals_flat():
+    """eval's PhysicsSpec keeps the MuJoCo options as a SimOptions (no copy of its fields); its dict stays flat,
+    as every journal and grasp cache has keyed it, and reads back to the same spec."""
+    from dataclasses import fields
+
+    from eval import EvalError
+    from eval.sim.scene import PhysicsSpec
+
+    ph = PhysicsSpec(sim=SimOptions(timestep=0.001, multiccd=False), kp=2.5)
+    d = ph.to_dict()
+    own = {f.name for f in fields(PhysicsSpec)} - {"sim"}
+    assert set(d) == {f.name for f in fields(SimOptions)} | own | {"mujoco"}
+    assert d["timestep"] == 0.001 and d["multiccd"] is False and d["kp"] == 2.5 and ph.timestep == 0.001
+    assert ph.sim_options() is ph.sim and PhysicsSpec.from_dict(d) == ph
+    assert PhysicsSpec.from_dict(PhysicsSpec().to_dict()) == PhysicsSpec()
+    assert not set(f.name for f in fields(SimOptions)) & own  # nothing repeated
+    with pytest.raises(EvalError, match="unknown settings bogus"):
+        PhysicsSpec.from_dict({**d, "bogus": 1})
+    with pytest.raises(EvalError, match="timestep"):
+        PhysicsSpec.from_dict({**d, "timestep": 0.5})

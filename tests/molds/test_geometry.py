@@ -225,3 +225,14 @@ def test_extra_vent_for_a_pocket_is_built_and_checked(mold_sets):
     molds.run_checks(ms)
     assert ms.checks["void"]["sprue_and_vents"] > ref.checks["void"]["sprue_and_vents"]
     assert ms.parts["cavity_b"].volume() < ref.parts["cavity_b"].volume()
+
+
+def test_a_bed_too_small_for_every_design_is_refused_before_any_mold():
+    """The base plate and the cavity halves share the layout of the envelope: a bed that cannot hold them is
+    refused from the layout alone (no mold made), naming the smallest footprint."""
+    from molds.layout import check_bed_floor
+
+    check_bed_floor(ft.custom(0.0, 0.0), molds.params_from_cli(bed_mm="180"))
+    for bed in ("30", "300,20,300", "20,300,300"):
+        with pytest.raises(molds.MoldError, match="is too small for .* of any design on this envelope"):
+            check_bed_floor(ft.custom(0.0, 0.0), molds.params_from_cli(bed_mm=bed))

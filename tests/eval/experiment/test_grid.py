@@ -87,7 +87,7 @@ def test_one_and_two_processes_give_identical_episodes(tmp_path):
     a, b = summaries(tmp_path / "a"), summaries(tmp_path / "b")
     assert len(a) == 4 and a == b
     assert (tmp_path / "cache").is_dir()  # the grasp cache was used and stored
-    with pytest.raises(EvalError, match="--resume"):
+    with pytest.raises(EvalError, match="resume"):
         run_grid(g, tmp_path / "a")  # refuses to overwrite a journal
     with pytest.raises(EvalError, match="different grid"):
         run_grid(small(tmp_path / "cache", episodes=3), tmp_path / "a", resume=True)

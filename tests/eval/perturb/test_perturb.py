@@ -106,9 +106,9 @@ def test_unknown_directions_are_refused(bad):
 def test_a_ramp_that_never_ends_is_refused():
     with pytest.raises(EvalError, match="never ends"):
         RampSpec(rate=0.01, max_force=40.0)
-    with pytest.raises(EvalError, match="--rate-n-per-s"):
+    with pytest.raises(EvalError, match="rate_n_per_s"):
         RampSpec(rate=0.0)
-    with pytest.raises(EvalError, match="--max-force-n"):
+    with pytest.raises(EvalError, match="max_force_n"):
         RampSpec(max_force=math.inf)
     with pytest.raises(EvalError, match="torque"):
         ImpulseSpec(directions=("+RX",))

@@ -103,9 +103,9 @@ def test_the_shipped_file_is_never_written(tmp_path, capsys):
     for out in (builtin.DEFAULT_PATH, builtin.DEFAULT_PATH.with_name("other.json")):
         code, _, err = run_cli(["policy", "tune", "--evals", "12", "--out", out], capsys)
         assert code == 2 and "inside the installed eval package" in err and len(err.strip().splitlines()) == 1, err
-    with pytest.raises(EvalError, match="--out is missing"):
+    with pytest.raises(EvalError, match="out is missing"):
         tuning.check_request(0, None, 1, None)
-    with pytest.raises(EvalError, match="--out is missing"):
+    with pytest.raises(EvalError, match="out is missing"):
         tuning.tune(seed=0, base=TINY, workers=1, log=lambda s: None)
     assert builtin.DEFAULT_PATH.read_bytes() == before
     assert not builtin.DEFAULT_PATH.with_name("other.json").exists()

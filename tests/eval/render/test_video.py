@@ -78,13 +78,13 @@ def test_overlay_and_strip_without_gl():
 
 def test_settings_are_checked():
     assert VideoSettings(fps=10.0).stride(20.0) == 2
-    with pytest.raises(EvalError, match="--fps = 7"):
+    with pytest.raises(EvalError, match="fps = 7"):
         VideoSettings(fps=7.0).stride(20.0)
-    with pytest.raises(EvalError, match="--views"):
+    with pytest.raises(EvalError, match="views"):
         parse_views("palm,top")
     with pytest.raises(EvalError, match="frame size"):
         FrameSettings(width_px=8)
-    with pytest.raises(EvalError, match="--strip-frames"):
+    with pytest.raises(EvalError, match="strip_frames"):
         VideoSettings(strip_frames=0)
 
 
@@ -195,7 +195,7 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     assert rec["in_journal"] and rec["matches_journal"] is True
     assert rec["summary"] == journal["aligned|ball|90|0"]["summary"]
     assert any("aligned__ball__90__0.mp4" in line for line in lines) and lines[-1].startswith("report: ")
-    with pytest.raises(EvalError, match="--object = 'cube' is not in the run"):
+    with pytest.raises(EvalError, match="object = 'cube' is not in the run"):
         render_run(tmp_path / "run", obj="cube")
 
 

@@ -66,7 +66,9 @@ def test_regularisers_and_composite():
 
 @pytest.mark.parametrize("key", ["alpha_par", "beta_gq", "lambda_work"])
 def test_nan_or_negative_weight_is_refused_by_name(key):
-    flag = "--" + key.replace("_", "-")
+    from eval.errors import opt
+
     for bad in (math.nan, -1.0, math.inf):
-        with pytest.raises(EvalError, match=flag):
+        with pytest.raises(EvalError, match=f"^{key} = ") as err:
             RewardWeights(**{key: bad})
+        assert err.value.args[0].startswith(opt(key))  # the option place cli.py spells --alpha-par

@@ -16,9 +16,9 @@ def test_study_arms_differ_only_in_the_gq_flag():
     ia, ib = a.identity(), b.identity()
     ia["env"]["reward"].pop("gq"), ib["env"]["reward"].pop("gq")
     assert ia == ib
-    with pytest.raises(EvalError, match="--fingertips"):
+    with pytest.raises(EvalError, match="fingertips"):
         StudyConfig(fingertips=("stock", "nope"))
-    with pytest.raises(EvalError, match="--seeds"):
+    with pytest.raises(EvalError, match="seeds"):
         StudyConfig(seeds=(1, 1))
 
 

@@ -53,7 +53,7 @@ def test_ranges_objectives_and_names():
     assert o.episode_value(s, 35.0) == pytest.approx(1 + 0.2 - 0.1)
     assert parse_objective("SR").describe().startswith("SR")
     for bad in ("foo", "sr+", "sr*2", "sr sr", "0*sr", "sr+sr", ""):
-        with pytest.raises(EvalError, match="--objective"):
+        with pytest.raises(EvalError, match="objective"):
             parse_objective(bad)
     assert pair_name(30, 5) == "kx30_ky5" and pair_name(-10, 25.5) == "kx-10_ky25.5" and pair_name(-0.0, 0) == "kx0_ky0"
 
