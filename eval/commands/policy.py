@@ -8,19 +8,6 @@ from pathlib import Path
 
 from ..errors import EvalError, opt
 
-#: The reward weights ``tipcast policy train`` takes (None: the default of :class:`eval.rl.settings.RewardWeights`).
-WEIGHTS = (
-    "alpha_par",
-    "alpha_perp",
-    "beta_gq",
-    "lambda_vel",
-    "lambda_pose",
-    "lambda_tau",
-    "lambda_work",
-    "drop_penalty",
-)
-
-
 @dataclass(frozen=True)
 class TuneOptions:
     """``tipcast policy tune``: CMA-ES ``seed``, candidate evaluations per direction (None: the shipped budget),
@@ -78,7 +65,7 @@ class TrainOptions:
 
     def __post_init__(self):
         from ..rl.ppo import PPOSettings
-        from ..rl.settings import EnvSettings, RewardWeights
+        from ..rl.settings import WEIGHTS, EnvSettings, RewardWeights
         from ..rl.train import TrainConfig, check_train
 
         weights = {k: getattr(self, k) for k in WEIGHTS if getattr(self, k) is not None}

@@ -24,8 +24,6 @@ WEIGHTS = (
     "drop_penalty",
 )
 
-_finite = check_number
-
 
 @dataclass(frozen=True)
 class RewardWeights:
@@ -63,11 +61,11 @@ class RewardWeights:
 
     def __post_init__(self):
         for key in WEIGHTS:
-            _finite(getattr(self, key), opt(key))
-        _finite(self.gq_eps, "gq_eps")
-        _finite(self.gq_r_max, "gq_r_max", low_open=True)
-        _finite(self.gq_m_star, "gq_m_star", low_open=True)
-        _finite(self.gq_beta_ema, "gq_beta_ema", 0.0, 1.0)
+            check_number(getattr(self, key), opt(key))
+        check_number(self.gq_eps, "gq_eps")
+        check_number(self.gq_r_max, "gq_r_max", low_open=True)
+        check_number(self.gq_m_star, "gq_m_star", low_open=True)
+        check_number(self.gq_beta_ema, "gq_beta_ema", 0.0, 1.0)
         if not isinstance(self.gq, bool):
             raise EvalError(f"gq = {self.gq!r}; valid: True (⟦gq⟧) or False (⟦no_gq⟧)")
 
@@ -100,7 +98,7 @@ class CurriculumSettings:
                 f"curriculum targets = {self.targets}; valid: {len(self.angles_deg) - 1} success rates "
                 "in [0, 1], one per stage but the last"
             )
-        _finite(self.beta, "curriculum beta", 0.0, 1.0)
+        check_number(self.beta, "curriculum beta", 0.0, 1.0)
         for key in ("min_steps", "cap_steps"):
             v = getattr(self, key)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
@@ -126,10 +124,10 @@ class PushSettings:
     scale: float = 2.0
 
     def __post_init__(self):
-        _finite(self.interval_s, "push interval_s", 1e-3, 10.0)
-        _finite(self.decay, "push decay", 0.0, 1.0)
-        _finite(self.probability, "push probability", 0.0, 1.0)
-        _finite(self.scale, "push scale", 0.0, 100.0)
+        check_number(self.interval_s, "push interval_s", 1e-3, 10.0)
+        check_number(self.decay, "push decay", 0.0, 1.0)
+        check_number(self.probability, "push probability", 0.0, 1.0)
+        check_number(self.scale, "push scale", 0.0, 100.0)
 
     def to_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -193,11 +191,11 @@ class EnvSettings:
             from ..policies.residual import load_base
 
             load_base(self.residual)  # a missing or garbage base gait is refused before any work
-        _finite(self.cap_s, opt("cap_s"), 0.05, 3600.0)
-        _finite(self.action_scale, opt("action_scale"), 0.0, 3.0, low_open=True)
-        _finite(self.residual_scale, opt("residual_scale"), 0.0, 3.0, low_open=True)
-        _finite(self.scale_jitter, "scale_jitter", 0.0, 0.5)
-        _finite(self.grasp_noise, "grasp_noise", 0.0, 0.5)
+        check_number(self.cap_s, opt("cap_s"), 0.05, 3600.0)
+        check_number(self.action_scale, opt("action_scale"), 0.0, 3.0, low_open=True)
+        check_number(self.residual_scale, opt("residual_scale"), 0.0, 3.0, low_open=True)
+        check_number(self.scale_jitter, "scale_jitter", 0.0, 0.5)
+        check_number(self.grasp_noise, "grasp_noise", 0.0, 0.5)
         if not isinstance(self.cache_candidates, int) or not (1 <= self.cache_candidates <= 100000):
             raise EvalError(f"cache_candidates = {self.cache_candidates!r}; valid: 1..100000")
         check_seed(self.cache_seed, "cache_seed")
