@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import EvalError, opt
 
+
 @dataclass(frozen=True)
 class TuneOptions:
     """``tipcast policy tune``: CMA-ES ``seed``, candidate evaluations per direction (None: the shipped budget),
