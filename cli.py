@@ -861,7 +861,16 @@ def video_cmd(
     settings = video_settings(width_px, height_px, fps, views, strip_frames)
     with progress() as bar:
         bar.add_task("rendering", total=None)
-        lines = render_run(out, settings, fingertips, obj, tilt, episode, grasp, cache_dir)
+        lines = render_run(
+            out,
+            settings,
+            fingertips=fingertips,
+            obj=obj,
+            tilt=tilt,
+            episode=episode,
+            grasp=grasp,
+            cache_dir=cache_dir,
+        )
     for line in lines:
         out_console.print(line, soft_wrap=True)
 

@@ -102,10 +102,10 @@ def _perturb(out: Path, quick: bool, progress) -> list[str]:
     from eval.perturb.api import make_perturb_grid, perturb
 
     pgrid = make_perturb_grid(
-        ",".join(ft.PRESET_NAMES),
-        "cylinder",
-        "0" if quick else "0,90",
-        1 if quick else 2,
+        fingertips=",".join(ft.PRESET_NAMES),
+        objects="cylinder",
+        tilts="0" if quick else "0,90",
+        grasps=1 if quick else 2,
         directions="+X,+Y,-Y,+Z" if quick else "tangent8,+Z,-Z,+RX",
         impulse_directions="+Y" if quick else "+X,+Y,-Y,-Z",
         impulses_n_s="0.4" if quick else "0.2,0.8",
