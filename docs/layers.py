@@ -36,6 +36,7 @@ HOLDS = {
     "eval.sweep": "(kx, ky) sweep",
     "eval.rl": "RL training",
     "eval.demo": "tipcast demo",
+    "eval.commands": "one options object per command",
     "cli": "tipcast command line",
 }
 
