@@ -7,7 +7,8 @@ SI units, hand frame F_h = the ``palm`` body frame, palm normal +x):
 per-episode metrics, q = lambda_min(G G^T)) < :mod:`eval.policies` (loaders, the built-in gait and its tuner) <
 :mod:`eval.experiment` (grids, the journal, the statistics) < :mod:`eval.render` (frames, overlay, videos) <
 :mod:`eval.report` (tables, plots, strips) < :mod:`eval.api` (the library facade) < :mod:`eval.sweep`,
-:mod:`eval.rl` (the (kx, ky) sweep; RL training, docs/rl.md) < :mod:`eval.demo`. See docs/eval.md.
+:mod:`eval.rl` (the (kx, ky) sweep; RL training, docs/rl.md) < :mod:`eval.demo`, :mod:`eval.commands` (one
+options object per command, checked before any work). See docs/eval.md.
 """
 
 from .errors import EvalError
