@@ -222,12 +222,41 @@ def analyze_cmd(
         "perturbation ramps of tipcast perturb on the same probe (the can; contact level: no hand, no policy).",
     ),
     theta_deg: float = typer.Option(20.0, "--theta-deg", help="Roll angle of the --sim probe (deg)."),
+    skin: str = typer.Option(
+        "rigid",
+        "--skin",
+        help="Skin model of --sim: rigid (collision hulls, default: the rolling probe and ramps) or flex (the pad "
+        "as a MuJoCo flex: contact patch and normal stiffness at 0.5, 1, 2 N against Hertz and the rigid skin; "
+        "cast tips only; see docs/skin.md).",
+    ),
 ) -> None:
     """Contact-geometry analysis: K_o, K_f, K, rolling mobility along X_c / Y_c, arc length per turn
     (--sim: the same measured in MuJoCo by a scripted rolling probe)."""
     from fingertips import analysis
 
     specs = fingertip_specs(preset_name, kx, ky, all_presets, name, default_all=True)
+    if skin not in ("rigid", "flex"):
+        raise EvalError(f"--skin = {skin!r}; valid: rigid, flex")
+    if skin == "flex":
+        if not sim:
+            raise EvalError("--skin flex needs --sim; valid: --sim --skin flex")
+        from eval.sim import flex_probe
+
+        objects = (
+            ("cylinder", radius_mm * 1e-3 if obj == "cylinder" else 0.028),
+            ("sphere", radius_mm * 1e-3 if obj == "sphere" else 0.025),
+        )
+        cast = [s for s in specs if s.kind == "cast"]
+        with progress() as bar:
+            task = bar.add_task("flex press", total=len(cast) * len(objects))
+            res = flex_probe.compare(cast, objects, on_done=lambda _r: bar.advance(task))
+        if as_json:
+            from fingertips.common import json_bytes
+
+            sys.stdout.write(json_bytes({"press": res}).decode())
+        else:
+            sys.stdout.write(flex_probe.markdown(res))
+        return
     if sim:
         import math
 
