@@ -12,7 +12,8 @@ secant dF/d(delta) between consecutive loads.
 ``skin="rigid"``: the fingertip's collision hulls with the silicone contact parameters of every hand variant
 (friction 1, solref 0.004, solimp 0.95/0.99), the same load sequence. Both read side by side with the analytic
 Hertz / line-contact patch (:func:`fingertips.analysis.hertz`) and two normal-stiffness estimates: the Hertz
-half-space tangent stiffness (point contacts, 3 P / (2 delta_H)) and a pressed block (E A_H / t: the Hertz patch
+half-space stiffness (point contacts: the secant between consecutive loads of the Hertz approach delta_H,
+equivalent sphere R_e = 1 / sqrt(K_xx K_yy)) and a pressed block (E A_H / t: the Hertz patch
 area A_H pressed through the skin thickness t under the contact point).
 
 Frames and units: SI (m, N, N/m); patch coordinates along X_c, Y_c from the nominal contact point.
@@ -197,21 +198,25 @@ def analytic(
     E, nu = modulus, poisson
     e_star = E / (1.0 - nu**2)
     t = skin_thickness(tip)
-    out = []
+    out, prev = [], None
     for load in s.loads:
         ana = analyze(tip, obj, load=load, modulus=E, poisson=nu)
         h = ana.hertz
         row = {"load_n": load, "kind": h.kind, "a_x": h.a_x, "a_y": h.a_y, "area": None, "stiffness_hertz": None}
+        delta = None
         if h.kind == "point":
             row["area"] = math.pi * h.a_x * h.a_y
             # equivalent sphere R_e = 1 / sqrt(kx ky) (Johnson 4.2): delta = (9 P^2 / (16 E*^2 R_e))^(1/3)
             r_e = 1.0 / math.sqrt(float(ana.K[0, 0]) * float(ana.K[1, 1]))
             delta = (9.0 * load**2 / (16.0 * e_star**2 * r_e)) ** (1.0 / 3.0)
-            row["stiffness_hertz"] = 1.5 * load / delta
+            if prev is not None:  # the secant between consecutive loads, as the simulated stiffness is measured
+                row["stiffness_hertz"] = (load - prev[0]) / (delta - prev[1])
         elif h.kind == "line":
             row["area"] = 4.0 * h.a_x * h.a_y
             row["line_length"] = 2.0 * h.a_y
+        row["hertz_approach"] = delta
         row["stiffness_block"] = None if row["area"] is None else E * row["area"] / t
+        prev = None if delta is None else (load, delta)
         out.append(row)
     return out
 
@@ -255,7 +260,7 @@ def markdown(results: list[dict]) -> str:
     analytic value is under two vertex spacings is printed ``unres.`` (not resolved by the mesh)."""
     head = (
         "| fingertip | object | F (N) | kind | a_x ana / flex / rigid (mm) | a_y ana / flex / rigid (mm) | "
-        "area ana / flex / rigid (mm²) | line ana / flex (mm) | k Hertz / block / flex / rigid (N/mm) | "
+        "area ana / flex hull / rigid (mm²) | line ana / flex (mm) | k Hertz / block / flex / rigid (N/mm) | "
         "flex balance |"
     )
     lines = [head, "|" + "---|" * 10]
