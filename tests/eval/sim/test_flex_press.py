@@ -75,3 +75,14 @@ def test_bad_skin_is_one_line(capsys):
     assert code == 2 and "--skin flex needs --sim" in err and len(err.strip().splitlines()) == 1
     with pytest.raises(EvalError, match="not cast"):
         flex_probe.press_scene(ft.preset("stock"), ft.analysis.ObjectSurface.named("sphere", 0.025), "flex")
+
+
+def test_same_inputs_same_numbers():
+    tiny = flex_probe.PressSettings(
+        loads=(0.5, 1.0), hold_s=0.05, skin=FlexSkinSpec(fine=0.002, fine_half=0.0, growth=2.0, layers=2)
+    )
+    tip = ft.preset("orth")
+    a = flex_probe.press(tip, "cylinder", 0.028, "flex", tiny)
+    b = flex_probe.press(tip, "cylinder", 0.028, "flex", tiny)
+    a.pop("seconds"), b.pop("seconds")
+    assert a == b
