@@ -226,8 +226,8 @@ def analyze_cmd(
         "rigid",
         "--skin",
         help="Skin model of --sim: rigid (collision hulls, default: the rolling probe and ramps) or flex (the pad "
-        "as a MuJoCo flex: contact patch and normal stiffness at 0.5, 1, 2 N against Hertz and the rigid skin; "
-        "cast tips only; see docs/skin.md).",
+        "as a MuJoCo flex of --modulus-mpa: contact patch and normal stiffness at 0.5, 1, 2 N against Hertz and "
+        "the rigid skin; cast tips only; see docs/skin.md).",
     ),
 ) -> None:
     """Contact-geometry analysis: K_o, K_f, K, rolling mobility along X_c / Y_c, arc length per turn
@@ -249,7 +249,13 @@ def analyze_cmd(
         cast = [s for s in specs if s.kind == "cast"]
         with progress() as bar:
             task = bar.add_task("flex press", total=len(cast) * len(objects))
-            res = flex_probe.compare(cast, objects, on_done=lambda _r: bar.advance(task))
+            res = flex_probe.compare(
+                cast,
+                objects,
+                on_done=lambda _r: bar.advance(task),
+                modulus=modulus_mpa * 1e6,
+                poisson=poisson,
+            )
         if as_json:
             from fingertips.common import json_bytes
 

@@ -227,9 +227,19 @@ def skin_thickness(tip: ft.FingertipSpec) -> float:
 
 
 def compare(
-    specs, objects=(("cylinder", 0.028), ("sphere", 0.025)), s: PressSettings = PressSettings(), on_done=None
+    specs,
+    objects=(("cylinder", 0.028), ("sphere", 0.025)),
+    s: PressSettings = PressSettings(),
+    on_done=None,
+    modulus: float = YOUNG,
+    poisson: float = POISSON,
 ) -> list[dict]:
-    """For every cast fingertip x object: analytic, flex and rigid press side by side."""
+    """For every cast fingertip x object: analytic, flex and rigid press side by side. The material's Young's
+    ``modulus`` (Pa) sets the flex's and the analytic one; its ``poisson`` the analytic one (the flex keeps its
+    numerical Poisson ratio, ``s.skin.poisson``)."""
+    from dataclasses import replace
+
+    s = replace(s, skin=replace(s.skin, young=modulus))
     out = []
     for tip in specs:
         if tip.kind != "cast":
@@ -240,7 +250,7 @@ def compare(
                     "fingertip": tip.name,
                     "object": name,
                     "object_radius": radius,
-                    "analytic": analytic(tip, name, radius, s),
+                    "analytic": analytic(tip, name, radius, s, modulus, poisson),
                     "flex": press(tip, name, radius, "flex", s),
                     "rigid": press(tip, name, radius, "rigid", s),
                 }

@@ -73,6 +73,8 @@ def test_bad_skin_is_one_line(capsys):
     assert code == 2 and err.strip() == "tipcast: error: --skin = 'gel'; valid: rigid, flex"
     code, _, err = run_cli(["analyze", "--preset", "aligned", "--skin", "flex"], capsys)
     assert code == 2 and "--skin flex needs --sim" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run_cli(["analyze", "--preset", "flat", "--sim", "--skin", "flex", "--modulus-mpa", "500"], capsys)
+    assert code == 2 and "young = 5e+08 Pa" in err and len(err.strip().splitlines()) == 1 and out == ""
     with pytest.raises(EvalError, match="not cast"):
         flex_probe.press_scene(ft.preset("stock"), ft.analysis.ObjectSurface.named("sphere", 0.025), "flex")
 
