@@ -810,7 +810,22 @@ def sweep_cmd(
     objective: str = typer.Option(
         "sr",
         "--objective",
-        help="Maximised: sr, rot, or a weighted sum like sr+0.1*rot over sr, rot, ttt, drift, quality, patch.",
+        help="Maximised: sr, rot, or a weighted sum like sr+0.1*rot over sr, rot, ttt, drift, quality, patch and "
+        "the perturbation metrics (each point then also runs tipcast perturb's ramps or pushes it names): "
+        "threshold|slip|drop|stiffness_<X|Y|Z|RX|RY|RZ|pY|mY|tA>_<tilt deg> (e.g. slip_Y_90, the Y_c slip force at "
+        "90 deg), kept|dropped_<push N>_<tilt deg>.",
+    ),
+    perturb_grasps: int = typer.Option(
+        4, "--perturb-grasps", help="Perturbation terms: start grasps per (object, tilt) (the episodes' first ones)."
+    ),
+    perturb_rate_n_per_s: float = typer.Option(
+        15.0, "--perturb-rate-n-per-s", help="Perturbation terms: force ramp rate (N/s)."
+    ),
+    perturb_max_force_n: float = typer.Option(
+        20.0, "--perturb-max-force-n", help="Perturbation terms: largest ramp force (N)."
+    ),
+    perturb_max_torque_nm: float = typer.Option(
+        0.5, "--perturb-max-torque-nm", help="Perturbation terms: largest ramp torque (N m)."
     ),
     search: bool = typer.Option(
         False,
@@ -877,6 +892,12 @@ def sweep_cmd(
         min_episodes,
         eta,
         bed_mm,
+        perturb={
+            "grasps": perturb_grasps,
+            "rate": perturb_rate_n_per_s,
+            "max_force": perturb_max_force_n,
+            "max_torque": perturb_max_torque_nm,
+        },
     )
     console = Console(stderr=True)
     bar = Progress(

@@ -15,14 +15,18 @@ best vs runner-up), :mod:`.plots`, :mod:`.report`, :mod:`.best`. See docs/sweep.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from .options import Objective, Range, SearchSpec, SweepSpec, make_sweep, parse_objective, parse_range
+from .perturbation import PerturbSettings, PerturbTerm
 from .run import Hooks, SweepRun, check_sweep, run_sweep
 
 __all__ = [
     "Hooks",
     "Objective",
+    "PerturbSettings",
+    "PerturbTerm",
     "Range",
     "SearchSpec",
     "SweepRun",
@@ -53,8 +57,14 @@ def finish(spec: SweepSpec, run: SweepRun, plots: bool = True) -> tuple[list[str
         f"sweep: {len(rows)} points ({sum(r['feasible'] for r in rows)} feasible), {run.n_run} episodes run, "
         f"{run.n_skipped} already in the journals -> {Path(run.out) / 'points'}",
         f"time: fingertip + molds + CoACD {w['prepare']:.1f} s, grasp caches {w['caches']:.1f} s, episodes "
-        f"{w['episodes']:.1f} s",
+        f"{w['episodes']:.1f} s" + (f", perturbation {w['perturb']:.1f} s" if "perturb" in w else ""),
     ]
+    if spec.objective.perturb_terms:
+        lines.insert(
+            1,
+            f"perturbation: {run.n_tests} test records run, {run.n_tests_skipped} already in the journals "
+            f"(points/<name>/perturb/perturb.jsonl)",
+        )
     bad = [r for r in rows if not r["feasible"]]
     for r in bad[:10]:
         lines.append(f"infeasible: {r['name']} ({r['stage']}): {r['reason']}")
@@ -62,8 +72,13 @@ def finish(spec: SweepSpec, run: SweepRun, plots: bool = True) -> tuple[list[str
         lines.append(f"infeasible: {len(bad) - 10} more (report/points.csv)")
     for i, r in enumerate(ranking(rows)[:5], 1):
         lines.append(
-            f"{i}. {r['name']:>16}  objective {r['objective']:.3g} [{r['objective_ci'][0]:.3g}, "
-            f"{r['objective_ci'][1]:.3g}]  SR {r['sr']:.2f}  Rot {r['rot']:.2f}  n {r['n']}"
+            f"{i}. {r['name']:>16}  objective {r['objective']:.3g} "
+            + (
+                f"[{r['objective_ci'][0]:.3g}, {r['objective_ci'][1]:.3g}]"
+                if all(math.isfinite(c) for c in r["objective_ci"])
+                else f"(n {r['objective_n']}, no interval below 5)"
+            )
+            + f"  SR {r['sr']:.2f}  Rot {r['rot']:.2f}  n {r['n']}"
         )
     lines.append(verdict["text"])
     if verdict["best"] is not None:

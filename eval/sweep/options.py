@@ -107,10 +107,34 @@ def parse_range(text: str, what: str, search: bool = False) -> Range:
 
 @dataclass(frozen=True)
 class Objective:
-    """A maximised weighted sum of per-episode metrics (:data:`METRICS`): ``terms`` = ((weight, metric), ...).
-    ``sr`` alone is the success rate, ``rot`` alone the mean turns."""
+    """A maximised weighted sum of per-episode metrics (:data:`METRICS`) and perturbation metrics
+    (:mod:`eval.sweep.perturbation`, e.g. ``slip_Y_90``): ``terms`` = ((weight, metric), ...). ``sr`` alone is the
+    success rate, ``rot`` alone the mean turns."""
 
     terms: tuple[tuple[float, str], ...]
+
+    @property
+    def rotation_terms(self) -> tuple[tuple[float, str], ...]:
+        """The terms over the rotation episodes (:data:`METRICS`)."""
+        return tuple((w, m) for w, m in self.terms if m in METRICS)
+
+    @property
+    def perturb_terms(self) -> tuple:
+        """The perturbation terms (:class:`eval.sweep.perturbation.PerturbTerm`), in the objective's order."""
+        from .perturbation import parse_term
+
+        return tuple(parse_term(m) for _w, m in self.terms if m not in METRICS)
+
+    def weight(self, metric: str) -> float:
+        return next(w for w, m in self.terms if m == metric)
+
+    @property
+    def binary(self) -> bool:
+        """Whether the objective is one weighted 0/1 quantity (a success rate: exact binomial intervals)."""
+        if len(self.terms) != 1:
+            return False
+        m = self.terms[0][1]
+        return m == "sr" or (m not in METRICS and self.perturb_terms[0].binary)
 
     @property
     def text(self) -> str:
@@ -128,13 +152,20 @@ class Objective:
             return "SR (success rate: held >= 10 s and >= 0.15 turns)"
         if self.terms == ((1.0, "rot"),):
             return "Rot (mean turns about the task axis per episode)"
-        units = ", ".join(f"{m} in {METRICS[m]}" for _w, m in self.terms)
-        return f"score = {self.text} (mean over episodes; {units})"
+        if not self.perturb_terms:
+            units = ", ".join(f"{m} in {METRICS[m]}" for _w, m in self.terms)
+            return f"score = {self.text} (mean over episodes; {units})"
+        parts = [f"{m} in {METRICS[m]}" for _w, m in self.rotation_terms]
+        parts += [f"{t.name}: {t.describe()}" for t in self.perturb_terms]
+        return (
+            f"score = {self.text} (mean over the start grasps (object, candidate) that have every term; each "
+            f"grasp's rotation terms averaged over its episodes; {'; '.join(parts)})"
+        )
 
     def episode_value(self, summary: dict, cap_s: float) -> float:
-        """The objective of one episode summary."""
+        """The rotation terms' part of the objective for one episode summary."""
         v = 0.0
-        for w, m in self.terms:
+        for w, m in self.rotation_terms:
             v += w * _metric(summary, m, cap_s)
         return v
 
@@ -154,13 +185,17 @@ def _metric(s: dict, m: str, cap_s: float) -> float:
     return 0.0 if p is None else float(p)
 
 
-_TERM = re.compile(r"\s*([+-]?)\s*(?:(\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\.\d+)\s*\*\s*)?([a-z]+)\s*")
+_TERM = re.compile(r"\s*([+-]?)\s*(?:(\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\.\d+)\s*\*\s*)?([a-z][a-z0-9_.]*)\s*")
 
 
 def parse_objective(text: str) -> Objective:
-    """``sr``, ``rot``, or a weighted sum such as ``sr+0.1*rot`` or ``rot-2*drift`` over :data:`METRICS`."""
+    """``sr``, ``rot``, or a weighted sum such as ``sr+0.1*rot``, ``rot-2*drift`` or ``rot+0.2*slip_Y_90`` over
+    :data:`METRICS` and the perturbation metrics (:data:`eval.sweep.perturbation.FORMS`)."""
+    from .perturbation import FORMS, parse_term
+
     valid = (
-        f"sr, rot, or a weighted sum like sr+0.1*rot over {', '.join(METRICS)} (maximised; weights are plain numbers)"
+        f"sr, rot, or a weighted sum like sr+0.1*rot over {', '.join(METRICS)} and the perturbation metrics "
+        f"{FORMS} (maximised; weights are plain numbers)"
     )
     raw = str(text).strip().lower()
     terms, pos = [], 0
@@ -172,7 +207,10 @@ def parse_objective(text: str) -> Objective:
             raise EvalError(f"--objective = {text!r} is not known; valid: {valid}")
         sign, weight, name = m.groups()
         if name not in METRICS:
-            raise EvalError(f"--objective = {text!r}: {name!r} is not a metric; valid: {valid}")
+            term = parse_term(name)
+            if term is None:
+                raise EvalError(f"--objective = {text!r}: {name!r} is not a metric; valid: {valid}")
+            name = term.name
         w = (-1.0 if sign == "-" else 1.0) * (float(weight) if weight else 1.0)
         if not math.isfinite(w) or w == 0:
             raise EvalError(f"--objective = {text!r}: weight {w:g} of {name}; valid: a finite non-zero weight")
@@ -220,6 +258,8 @@ class SweepSpec:
     objective: Objective = Objective(((1.0, "sr"),))
     search: SearchSpec | None = None
     molds: object = None
+    #: how the objective's perturbation terms are measured (:class:`eval.sweep.perturbation.PerturbSettings`)
+    perturb: object = None
 
     @property
     def mode(self) -> str:
@@ -251,6 +291,7 @@ class SweepSpec:
                 {
                     "search": {k: v for k, v in self.search.to_dict().items() if k != "trials"},
                     "objective": self.objective.text,
+                    **({"perturb": self.perturb.to_dict()} if self.objective.perturb_terms and self.perturb else {}),
                 }
                 if self.search
                 else {}
@@ -283,12 +324,15 @@ def make_sweep(
     min_episodes: int = 1,
     eta: int = 2,
     bed_mm: str = "180",
+    perturb: dict | None = None,
 ) -> SweepSpec:
     """A SweepSpec from CLI-style options (curvature ranges in 1/m, tilts in degrees, cap in s). Nothing is
-    written; a bad option raises EvalError (or MoldError for ``--bed-mm``) naming its flag."""
+    written; a bad option raises EvalError (or MoldError for ``--bed-mm``) naming its flag. ``perturb``: keyword
+    arguments of :class:`eval.sweep.perturbation.PerturbSettings` (CLI ``--perturb-*``), for perturbation terms."""
     import molds
 
     from ..api import make_grid
+    from .perturbation import PerturbSettings
 
     rx, ry = parse_range(kx, "--kx", search), parse_range(ky, "--ky", search)
     obj = parse_objective(objective)
@@ -326,4 +370,26 @@ def make_sweep(
         params = molds.params_from_cli(bed_mm=bed_mm)
     except molds.MoldError as exc:
         raise EvalError(f"--bed-mm: {exc}") from None
-    return SweepSpec(rx, ry, grid, obj, spec_search, params)
+    settings = PerturbSettings(**(perturb or {}))
+    if obj.perturb_terms:
+        _check_perturb(settings)
+    return SweepSpec(rx, ry, grid, obj, spec_search, params, settings)
+
+
+def _check_perturb(settings) -> None:
+    """The ramp settings checked as ``tipcast perturb`` checks them, under the sweep's flag names."""
+    from ..perturb.spec import PushSpec, RampSpec
+
+    try:
+        RampSpec(
+            directions=("+X", "+RX"),
+            rate=settings.rate,
+            max_force=settings.max_force,
+            torque_rate=settings.torque_rate,
+            max_torque=settings.max_torque,
+        )
+        PushSpec(cap_s=settings.push_cap_s)
+        if not (0.0 <= settings.hold_s <= 10.0):
+            raise EvalError(f"--hold-s = {settings.hold_s:g} s; valid: [0, 10] s")
+    except EvalError as exc:
+        raise EvalError(str(exc).replace("--", "--perturb-")) from None

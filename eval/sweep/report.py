@@ -26,10 +26,11 @@ def _num(v, fmt: str = ".6g") -> str:
     return "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
 
 
-def points_csv(rows: list[dict]) -> str:
+def points_csv(rows: list[dict], terms: tuple = ()) -> str:
+    """Every point as one CSV row (:data:`COLUMNS`, then per perturbation term ``terms`` its mean, CI and n)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(COLUMNS)
+    w.writerow(COLUMNS + [f"{t.name}{s}" for t in terms for s in ("", "_lo", "_hi", "_n")])
     for r in rows:
         ci = lambda k, i, r=r: (r.get(f"{k}_ci") or [None, None])[i]  # noqa: E731
         mold = r.get("mold") or {}
@@ -55,25 +56,35 @@ def points_csv(rows: list[dict]) -> str:
                 _num(mold.get("min_wall", None) and mold["min_wall"] * 1e3),
                 trials,
             ]
+            + [
+                x
+                for t in terms
+                for x in (_num(r.get(t.name)), _num(ci(t.name, 0)), _num(ci(t.name, 1)), r.get(f"{t.name}_n", 0))
+            ]
         )
     return buf.getvalue()
 
 
 def _fmt(r: dict, k: str) -> str:
+    """``mean [lo, hi]``; without an interval (n below the bootstrap's minimum) ``mean (n N: the values)``."""
     v, ci = r.get(k), r.get(f"{k}_ci")
     if v is None or not math.isfinite(v):
         return "-"
     if ci and all(c is not None and math.isfinite(c) for c in ci):
         return f"{v:.3g} [{ci[0]:.3g}, {ci[1]:.3g}]"
+    small = (r.get("values") or {}).get(k)
+    if small:
+        return f"{v:.3g} (n {len(small)}: {', '.join(f'{x:.3g}' for x in small)})"
     return f"{v:.3g}"
 
 
 def summary_md(spec: SweepSpec, rows: list[dict], verdict: dict, top: int = 10) -> str:
-    from .results import ranking
+    from .results import OFF_PATCH, RANKING_RULE, ranking
 
     g = spec.grid
     feas = [r for r in rows if r["feasible"]]
     bad = [r for r in rows if not r["feasible"]]
+    terms = spec.objective.perturb_terms
     mode = (
         f"grid {spec.kx.n} x {spec.ky.n}"
         if spec.search is None
@@ -89,19 +100,46 @@ def summary_md(spec: SweepSpec, rows: list[dict], verdict: dict, top: int = 10) 
         "",
         f"Objective (maximised): {spec.objective.describe()}.",
         "",
+    ]
+    if terms:
+        ps = spec.perturb
+        tilts = sorted({t.tilt for t in terms})
+        lines += [
+            "Perturbation measurement (`tipcast perturb`, per point, only what the objective names): "
+            + "; ".join(f"{t.name} = {t.describe()}" for t in terms)
+            + f". {ps.grasps} start grasp(s) per (object, tilt) at tilt(s) {', '.join(f'{t:g}' for t in tilts)} "
+            "deg, dealt as the points' episodes are (the same candidates on every point: paired); held by "
+            f"`builtin-hold` for {ps.hold_s:g} s, then force ramps at {ps.rate:g} N/s up to {ps.max_force:g} N "
+            f"(torques {ps.torque_rate:g} N m/s up to {ps.max_torque:g} N m), until the object leaves the 10 mm / "
+            "20 deg bound. Journals: points/<name>/perturb/perturb.jsonl. Threshold = slip load, else drop load, "
+            "else the maximum (a lower bound); slip = the slip load where it slid (n = the grasps that slid).",
+            "",
+        ]
+    lines += [
         f"{len(rows)} points: {len(feas)} feasible, {len(bad)} infeasible.",
         "",
         f"**{verdict['text']}**",
         "",
-        "## Ranking",
+        f"Ranking rule: {RANKING_RULE[1:-1]}",
         "",
-        "| rank | point | kx | ky | n | objective | SR | Rot (turns) | TTT (s) | drift (rad) | patch | q (m^2) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    best = next((r for r in rows if r["name"] == verdict.get("best")), None)
+    if best is not None and math.isfinite(best.get("patch", math.nan)) and best["patch"] < OFF_PATCH:
+        lines += [
+            f"**Warning: the best point {best['name']} is off its designed patch** (patch fraction "
+            f"{best['patch']:.2f} < {OFF_PATCH:.2f}: most of its contact time is outside the patch whose curvatures "
+            "the point names, so its result says little about (kx, ky); see docs/sweep.md).",
+            "",
+        ]
+    head = "| rank | point | kx | ky | n | objective | SR | Rot (turns) | TTT (s) | drift (rad) | patch | q (m^2) |"
+    head += "".join(f" {t.name} ({t.unit}) |" for t in terms)
+    lines += ["## Ranking", "", head, "|" + "---|" * (12 + len(terms))]
     for i, r in enumerate(ranking(rows)[:top], 1):
+        off = " (off patch)" if math.isfinite(r.get("patch", math.nan)) and r["patch"] < OFF_PATCH else ""
         lines.append(
-            f"| {i} | {r['name']} | {r['kx']:g} | {r['ky']:g} | {r['n']} | {_fmt(r, 'objective')} | "
+            f"| {i} | {r['name']}{off} | {r['kx']:g} | {r['ky']:g} | {r['n']} | {_fmt(r, 'objective')} | "
             + " | ".join(_fmt(r, k) for k, _l, _u in SHOWN)
+            + "".join(f" | {_fmt(r, t.name)}" for t in terms)
             + " |"
         )
     if bad:
@@ -110,9 +148,13 @@ def summary_md(spec: SweepSpec, rows: list[dict], verdict: dict, top: int = 10) 
             lines.append(f"| {r['name']} | {r['stage']} | {str(r['reason']).replace('|', '/')} |")
     lines += [
         "",
-        "Values: mean over all episodes of the point (objects and tilts pooled) with the 95 % "
-        "percentile-bootstrap CI over episodes; patch = fraction of contact time on the designed patch "
-        "(mean over episodes with contact); q = mean grasp quality lambda_min(G G^T).",
+        "Values: mean over all episodes of the point (objects and tilts pooled) with its 95 % interval: SR "
+        "and any 0/1 objective the exact (Clopper-Pearson) binomial interval; the others the percentile "
+        "bootstrap over episodes (over grasps for perturbation terms), only from n >= 5: below that the "
+        "cell shows n and the values instead of an interval. n = episodes"
+        + ("; the objective's n = the start grasps that have every term" if terms else "")
+        + "; patch = fraction of contact time on the designed patch (mean over episodes with contact; "
+        f"'off patch' below {OFF_PATCH:.2f}); q = mean grasp quality lambda_min(G G^T).",
         "",
         "![heat maps](heatmaps.png)",
         "",
@@ -167,7 +209,7 @@ def write_report(spec: SweepSpec, out: Path, rows: list[dict], verdict: dict, pl
     except OSError:
         pass
     with atomic_dir(target, kind=REPORT_KIND, what="--out") as tmp:
-        (tmp / "points.csv").write_text(points_csv(public))
+        (tmp / "points.csv").write_text(points_csv(public, spec.objective.perturb_terms))
         (tmp / "points.json").write_bytes(
             json_bytes(
                 {"config": spec.config(), "objective": spec.objective.describe(), "verdict": verdict, "points": public}
@@ -179,6 +221,6 @@ def write_report(spec: SweepSpec, out: Path, rows: list[dict], verdict: dict, pl
             from .plots import heatmaps, priors
 
             heatmaps(spec, rows, tmp, best=verdict.get("best"))
-            priors(spec, tmp)
+            priors(spec, tmp, rows)
         (tmp / "inputs.sha256").write_text(digest + "\n")
     return target, True

@@ -2,8 +2,11 @@
 
 Per feasible point (all objects and tilts pooled): n episodes, SR, Rot, TTT (s, capped), off-axis drift (rad),
 patch fraction (mean over the episodes with contact of the fraction of contact time on the designed patch),
-mean grasp quality q (m^2), each with a seeded 95 % percentile-bootstrap CI over episodes (from 5 episodes on;
-SR: Wilson 95 %), and the objective (mean of its per-episode values) with its CI. The best point is the one
+mean grasp quality q (m^2), each with a seeded 95 % percentile-bootstrap CI over episodes (only from 5 values on:
+below, no interval, and the values are kept to show; SR and any 0/1 objective: the exact Clopper-Pearson 95 %
+interval), the objective's perturbation terms (:mod:`eval.sweep.perturbation`: mean over grasps, CI, n) and the
+objective (the mean of its per-episode values; with perturbation terms, of its per-start-grasp values) with its
+CI. The best point is the one
 with the highest objective among the points that got the most episodes (a search's pruned points do not compete
 with full ones); ties go to the higher Rot, then the name. Every point plays the same shared candidate grasps
 (:mod:`eval.sim.candidates`), so whether the best beats the runner-up is decided on the episodes both start
@@ -18,7 +21,7 @@ import math
 from pathlib import Path
 
 from ..experiment.aggregate import group_metrics
-from ..experiment.stats import mean_ci, paired_diff, unpaired_diff
+from ..experiment.stats import MIN_N, binom_ci, mean_ci, paired_diff, unpaired_diff
 from .options import SweepSpec
 from .run import point_episodes
 
@@ -33,13 +36,35 @@ SHOWN = (
 )
 
 
+#: Patch fraction below which a point is "off patch": most contact outside the designed patch.
+OFF_PATCH = 0.7
+#: How the best point is chosen (stated in every summary).
+RANKING_RULE = (
+    "(Ranking: highest objective among the points with the most episodes; ties go to the higher Rot, then the name.)"
+)
+
+
 def _ci(values) -> list[float]:
     lo, hi = mean_ci(values)
     return [lo, hi]
 
 
+def _rate_ci(values, weight: float = 1.0) -> list[float]:
+    """Exact (Clopper-Pearson) 95 % interval of a weighted 0/1 rate (values are ``weight`` x 0/1)."""
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    if not v:
+        return [math.nan, math.nan]
+    k = int(round(sum(1 for x in v if abs(x) > abs(weight) / 2)))
+    lo, hi = binom_ci(k, len(v), method="exact")
+    return sorted([weight * lo, weight * hi])
+
+
 def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
-    """The result row of one point record (see the module docstring); infeasible points keep their reason."""
+    """The result row of one point record (see the module docstring); infeasible points keep their reason.
+    Below :data:`~eval.experiment.stats.MIN_N` values a metric has no bootstrap CI (NaN) and its values are kept in
+    ``values`` (the summary shows n and the values)."""
+    from .perturbation import term_values, unit_values
+
     row = {k: rec.get(k) for k in ("name", "kx", "ky", "feasible", "stage", "reason", "hulls", "mold")}
     row["trials"] = rec.get("trials")
     eps = point_episodes(out, rec["name"]) if rec["feasible"] else []
@@ -55,16 +80,22 @@ def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
     qual = [float(x.get("q_mean") or 0.0) for x in s]
     eps = [e for e in eps if e["summary"].get("termination") != "skipped"]
     s = [e["summary"] for e in eps]
-    obj = [spec.objective.episode_value(x, cap) for x in s]
-    by_start = {
-        f"{e['object']}|{float(e['tilt']):g}|{e['candidate']}": v
-        for e, v in zip(eps, obj)
-        if e.get("candidate") is not None
-    }
+    obj_terms = spec.objective
+    pvals = term_values(spec, out, rec["name"])
+    by_start = unit_values(spec, eps, pvals)
+    if obj_terms.perturb_terms:
+        obj = list(by_start.values())
+    else:
+        obj = [obj_terms.episode_value(x, cap) for x in s]
+    n_obj = len(obj)
+    if obj_terms.binary:
+        obj_ci = _rate_ci(obj, obj_terms.terms[0][0])
+    else:
+        obj_ci = _ci(obj)
     row.update(
         {
             "sr": g["sr"],
-            "sr_ci": list(g["sr_ci"]),
+            "sr_ci": list(binom_ci(g["n_success"], g["n"], method="exact")),
             "rot": g["rot"],
             "rot_ci": list(g["rot_ci"]),
             "ttt": g["ttt"],
@@ -75,13 +106,35 @@ def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
             "patch_ci": _ci(patch),
             "quality": float(sum(qual) / len(qual)),
             "quality_ci": _ci(qual),
-            "objective": float(sum(obj) / len(obj)),
-            "objective_ci": _ci(obj),
+            "objective": float(sum(obj) / n_obj) if n_obj else math.nan,
+            "objective_ci": obj_ci,
+            "objective_n": n_obj,
             "objective_values": obj,
             "objective_by_start": by_start,
             "terminations": {k: g[k] for k in ("timeout", "fell", "displaced", "unstable", "no_grasp")},
+            "ci_method": "SR and 0/1 objectives: exact (Clopper-Pearson) 95 %; others: percentile bootstrap 95 % "
+            f"over episodes (grasps), only from n >= {MIN_N}",
         }
     )
+    small = {}
+    if len(s) < MIN_N:
+        small = {
+            "rot": [float(x["rot_turns"]) for x in s],
+            "ttt": [float(min(x["duration"], cap)) for x in s],
+            "drift": drift,
+            "patch": patch,
+            "quality": qual,
+        }
+    for t in obj_terms.perturb_terms:
+        v = list(pvals.get(t.name, {}).values())
+        row[t.name] = float(sum(v) / len(v)) if v else math.nan
+        row[f"{t.name}_ci"] = _rate_ci(v) if t.binary else _ci(v)
+        row[f"{t.name}_n"] = len(v)
+        if len(v) < MIN_N:
+            small[t.name] = v
+    if n_obj < MIN_N and not obj_terms.binary:
+        small["objective"] = obj
+    row["values"] = small
     return row
 
 
@@ -92,7 +145,7 @@ def collect(spec: SweepSpec, out: Path, records: list[dict]) -> list[dict]:
 
 def ranking(rows: list[dict]) -> list[dict]:
     """Points that compete for best (feasible, with the most episodes), best first."""
-    scored = [r for r in rows if r.get("n")]
+    scored = [r for r in rows if r.get("n") and math.isfinite(r.get("objective", math.nan))]
     if not scored:
         return []
     most = max(r["n"] for r in scored)
@@ -146,10 +199,15 @@ def verdict(rows: list[dict]) -> dict:
         )
     else:
         outcome = "cannot be told from the runner-up: too few paired episodes for an interval."
+    if best["objective"] == ru["objective"]:
+        outcome += (
+            f" The two tie on the objective: the tie went to the higher Rot ({best['rot']:.3g} vs {ru['rot']:.3g} "
+            "turns)" + (", then the name." if best["rot"] == ru["rot"] else ".")
+        )
     text = (
         f"Best: {best['name']} (kx {best['kx']:g}, ky {best['ky']:g} 1/m), objective {best['objective']:.3g} "
-        f"{ci(bl, bh)}, n = {best['n']}; runner-up: {ru['name']} {ru['objective']:.3g} {ci(rl, rh)}, "
-        f"n = {ru['n']}. Difference {d:+.3g} {ci(lo, hi, '+')}, {how}"
+        f"{ci(bl, bh)}, n = {best.get('objective_n', best['n'])}; runner-up: {ru['name']} {ru['objective']:.3g} "
+        f"{ci(rl, rh)}, n = {ru.get('objective_n', ru['n'])}. Difference {d:+.3g} {ci(lo, hi, '+')}, {how}"
         + (f", permutation p = {p:.3g}" if math.isfinite(p) else "")
         + f": the best point {outcome}"
     )
@@ -162,7 +220,5 @@ def verdict(rows: list[dict]) -> dict:
         "p": p,
         "paired": c.paired,
         "pairs": c.n,
-        "text": text
-        + " (Ranking: highest objective among the points with the most episodes; ties go to the higher Rot, then "
-        "the name.)",
+        "text": text + " " + RANKING_RULE,
     }

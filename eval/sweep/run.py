@@ -57,6 +57,9 @@ class SweepRun:
     walls: dict = field(default_factory=lambda: {"prepare": 0.0, "caches": 0.0, "episodes": 0.0})
     stage_times: dict = field(default_factory=lambda: {"geometry": 0.0, "molds": 0.0, "coacd": 0.0})
     cache_lines: list[str] = field(default_factory=list)
+    #: perturbation test records run now / already journaled (objectives with perturbation terms)
+    n_tests: int = 0
+    n_tests_skipped: int = 0
 
 
 def check_sweep(
@@ -73,6 +76,10 @@ def check_sweep(
         raise EvalError("--address = '' is empty; valid: the address of a running Ray cluster (HOST:PORT or auto)")
     out = store.check_out(spec, out, resume)
     check_run(spec.grid, out, workers, executor)
+    if resume and spec.search is None:
+        from .perturbation import check_journals
+
+        check_journals(spec, out, spec.points())
     if spec.search is not None:
         from .search import require_optuna
 
@@ -174,6 +181,35 @@ def _evaluate(
         run.n_skipped += sum(r.n_skipped for r in res)
 
 
+def _perturb(spec: SweepSpec, out: Path, recs: list[dict], pool: Executor, run: SweepRun, hooks: Hooks) -> None:
+    """The perturbation measurement of the feasible points among ``recs`` that the objective's perturbation
+    terms need (:mod:`eval.sweep.perturbation`), each journaled in ``OUT/points/<name>/perturb/`` and resumed."""
+    from ..perturb.driver import run_perturb
+    from ..sim.hands import pair_spec
+    from .perturbation import perturb_dir, point_grid
+
+    if not spec.objective.perturb_terms:
+        return
+    for r in recs:
+        if not r["feasible"]:
+            continue
+        pgrid = point_grid(spec, pair_spec(r["kx"], r["ky"]))
+        t0 = time.perf_counter()
+        res = run_perturb(
+            pgrid,
+            perturb_dir(out, r["name"]),
+            resume=True,
+            on_record=hooks.episode,
+            on_cache=lambda line: hooks.call("cache", line),
+            on_start=hooks.start,
+            pool=pool,
+        )
+        run.walls["perturb"] = run.walls.get("perturb", 0.0) + time.perf_counter() - t0
+        run.cache_lines += res.cache_lines
+        run.n_tests += res.n_run
+        run.n_tests_skipped += res.n_skipped
+
+
 def point_episodes(out: Path, name: str, upto: int | None = None) -> list[dict]:
     """The journaled episodes of point ``name`` (index < ``upto`` when given)."""
     d = store.point_dir(out, name)
@@ -183,12 +219,20 @@ def point_episodes(out: Path, name: str, upto: int | None = None) -> list[dict]:
     return [e for e in eps if upto is None or e["index"] < upto]
 
 
-def objective_value(spec: SweepSpec, eps: list[dict]) -> float | None:
-    """Mean objective over episodes (None without episodes)."""
-    if not eps:
-        return None
-    cap = spec.grid.episode.cap_s
-    return sum(spec.objective.episode_value(e["summary"], cap) for e in eps) / len(eps)
+def objective_value(spec: SweepSpec, out: Path, name: str, upto: int | None = None) -> float | None:
+    """The objective of point ``name`` from its journals (episodes with index < ``upto``): the mean over its
+    episodes, or with perturbation terms over its complete start grasps (:func:`.perturbation.unit_values`);
+    None without any."""
+    from .perturbation import term_values, unit_values
+
+    eps = point_episodes(out, name, upto)
+    if not spec.objective.perturb_terms:
+        if not eps:
+            return None
+        cap = spec.grid.episode.cap_s
+        return sum(spec.objective.episode_value(e["summary"], cap) for e in eps) / len(eps)
+    units = unit_values(spec, eps, term_values(spec, out, name))
+    return sum(units.values()) / len(units) if units else None
 
 
 # ---------------------------------------------------------------- grid sweep
@@ -198,6 +242,7 @@ def _grid(spec: SweepSpec, out: Path, pool: Executor, run: SweepRun, hooks: Hook
     recs = _prepare(spec, points, pool, run, hooks)
     run.records = [recs[p] for p in points]
     _evaluate(spec, out, run.records, pool, run, hooks, workers, executor)
+    _perturb(spec, out, run.records, pool, run, hooks)
 
 
 # ---------------------------------------------------------------- search
@@ -241,9 +286,11 @@ def _search(
                 break
             unique = list({r["name"]: r for _t, r in alive}.values())
             _evaluate(spec, out, unique, pool, run, hooks, workers, executor, upto=e)
+            if k == 0:  # the perturbation terms are measured in full once (their grasps do not halve)
+                _perturb(spec, out, unique, pool, run, hooks)
             keep = []
             for t, rec in alive:
-                v = objective_value(spec, point_episodes(out, rec["name"], e))
+                v = objective_value(spec, out, rec["name"], e)
                 v = 0.0 if v is None else v
                 t.report(v, e)
                 t.set_user_attr("episodes", e)

@@ -51,6 +51,11 @@ CASES = [
     ("ky-envelope", ["sweep", "--kx", "0", "--ky", "-75:0:2"], "valid: |ky| < 74.3 1/m"),
     ("objective-unknown", [*SW, "--objective", "speed"], "--objective = 'speed'"),
     ("objective-bad-weight", [*SW, "--objective", "sr+0*rot"], "--objective"),
+    ("objective-perturb-dir", [*SW, "--objective", "slip_Q_90"], "'slip_q_90' is not a metric; valid: sr, rot"),
+    ("objective-perturb-form", [*SW, "--objective", "sr+slip_Y"], "slip_Y_90"),  # the error lists the forms
+    ("objective-perturb-tilt", [*SW, "--objective", "slip_Y_400"], "tilt 400 deg; valid: -360 < tilt < 360"),
+    ("perturb-grasps", [*SW, "--objective", "slip_Y_90", "--perturb-grasps", "0"], "--perturb-grasps = 0"),
+    ("perturb-force", [*SW, "--objective", "slip_Y_90", "--perturb-max-force-n", "-1"], "--perturb-max-force-n = -1"),
     ("search-with-n", ["sweep", "--search", "--kx", "0:10:3", "--ky", "0:5"], "N is for grid sweeps"),
     ("search-one-value", ["sweep", "--search", "--kx", "5", "--ky", "0:5"], "--kx"),
     ("sampler", ["sweep", "--search", "--kx", "0:10", "--ky", "0:5", "--sampler", "random"], "--sampler"),
