@@ -121,7 +121,10 @@ def colour_range(rows: list[dict], key: str, bounded: bool = False) -> tuple[flo
     if span <= 0:
         span = max(abs(hi) * 0.2, 1e-12)
     mid = (lo + hi) / 2
-    return mid - span / 2, mid + span / 2
+    vmin, vmax = mid - span / 2, mid + span / 2
+    if lo >= 0 > vmin:  # a non-negative metric: the widened range starts at 0, never below
+        vmin, vmax = 0.0, span
+    return vmin, vmax
 
 
 def _inside(inner, outer, pad: float = 0.0) -> bool:
@@ -288,7 +291,11 @@ def heatmap_figure(spec: SweepSpec, rows: list[dict], best: str | None = None):
         cb = fig.colorbar(im, ax=ax, fraction=0.05, pad=0.02, format=_formatter())
         cb.ax.tick_params(labelsize=_FONT)
         cb.ax.yaxis.get_offset_text().set_fontsize(_FONT)
-        cb.set_label(f"{label}{f' ({unit})' if unit else ''}", fontsize=_FONT)
+        unknown = not bounded and typical_ci(rows, key) == 0.0
+        cb.set_label(
+            f"{label}{f' ({unit})' if unit else ''}" + ("; no CI known: range = the values'" if unknown else ""),
+            fontsize=_FONT,
+        )
         per_ax.append((ax, key, norm, cmap))
     objs = ", ".join(o.name for o in spec.grid.objects)
     tilts = ", ".join(f"{t:g}" for t in spec.grid.tilts)

@@ -179,7 +179,11 @@ def verdict(rows: list[dict]) -> dict:
         how = f"paired over the {c.n} start grasps both played"
     else:
         c = unpaired_diff(best["objective_values"], ru["objective_values"])
-        how = "UNPAIRED (the two points share no start grasp)"
+        how = (
+            "UNPAIRED (the two points share no start grasp)"
+            if not common
+            else f"UNPAIRED (the two points share {len(common)} start grasp; pairing needs 2)"
+        )
     d, lo, hi, p = c.diff, c.lo, c.hi, c.p
     beats = bool(lo > 0)
     bl, bh = best["objective_ci"]
@@ -207,7 +211,9 @@ def verdict(rows: list[dict]) -> dict:
     text = (
         f"Best: {best['name']} (kx {best['kx']:g}, ky {best['ky']:g} 1/m), objective {best['objective']:.3g} "
         f"{ci(bl, bh)}, n = {best.get('objective_n', best['n'])}; runner-up: {ru['name']} {ru['objective']:.3g} "
-        f"{ci(rl, rh)}, n = {ru.get('objective_n', ru['n'])}. Difference {d:+.3g} {ci(lo, hi, '+')}, {how}"
+        f"{ci(rl, rh)}, n = {ru.get('objective_n', ru['n'])}. Difference "
+        + (f"{d:+.3g} {ci(lo, hi, '+')}" if math.isfinite(d) else "not estimable (too few values)")
+        + f", {how}"
         + (f", permutation p = {p:.3g}" if math.isfinite(p) else "")
         + f": the best point {outcome}"
     )

@@ -52,3 +52,31 @@ def test_points_with_no_shared_start_are_compared_unpaired_and_say_so():
         ]
     )
     assert v["paired"] is False and "UNPAIRED" in v["text"] and v["beats"] is True
+
+
+def test_summary_states_the_tie_break_warns_off_patch_and_shows_values_below_n5():
+    from eval.sweep import make_sweep
+    from eval.sweep.report import summary_md
+
+    spec = make_sweep("0:10:2", "-5", tilts="0")
+    a = {**_row("kx0_ky-5", [1.0, 1.0, 1.0], rot=2.0), "ky": -5.0, "feasible": True, "patch": 0.62}
+    b = {**_row("kx10_ky-5", [1.0, 1.0, 1.0], rot=1.0), "kx": 10.0, "ky": -5.0, "feasible": True, "patch": 0.9}
+    for r in (a, b):
+        r.update(sr=1.0, sr_ci=[0.29, 1.0], values={"rot": [r["rot"]] * 3})
+    v = verdict([b, a])
+    assert v["best"] == "kx0_ky-5" and "tie went to the higher Rot (2 vs 1 turns)" in v["text"]
+    md = summary_md(spec, [a, b], v)
+    assert "Ranking rule: Ranking: highest objective" in md and "ties go to the higher Rot, then the name" in md
+    assert "**Warning: the best point kx0_ky-5 is off its designed patch** (patch fraction 0.62 < 0.70" in md
+    assert "| kx0_ky-5 (off patch) |" in md and "| kx10_ky-5 |" in md
+    assert "2 (n 3: 2, 2, 2)" in md and "1 [0.29, 1]" in md  # no bootstrap CI at n = 3: n and the values
+    assert "exact (Clopper-Pearson) binomial" in md
+
+
+def test_success_objectives_get_exact_binomial_intervals():
+    from eval.sweep.results import _rate_ci
+
+    lo, hi = _rate_ci([1.0] * 6)
+    assert hi == 1.0 and 0.5 < lo < 0.6  # Clopper-Pearson 6/6: [0.541, 1], never [1, 1]
+    lo, hi = _rate_ci([0.0, 2.0, 2.0], 2.0)  # weight 2 x (2 of 3)
+    assert 0 < lo < hi < 2.0
