@@ -145,7 +145,8 @@ class PerturbSettings:
 def point_grid(spec, tip):
     """The :class:`eval.perturb.spec.PerturbGrid` a point (fingertip spec ``tip``) runs for ``spec``'s
     objective, or None when the objective has no perturbation term. The point's evaluation grid (objects, seed,
-    grasp caches, physics) with the terms' tilts, ``grasps`` start grasps per cell and the built-in hold."""
+    grasp caches, physics) with the terms' tilts, ``grasps`` start grasps per cell, the built-in hold before the
+    ramps and the sweep's own policy turning the object under the pushes."""
     from ..perturb.spec import ImpulseSpec, PerturbGrid, PerturbSpec, PushSpec, RampSpec
 
     terms = spec.objective.perturb_terms
@@ -174,7 +175,7 @@ def point_grid(spec, tip):
             impulse=ImpulseSpec(),
             push=PushSpec(magnitudes=mags or (0.0,), cap_s=ps.push_cap_s),
         ),
-        "builtin",
+        spec.grid.policy,
     )
 
 

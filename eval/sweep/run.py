@@ -194,6 +194,7 @@ def _perturb(spec: SweepSpec, out: Path, recs: list[dict], pool: Executor, run: 
         if not r["feasible"]:
             continue
         pgrid = point_grid(spec, pair_spec(r["kx"], r["ky"]))
+        per_start = len(pgrid.record_keys(pgrid.starts()[0]))
         t0 = time.perf_counter()
         res = run_perturb(
             pgrid,
@@ -201,7 +202,7 @@ def _perturb(spec: SweepSpec, out: Path, recs: list[dict], pool: Executor, run: 
             resume=True,
             on_record=hooks.episode,
             on_cache=lambda line: hooks.call("cache", line),
-            on_start=hooks.start,
+            on_start=lambda n_caches, n_starts, k=per_start: hooks.call("start", n_caches, n_starts * k),
             pool=pool,
         )
         run.walls["perturb"] = run.walls.get("perturb", 0.0) + time.perf_counter() - t0
