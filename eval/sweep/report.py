@@ -102,7 +102,9 @@ def summary_md(spec: SweepSpec, rows: list[dict], verdict: dict, top: int = 10) 
         "",
     ]
     if terms:
-        ps = spec.perturb
+        from .perturbation import PerturbSettings
+
+        ps = spec.perturb or PerturbSettings()
         tilts = sorted({t.tilt for t in terms})
         lines += [
             "Perturbation measurement (`tipcast perturb`, per point, only what the objective names): "
