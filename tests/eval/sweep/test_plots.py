@@ -4,8 +4,6 @@ values, colour ranges no narrower than the typical CI, and the prior map's promi
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from eval.sweep import make_sweep
@@ -63,6 +61,14 @@ def _check(fig, n_texts_min):
                 assert not boxes[i].overlaps(boxes[j]), (texts[i].get_text(), texts[j].get_text())
         placed += len(texts)
     assert placed >= n_texts_min
+    sup = fig._suptitle.get_window_extent(rend)
+    for ax in fig.axes:  # titles clear of the suptitle; no text of the figure clipped at its edges
+        assert not ax.title.get_text() or not ax.title.get_window_extent(rend).overlaps(sup)
+    fbox = fig.bbox
+    for t in fig.findobj(lambda a: hasattr(a, "get_text") and hasattr(a, "get_window_extent")):
+        if t.get_text() and t.get_visible():
+            b = t.get_window_extent(rend)
+            assert b.x0 >= fbox.x0 - 1 and b.x1 <= fbox.x1 + 1 and b.y0 >= fbox.y0 - 1 and b.y1 <= fbox.y1 + 1
 
 
 def test_grid_heat_maps_are_readable_and_honest():
@@ -117,4 +123,3 @@ def test_priors_draw_the_points_and_keep_titles_apart():
             assert b.x0 >= fbox.x0 - 1 and b.x1 <= fbox.x1 + 1 and b.y0 >= fbox.y0 - 1 and b.y1 <= fbox.y1 + 1, (
                 t.get_text()
             )
-    assert math.isfinite(len(rows))
