@@ -122,7 +122,7 @@ def summary_md(spec: SweepSpec, rows: list[dict], verdict: dict, top: int = 10) 
         "",
         f"**{verdict['text']}**",
         "",
-        f"Ranking rule: {RANKING_RULE[1:-1]}",
+        f"Ranking rule: {RANKING_RULE}",
         "",
     ]
     best = next((r for r in rows if r["name"] == verdict.get("best")), None)

@@ -39,9 +39,7 @@ SHOWN = (
 #: Patch fraction below which a point is "off patch": most contact outside the designed patch.
 OFF_PATCH = 0.7
 #: How the best point is chosen (stated in every summary).
-RANKING_RULE = (
-    "(Ranking: highest objective among the points with the most episodes; ties go to the higher Rot, then the name.)"
-)
+RANKING_RULE = "highest objective among the points with the most episodes; ties go to the higher Rot, then the name."
 
 
 def _ci(values) -> list[float]:
@@ -75,11 +73,13 @@ def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
     cap = spec.grid.episode.cap_s
     s = [e["summary"] for e in eps]
     g = group_metrics(s, cap_s=cap)
+    if not g["n"]:  # every episode skipped (no stable start grasp): nothing to rank
+        return row
+    eps = [e for e in eps if e["summary"].get("termination") != "skipped"]  # no grasp to start from: no values
+    s = [e["summary"] for e in eps]
     patch = [x["landing"]["patch_fraction"] for x in s if (x.get("landing") or {}).get("patch_fraction") is not None]
     drift = [float(x.get("drift") or 0.0) for x in s]
     qual = [float(x.get("q_mean") or 0.0) for x in s]
-    eps = [e for e in eps if e["summary"].get("termination") != "skipped"]
-    s = [e["summary"] for e in eps]
     obj_terms = spec.objective
     pvals = term_values(spec, out, rec["name"])
     by_start = unit_values(spec, eps, pvals)
@@ -100,11 +100,11 @@ def point_result(spec: SweepSpec, out: Path, rec: dict) -> dict:
             "rot_ci": list(g["rot_ci"]),
             "ttt": g["ttt"],
             "ttt_ci": list(g["ttt_ci"]),
-            "drift": float(sum(drift) / len(drift)),
+            "drift": float(sum(drift) / len(drift)) if drift else math.nan,
             "drift_ci": _ci(drift),
             "patch": float(sum(patch) / len(patch)) if patch else math.nan,
             "patch_ci": _ci(patch),
-            "quality": float(sum(qual) / len(qual)),
+            "quality": float(sum(qual) / len(qual)) if qual else math.nan,
             "quality_ci": _ci(qual),
             "objective": float(sum(obj) / n_obj) if n_obj else math.nan,
             "objective_ci": obj_ci,
@@ -226,5 +226,5 @@ def verdict(rows: list[dict]) -> dict:
         "p": p,
         "paired": c.paired,
         "pairs": c.n,
-        "text": text + " " + RANKING_RULE,
+        "text": text + f" (Ranking: {RANKING_RULE})",
     }

@@ -66,7 +66,7 @@ def test_summary_states_the_tie_break_warns_off_patch_and_shows_values_below_n5(
     v = verdict([b, a])
     assert v["best"] == "kx0_ky-5" and "tie went to the higher Rot (2 vs 1 turns)" in v["text"]
     md = summary_md(spec, [a, b], v)
-    assert "Ranking rule: Ranking: highest objective" in md and "ties go to the higher Rot, then the name" in md
+    assert "Ranking rule: highest objective" in md and "ties go to the higher Rot, then the name" in md
     assert "**Warning: the best point kx0_ky-5 is off its designed patch** (patch fraction 0.62 < 0.70" in md
     assert "| kx0_ky-5 (off patch) |" in md and "| kx10_ky-5 |" in md
     assert "2 (n 3: 2, 2, 2)" in md and "1 [0.29, 1]" in md  # no bootstrap CI at n = 3: n and the values
