@@ -6,14 +6,22 @@ from dataclasses import dataclass, field, fields
 
 #: The fields that configure the run itself rather than the sweep (:func:`eval.sweep.options.make_sweep`).
 _RUN = ("out", "workers", "executor", "address", "resume", "no_plots")
+#: The fields of the perturbation terms' measurement -> :class:`eval.sweep.perturbation.PerturbSettings`'s.
+_PERTURB = {
+    "perturb_grasps": "grasps",
+    "perturb_rate_n_per_s": "rate",
+    "perturb_max_force_n": "max_force",
+    "perturb_max_torque_nm": "max_torque",
+}
 
 
 @dataclass(frozen=True)
 class SweepOptions:
     """``tipcast sweep``: the (kx, ky) ranges (1/m), the evaluation every point gets, the objective, the search
-    settings (checked with or without ``search``), the policy (its file loaded), the print bed of the mold check
-    (mm; it must hold the molds of the envelope) and the run (``out``, ``resume``, ``workers``, ``executor``,
-    ``address``, plots). The constructor checks all of it and every path the run writes
+    settings (checked with or without ``search``), the measurement of perturbation terms (``perturb_*``: start
+    grasps, ramp rate N/s, largest force N and torque N m), the policy (its file loaded), the print bed of the mold
+    check (mm; it must hold the molds of the envelope) and the run (``out``, ``resume``, ``workers``,
+    ``executor``, ``address``, plots). The constructor checks all of it and every path the run writes
     (:func:`eval.sweep.check_sweep`); nothing is written."""
 
     out: str
@@ -38,6 +46,10 @@ class SweepOptions:
     cache_candidates: int = 8
     cache_dir: str | None = None
     bed_mm: str = "180"
+    perturb_grasps: int = 4
+    perturb_rate_n_per_s: float = 15.0
+    perturb_max_force_n: float = 20.0
+    perturb_max_torque_nm: float = 0.5
     workers: int = 2
     executor: str = "process"
     address: str | None = None
@@ -48,7 +60,11 @@ class SweepOptions:
     def __post_init__(self):
         from ..sweep import check_sweep, make_sweep
 
-        spec = make_sweep(**{f.name: getattr(self, f.name) for f in fields(self) if f.init and f.name not in _RUN})
+        skip = (*_RUN, *_PERTURB)
+        spec = make_sweep(
+            **{f.name: getattr(self, f.name) for f in fields(self) if f.init and f.name not in skip},
+            perturb={key: getattr(self, name) for name, key in _PERTURB.items()},
+        )
         check_sweep(spec, self.out, self.resume, self.workers, self.executor, self.address)
         object.__setattr__(self, "spec", spec)
 
