@@ -443,7 +443,12 @@ VideoFpsOpt = typer.Option(
     ),
 )
 VideoViewsOpt = typer.Option(
-    "palm", "--views", help="Camera views, following the hand frame: one or two of palm, end, side (e.g. palm,end)."
+    "pads",
+    "--views",
+    help=(
+        "Camera views, following the hand frame: one or two of pads (the pads through the see-through object, "
+        "palm cut away), palm, end, side (e.g. pads,end)."
+    ),
 )
 StripFramesOpt = typer.Option(6, "--strip-frames", help="Frames in each time-lapse strip (1..24).")
 

@@ -176,7 +176,7 @@ def evaluate(
         records = read_journal(out)[1]
         obj0, tilt0 = grid.objects[0].name, float(grid.tilts[0])
         reqs = _video_requests(grid, [t.name for t in grid.fingertips], obj0, tilt0, video_grasp, None, records)
-        journal = {e["key"]: e["summary"] for e in records}
+        journal = {e["key"]: e for e in records}
         for res in render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal):
             lines.append(res if isinstance(res, str) else res.line())
     files = write_report(out, with_plots=plots, strip_frames=strip_frames)
@@ -272,7 +272,7 @@ def render_run(
         raise EvalError(f"OUT: {videos} is not a folder; valid: a folder for the videos (move it away)")
     check_replaceable(out / "report", REPORT_KIND, "OUT")
     reqs = _video_requests(grid, tips, obj, tilt, grasp, episode, eps)
-    journal = {e["key"]: e["summary"] for e in eps}
+    journal = {e["key"]: e for e in eps}
     lines = [
         r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings, journal=journal)
     ]

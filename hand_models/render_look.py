@@ -169,16 +169,43 @@ def patch_mesh(tip: ft.FingertipSpec, stl: bytes, lift: float = PATCH_LIFT) -> t
     return verts, inv.reshape(-1, 3)
 
 
+def stock_patch_mesh(
+    tip: ft.FingertipSpec, radius: float, half: float, centre: np.ndarray, lift: float = PATCH_LIFT
+) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3) m, faces (k, 3)) of the stock tip's "patch" (the cap its landing counts as patch,
+    :func:`fingertips.patch.classify`), in the tip frame: the faces of a capsule of ``radius`` and half-length
+    ``half`` (m) along z centred at ``centre`` (the stock visual geom) whose centroid lies on it, lifted ``lift``."""
+    import trimesh
+
+    mesh = trimesh.creation.capsule(height=2 * half, radius=radius, count=[64, 64])
+    mesh = mesh.subdivide_to_size(max_edge=0.0008)  # the cylinder's long faces: fine enough to classify
+    mesh.apply_translation(centre)
+    code = classify(designed_patch(tip), mesh.triangles.mean(axis=1))
+    faces = mesh.faces[code == 0]
+    if len(faces) == 0:
+        raise HandModelError(f"fingertip {tip.name!r}: no face of the stock capsule lies on its patch")
+    used, inv = np.unique(faces, return_inverse=True)
+    verts = mesh.vertices[used] + lift * mesh.vertex_normals[used]
+    return verts, inv.reshape(-1, 3)
+
+
 def patch_overlays(spec: mujoco.MjSpec, tip: ft.FingertipSpec) -> list[str]:
     """A teal patch overlay ``tc_<f>_patch`` on each fingertip, posed like its ``<f>_tip_visual`` mesh geom
     (the spliced tip's visual mesh must be in ``spec.assets`` or on disk). Returns the geom names."""
     first = spec.geom(f"{FINGERS[0]}_tip_visual")
-    if first is None or first.type != mujoco.mjtGeom.mjGEOM_MESH:
+    if first is None:
         return []
-    data = _mesh_bytes(spec, first.meshname)
-    if data is None:
+    if first.type == mujoco.mjtGeom.mjGEOM_CAPSULE and tip.kind == "stock":
+        verts, faces = stock_patch_mesh(tip, float(first.size[0]), float(first.size[1]), np.asarray(first.pos, float))
+        identity = True
+    elif first.type == mujoco.mjtGeom.mjGEOM_MESH:
+        data = _mesh_bytes(spec, first.meshname)
+        if data is None:
+            return []
+        verts, faces = patch_mesh(tip, data)
+        identity = False
+    else:
         return []
-    verts, faces = patch_mesh(tip, data)
     spec.add_mesh(
         name="tc_patch",
         uservert=verts.astype(float).ravel().tolist(),
@@ -196,8 +223,8 @@ def patch_overlays(spec: mujoco.MjSpec, tip: ft.FingertipSpec) -> list[str]:
             name=name,
             type=mujoco.mjtGeom.mjGEOM_MESH,
             meshname="tc_patch",
-            pos=list(vis.pos),
-            quat=list(vis.quat),
+            pos=[0.0, 0.0, 0.0] if identity else list(vis.pos),
+            quat=[1.0, 0.0, 0.0, 0.0] if identity else list(vis.quat),
             material="tc_patch",
             **visual(),
         )

@@ -28,13 +28,16 @@ END_RGB = {
 @dataclass(frozen=True)
 class FrameInfo:
     """What the overlay shows for one frame: time (s since the policy started), cumulative turns about the task
-    axis, grasp quality q = lambda_min(G G^T) (:mod:`eval.sim.quality`), and on the last frames the termination
-    reason."""
+    axis, grasp quality q = lambda_min(G G^T) (:mod:`eval.sim.quality`: unit contact forces, contact positions
+    in m, so q is in m^2 whenever it is below the force block's K; shown in mm^2), the fingers whose tips touch
+    the object (``touching``; None: not recorded), and on the last frames the termination reason."""
 
     t: float
     turns: float
     quality: float
     ended: str | None = None
+    touching: tuple[str, ...] | None = None
+    replay: bool = False
 
 
 @dataclass(frozen=True)
@@ -86,8 +89,8 @@ class Overlay:
         f, fb = self.f, self.fb = font(fs), font(fs, bold=True)
         pad = self.pad = max(2, fs // 3)
         self.y0 = fs + 3 * pad if caption.title else pad
-        self.box_w = int(max(f.getlength("turns  +888.88"), f.getlength("q  8.88e-88")) + 2 * pad) + 1
-        self.box_h = 3 * (fs + pad) + pad
+        self.box_w = int(max(f.getlength("turns  +888.88"), f.getlength(Q_WIDEST)) + 2 * pad) + 1
+        self.box_h = 4 * (fs + pad) + pad
         layer = Image.new("RGBA", (w, h), (0, 0, 0, 0))
         dr = ImageDraw.Draw(layer)
         panel = PANEL_RGBA + (PANEL_ALPHA,)
@@ -142,11 +145,19 @@ class Overlay:
         box[:] = (box * self._box_shade + self._box_add).astype(np.uint8)
         small = Image.fromarray(box)
         dr = ImageDraw.Draw(small)
-        q = f"{info.quality:.2e}" if info.quality >= 1e-12 else "0"  # lambda_min of a rank-deficient G: 0
-        lines = (f"t  {info.t:6.2f} s", f"turns  {info.turns:+6.2f}", f"q  {q}")
+        lines = (f"t  {info.t:6.2f} s", f"turns  {info.turns:+6.2f}", quality_text(info.quality), touching_text(info))
         for i, s in enumerate(lines):
             dr.text((pad, pad + i * (fs + pad)), s, font=self.f, fill=TEXT_RGB)
         arr[y0 : y0 + self.box_h, : self.box_w] = np.asarray(small)
+        if info.replay:
+            img = Image.fromarray(arr)
+            dr = ImageDraw.Draw(img)
+            msg = "REPLAY: not an episode of the journal"
+            tw = self.fb.getlength(msg)
+            yr = self.height - 2 * (fs + 3 * pad)
+            dr.rectangle([self.view_width - tw - 3 * pad, yr, self.view_width - 1, yr + fs + 2 * pad], fill=REPLAY_RGB)
+            dr.text((self.view_width - tw - 2 * pad, yr + pad), msg, font=self.fb, fill=(255, 255, 255))
+            arr = np.asarray(img).copy()
         if info.ended:
             img = Image.fromarray(arr)
             dr = ImageDraw.Draw(img)
@@ -161,6 +172,27 @@ class Overlay:
             dr.text(((vw - tw) / 2, yb), msg, font=fb, fill=(255, 255, 255))
             arr = np.asarray(img)
         return arr
+
+
+#: The widest q line (sizes the numbers box).
+Q_WIDEST = "q  88888 mm\u00b2"
+REPLAY_RGB = (150, 20, 20)
+
+
+def quality_text(q: float) -> str:
+    """The overlay's q line: lambda_min(G G^T) in mm^2 (q in m^2 times 1e6), ``0`` when G is rank-deficient
+    (fewer than three contacts, or contacts in a line: some wrench is not resisted)."""
+    if not np.isfinite(q) or q < 1e-12:
+        return "q  0 mm\u00b2"
+    v = q * 1e6
+    return f"q  {v:.0f} mm\u00b2" if v >= 9.95 else f"q  {v:.2g} mm\u00b2"
+
+
+def touching_text(info: FrameInfo) -> str:
+    """The overlay's contact line: which fingertips touch the object (``-`` where none)."""
+    if info.touching is None:
+        return ""
+    return "touch  " + (" ".join(info.touching) if info.touching else "-")
 
 
 def draw_overlay(image: np.ndarray, info: FrameInfo, caption: Caption, view_width: int | None = None) -> np.ndarray:
@@ -235,17 +267,25 @@ def strip(
 
     h, w = frames[0].shape[:2]
     fs = max(10, min(28, int(round(w / 22))))
-    top = fs + 8 if (title or note) else 0
-    bottom = fs + 8 if labels else 0
     n = len(frames)
-    canvas = Image.new("RGB", (n * w + (n - 1) * gap_px, top + h + bottom), background)
+    width = n * w + (n - 1) * gap_px
+    fb, fr_ = font(fs, bold=True), font(fs)
+    # the note goes after the title when both fit on one line, else on a line of its own
+    one_line = not (title and note) or fb.getlength(title) + 2 * fs + fr_.getlength(note) + 8 <= width
+    rows = (1 if (title or note) else 0) + (0 if one_line else 1)
+    top = rows * (fs + 8)
+    bottom = fs + 8 if labels else 0
+    canvas = Image.new("RGB", (width, top + h + bottom), background)
     dr = ImageDraw.Draw(canvas)
-    x = 4
+    x, y = 4, 3
     if title:
-        dr.text((x, 3), title, font=font(fs, bold=True), fill=TEXT_RGB)
-        x += font(fs, bold=True).getlength(title) + 2 * fs
+        dr.text((x, y), title, font=fb, fill=TEXT_RGB)
+        if one_line:
+            x += fb.getlength(title) + 2 * fs
+        else:
+            y += fs + 8
     if note:
-        dr.text((x, 3), note, font=font(fs), fill=TEXT_RGB)
+        dr.text((x, y), note, font=fr_, fill=TEXT_RGB)
     for k, fr in enumerate(frames):
         x = k * (w + gap_px)
         canvas.paste(Image.fromarray(np.ascontiguousarray(fr[..., :3])), (x, top))
@@ -261,16 +301,30 @@ def title_row(title: str, note: str, width: int, frame_width: int) -> np.ndarray
     from PIL import Image, ImageDraw
 
     fs = max(10, min(28, int(round(frame_width / 22))))
-    canvas = Image.new("RGB", (int(width), fs + 8), (255, 255, 255))
+    fb = font(fs, bold=True)
+    one_line = fb.getlength(title) + 2 * fs + font(fs).getlength(note) + 8 <= width
+    canvas = Image.new("RGB", (int(width), (fs + 8) * (1 if one_line else 2)), (255, 255, 255))
     dr = ImageDraw.Draw(canvas)
-    dr.text((4, 3), title, font=font(fs, bold=True), fill=TEXT_RGB)
-    dr.text((4 + font(fs, bold=True).getlength(title) + 2 * fs, 3), note, font=font(fs), fill=TEXT_RGB)
+    dr.text((4, 3), title, font=fb, fill=TEXT_RGB)
+    if one_line:
+        dr.text((4 + fb.getlength(title) + 2 * fs, 3), note, font=font(fs), fill=TEXT_RGB)
+    else:
+        dr.text((4, fs + 11), note, font=font(fs), fill=TEXT_RGB)
     return np.asarray(canvas)
+
+
+#: What q is, in words (strip notes and docs).
+Q_NOTE = "q = \u03bbmin(G G\u1d40), unit contact forces, mm\u00b2 (0: < 3 contacts or in a line)"
 
 
 def legend_note(force_scale: str = "") -> str:
     """The legend as one line of text for figure titles."""
-    return "teal: designed patch · red: contact · magenta: contact force" + (f" ({force_scale})" if force_scale else "")
+    return (
+        "teal: designed patch · red: contact · magenta: contact force"
+        + (f" ({force_scale})" if force_scale else "")
+        + " · "
+        + Q_NOTE
+    )
 
 
 def stack(rows: list[np.ndarray], gap_px: int = 6, background=(255, 255, 255)) -> np.ndarray:
@@ -293,3 +347,14 @@ def evenly_spaced(n_frames: int, n: int) -> list[int]:
     if n == 1:
         return [n_frames - 1]
     return [int(round(i * (n_frames - 1) / (n - 1))) for i in range(n)]
+
+
+def strip_title(tip: str, obj: str, tilt: float, index: int, grasp, summary: dict, origin: str) -> str:
+    """The strip's header: the episode and, for the journal's episode, the journal's numbers (termination, turns,
+    duration); otherwise "REPLAY" and the replay's own numbers, said to be not the journal's."""
+    numbers = f"{summary['termination']}, {summary['rot_turns']:+.2f} turns in {summary['duration']:.1f} s"
+    head = f"{tip} · {obj} · tilt {tilt:g}° · episode {index} (grasp {grasp})"
+    if origin == "journal":
+        return f"{head} · journal: {numbers}"
+    why = "differs from the journal" if origin == "differs" else "not in the journal"
+    return f"{head} · REPLAY ({why}): {numbers}"

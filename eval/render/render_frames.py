@@ -21,8 +21,8 @@ from hand_models.kinematics import FINGERS
 
 from ..errors import EvalError
 from .palette import CONTACT_FORCE_RGBA, CONTACT_POINT_RGBA
-from .render_scene import RenderScene
-from .render_view import VIEWS, View, frame_camera, object_points_h, set_camera
+from .render_scene import CUTAWAY_GROUP, RenderScene
+from .render_view import CUTAWAY_VIEWS, VIEWS, View, frame_camera, object_points_h, set_camera
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ class FrameSettings:
 
     width_px: int = 480
     height_px: int = 360
-    views: tuple[str, ...] = ("palm",)
+    views: tuple[str, ...] = ("pads",)
     contacts: bool = True
     force_m_per_n: float = 0.01
 
@@ -93,13 +93,18 @@ class FrameRenderer:
                 "osmesa after apt-get install libosmesa6)"
             ) from None
         self._cams: list[mujoco.MjvCamera] = []
-        self._opt = mujoco.MjvOption()
+        self._opts = []
+        for v in self.views:
+            opt = mujoco.MjvOption()
+            opt.geomgroup[CUTAWAY_GROUP] = 0 if v.name in CUTAWAY_VIEWS else 1
+            self._opts.append(opt)
         self._contact_opt = mujoco.MjvOption()
         for flag in (mujoco.mjtVisFlag.mjVIS_CONTACTPOINT, mujoco.mjtVisFlag.mjVIS_CONTACTFORCE):
             self._contact_opt.flags[flag] = 1
         self._pert = mujoco.MjvPerturb()
         self._sites = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{f}_tip_site") for f in FINGERS]
         self._obj_geom = m.geom("object_geom").id
+        self._object_geoms = frozenset(int(g) for g in np.flatnonzero(m.geom_bodyid == rscene.obj_body))
         #: per view: camera right and up axes in F_h (set by :meth:`aim`)
         self.axes_h: list[tuple[np.ndarray, np.ndarray]] = []
 
@@ -141,14 +146,25 @@ class FrameRenderer:
         g_h = d.xmat[self.rscene.palm_body].reshape(3, 3).T @ (g / np.linalg.norm(g))
         return tuple((float(g_h @ right), float(-(g_h @ up))) for right, up in self.axes_h)
 
+    def _see_through(self, scene: mujoco.MjvScene) -> None:
+        """Make the object's drawn geoms translucent (``look.object_alpha``) in this view's scene."""
+        alpha = self.rscene.object_alpha
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid in self._object_geoms:
+                g.rgba[3] = alpha
+                g.transparent = 1
+
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         rd = self.rscene.sync(data)
         if not self._cams:
             self.aim()
         images = []
         r = self._renderer
-        for cam in self._cams:
-            r.update_scene(rd, cam, self._opt)
+        for cam, opt in zip(self._cams, self._opts):
+            r.update_scene(rd, cam, opt)
+            if opt.geomgroup[CUTAWAY_GROUP] == 0:
+                self._see_through(r.scene)
             if self.settings.contacts:
                 with _contact_look(model, self.settings.force_m_per_n):
                     mujoco.mjv_addGeoms(

@@ -29,20 +29,32 @@ from .palette import OBJECT_RGB
 
 #: Cameras fixed to the palm body (one per view), named ``tc_palm_cam<k>``.
 N_CAMERAS = 2
+#: Geom group of the render copy's cut-away: the palm's own visual geom and the backdrop, which hide the pads
+#: from a camera on the palm side (views with ``cutaway`` do not draw this group; the others do).
+CUTAWAY_GROUP = 4
 
 
 @dataclass(frozen=True)
 class SceneLook(RenderLook):
-    """:class:`hand_models.render_look.RenderLook` plus ``markings``: paint the object in sectors."""
+    """:class:`hand_models.render_look.RenderLook` plus ``markings`` (paint the object in sectors) and
+    ``object_alpha`` (the object's opacity in the cut-away views, :data:`eval.render.render_view.CUTAWAY_VIEWS`,
+    0.05..1: the pads, the designed patch and the contacts behind it stay visible)."""
 
     markings: bool = True
+    object_alpha: float = 0.3
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not (0.05 <= self.object_alpha <= 1.0):
+            raise EvalError(f"object_alpha = {self.object_alpha}; valid: 0.05..1")
 
 
 class RenderScene:
     """A compiled render model, its data, and the physics layout it mirrors (``qpos`` copied per frame)."""
 
-    def __init__(self, model: mujoco.MjModel, nq: int, patch_geoms: list[int]):
+    def __init__(self, model: mujoco.MjModel, nq: int, patch_geoms: list[int], object_alpha: float = 1.0):
         self.model, self.data = model, mujoco.MjData(model)
+        self.object_alpha = float(object_alpha)
         self.nq = nq
         self.patch_geoms = patch_geoms
         self.palm_body = model.body("palm").id
@@ -80,9 +92,10 @@ def render_model(
     patch_names = decorate_hand(spec, tspec, look, cameras={"palm": N_CAMERAS})
     if getattr(look, "markings", True):
         markings(spec, obj)
+    cutaway(spec)
     model = spec.compile()
     check_layout(ref, model)
-    return RenderScene(model, ref.nq, [model.geom(n).id for n in patch_names])
+    return RenderScene(model, ref.nq, [model.geom(n).id for n in patch_names], getattr(look, "object_alpha", 1.0))
 
 
 def check_layout(phys: mujoco.MjModel, render: mujoco.MjModel) -> None:
@@ -104,9 +117,29 @@ def check_layout(phys: mujoco.MjModel, render: mujoco.MjModel) -> None:
         raise EvalError("render model does not mirror the physics model (joints or qpos layout differ)")
 
 
+def cutaway(spec: mujoco.MjSpec) -> None:
+    """Move the palm body's drawn geoms (its visual geom and the backdrop) to :data:`CUTAWAY_GROUP`, so that a
+    camera between the palm and the object can leave them out (collision geoms are untouched)."""
+    palm = spec.body("palm")
+    for g in palm.geoms:
+        if g.group <= 2 and g.contype == 0 and g.conaffinity == 0:
+            g.group = CUTAWAY_GROUP
+    # the pads face the palm (-x of F_h), away from the key and fill lights: a light from the palm side
+    palm.add_light(
+        name="tc_pads",
+        pos=[-0.10, -0.05, 0.05],
+        dir=[1.0, 0.15, 0.25],
+        diffuse=[0.55, 0.55, 0.55],
+        specular=[0.1, 0.1, 0.1],
+        castshadow=0,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    )
+
+
 def markings(spec: mujoco.MjSpec, obj: ObjectSpec) -> None:
     """Paint the object in alternating sectors (object frame): a cylinder or a box in four quarters about its
-    axis (z), a ball in eight octants, so that a turn about any axis changes the picture. The object's own
+    axis (z), a ball in eight octants, so that a turn about any axis changes the picture (the pieces are open
+    shells without inner faces, so that a see-through view crosses two surfaces, not four). The object's own
     geom is moved to a hidden group in the render copy and the painted pieces (untextured meshes / boxes)
     take its place. Mesh objects keep their shape and get a plain colour."""
     g = spec.geom("object_geom")
@@ -181,8 +214,8 @@ def object_pieces(obj: ObjectSpec, segments: int = 12) -> list[Piece] | None:
 
 
 def _wedge(r: float, h: float, a0: float, a1: float, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A closed cylinder sector (radius r, half-height h, angles a0..a1 about z): separate vertices per face
-    group so the curved side shades smoothly and the flat faces stay flat."""
+    """A cylinder sector's outer shell (radius r, half-height h, angles a0..a1 about z: curved side and caps, no
+    inner faces): separate vertices per face group so the curved side shades smoothly and the caps stay flat."""
     ang = np.linspace(a0, a1, n + 1)
     rim = np.column_stack([r * np.cos(ang), r * np.sin(ang)])
     verts, faces = [], []
@@ -199,16 +232,12 @@ def _wedge(r: float, h: float, a0: float, a1: float, n: int) -> tuple[np.ndarray
         cap = [[0.0, 0.0, z]] + [[x, y, z] for x, y in rim]
         fs = [[0, i + 1, i + 2] for i in range(n)]
         add(cap, [f[::-1] for f in fs] if flip else fs)
-    for a, flip in ((a0, True), (a1, False)):  # the two flat sides
-        c, s = np.cos(a), np.sin(a)
-        quad = [[0, 0, -h], [r * c, r * s, -h], [r * c, r * s, h], [0, 0, h]]
-        fs = [[0, 1, 2], [0, 2, 3]]
-        add(quad, [f[::-1] for f in fs] if not flip else fs)
     return np.vstack(verts), np.asarray(faces, np.int64)
 
 
 def _octant(r: float, signs, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """One closed octant of a sphere of radius r (the octant of the sign triple ``signs``)."""
+    """The outer shell of one octant of a sphere of radius r (the octant of the sign triple ``signs``; no inner
+    faces)."""
     sx, sy, sz = signs
     verts, faces = [[0.0, 0.0, 0.0]], []
     index = {}
@@ -222,15 +251,10 @@ def _octant(r: float, signs, n: int) -> tuple[np.ndarray, np.ndarray]:
         for j in range(n):
             a, b, c, d = index[i, j], index[i + 1, j], index[i + 1, j + 1], index[i, j + 1]
             faces += [[a, b, c], [a, c, d]]
-    for j in range(n):  # flat sides: the equator (z = 0) and the two meridians, fanned from the centre
-        faces.append([0, index[n, j + 1], index[n, j]])
-    for i in range(n):
-        faces.append([0, index[i, 0], index[i + 1, 0]])
-        faces.append([0, index[i + 1, n], index[i, n]])
     v = np.asarray(verts)
     f = np.asarray(faces, np.int64)
-    # orient every face outward (away from the octant's centroid)
-    c = v.mean(axis=0)
+    # orient every face outward (away from the sphere's centre)
+    c = np.zeros(3)
     tri = v[f]
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     inward = np.einsum("ij,ij->i", normal, tri.mean(axis=1) - c) < 0

@@ -15,15 +15,24 @@ from hand_models.camera import View, frame_camera, set_camera  # noqa: F401  (th
 
 from ..errors import EvalError
 
-#: Named views (all from the palm side, x > 0, palm normal up in the image). ``palm``: three-quarter view from
+#: Named views. ``pads`` (the default): from the palm's side of the object looking out at the pads through the
+#: semi-transparent object, the palm cut away (:data:`CUTAWAY_VIEWS`), fingers up in the image: the palmar faces,
+#: their designed patches and the contacts face the camera. The others look from the palm side (x > 0, palm
+#: normal up in the image). ``palm``: three-quarter view from
 #: the -y end of the task axis, above the palm and toward the fingertips (the object's end face, the palm and
 #: the fingertips). ``end``: along the task axis from its -y end (a turn about -y, the default positive
 #: direction, is counter-clockwise on screen). ``side``: the mirror of ``palm`` from the +y (index) end.
 VIEWS = {
+    "pads": View(
+        "pads", (-1.0, -0.12, -0.15), (0.0, 0.0, 1.0), fovy_deg=40.0, label="pad view (from the palm, cut away)"
+    ),
     "palm": View("palm", (0.40, -0.80, 0.45), (1.0, 0.0, 0.0), label="palm view"),
     "end": View("end", (0.12, -1.0, 0.05), (1.0, 0.0, 0.0), label="end view (along the task axis)"),
     "side": View("side", (0.40, 0.80, 0.45), (1.0, 0.0, 0.0), label="side view (index end)"),
 }
+
+#: Views that leave out the cut-away group (:data:`eval.render.render_scene.CUTAWAY_GROUP`: palm and backdrop).
+CUTAWAY_VIEWS = frozenset({"pads"})
 
 
 def parse_views(text: str) -> tuple[View, ...]:

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import EvalError
+from .overlay import strip_title
 from .render_frames import FrameSettings
 from .render_scene import SceneLook
 
@@ -98,17 +99,30 @@ class VideoResult:
     def line(self) -> str:
         r = self.record
         fr = r["settings"]["frames"]
-        where = "" if r.get("in_journal", True) else ", a replay beyond the journal's episodes"
-        if r.get("matches_journal") is False:
-            where += (
-                ", DIFFERS from the journal's record of this episode (its grasp cache was rebuilt differently:"
-                " render with the run's --cache-dir)"
-            )
+        where = {
+            "journal": ", the journal's episode (checked: same grasp, seed and result)",
+            "replay": ", a REPLAY: not in the journal (labelled so on every frame)",
+            "differs": ", a REPLAY that DIFFERS from the journal's record of this episode (labelled so on every"
+            " frame; its grasp cache was rebuilt differently: render with the run's --cache-dir)",
+        }[r.get("provenance", "replay")]
         return (
             f"video: {self.mp4} ({r['key']}, candidate {r['candidate']}{where}, {r['n_frames']} frames "
             f"{fr['width_px'] * len(fr['views'])}x{fr['height_px']} px, rendered in {r['render_s']:.1f} s = "
             f"{r['ms_per_frame']:.0f} ms/frame; strip {self.strip.name})"
         )
+
+
+def provenance(record: dict | None, seed: int, candidate, summary: dict) -> str:
+    """``journal`` when the journal's ``record`` of an episode has the rendered run's seed, candidate grasp and
+    summary; ``differs`` when it is in the journal with any of them different; ``replay`` when it is not."""
+    if record is None:
+        return "replay"
+    same = (
+        record.get("summary") == summary
+        and record.get("seed") == seed
+        and record.get("candidate", candidate) == candidate
+    )
+    return "journal" if same else "differs"
 
 
 def episode_for_candidate(grid, tip: str, obj: str, tilt: float, candidate: int, stable) -> int:
@@ -163,8 +177,10 @@ def render_videos(
     """Render every request ``{"tip", "obj", "tilt", and "index" or "grasp"}`` of ``grid`` into ``out_dir``
     in one child process (``MUJOCO_GL`` = ``gl``, else the environment's, else ``egl``). Returns per request a
     :class:`VideoResult`, or a one-line note (``video: ...``) when that episode cannot be rendered (e.g. its
-    cell has no stable grasp). Raises EvalError when rendering itself fails. ``journal``: {episode key: summary}
-    of the run; a rendered episode found there is compared with it (``matches_journal`` in the sidecar)."""
+    cell has no stable grasp). Raises EvalError when rendering itself fails. ``journal``: {episode key: journal
+    record} of the run; a rendered episode is checked against its record (:func:`provenance`): only one with
+    the record's grasp, seed and summary is shown as the journal's episode, quoting its numbers; any other is
+    labelled "replay" on every frame (``provenance`` in the sidecar)."""
     from ..policies import load_policy
 
     settings.stride(load_policy(grid.policy, direction=grid.episode.direction).spec.control_hz)
@@ -269,6 +285,12 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     video_set, strip_set = set(video_steps), set(strip_steps)
     wanted = video_set | strip_set
     termination = plain["summary"]["termination"]
+    grasp_index = plain["candidate"]
+    origin = provenance((journal or {}).get(task.key), plain["seed"], grasp_index, plain["summary"])
+    replay = origin != "journal"
+    mask = np.asarray(z.get("tip_mask", np.zeros((n, 0))), bool)
+    from hand_models.kinematics import FINGERS
+
     tspec = next(s for s in grid.fingertips if s.name == tip)
     ospec = next(o for o in grid.objects if o.name == obj)
     rscene = render_model(tspec, ospec, tilt, grid.physics, settings.look)
@@ -302,14 +324,22 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
         if "c" not in caption:
             views = tuple(v.label for v in frames.views) if len(frames.views) > 1 else ()
             cap = Caption(
-                f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (candidate {grasp_index})",
+                f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (grasp {grasp_index})"
+                + (" · REPLAY" if replay else " · journal"),
                 frames.gravity_px(),
                 views,
                 True,
                 settings.frames.force_label,
             )
             caption["c"] = Overlay(cap, img.shape[1], img.shape[0], settings.frames.width_px)
-        info = FrameInfo(float(t[k]), float(turns[k]), float(quality[k]), termination if k == n - 1 else None)
+        info = FrameInfo(
+            float(t[k]),
+            float(turns[k]),
+            float(quality[k]),
+            termination if k == n - 1 else None,
+            tuple(f for f, on in zip(FINGERS, mask[k]) if on) if len(mask) else None,
+            replay,
+        )
         img = caption["c"](img, info)
         if k in video_set:
             reps = 1 + (int(round(settings.hold_end_s * fps)) if k == n - 1 else 0)
@@ -321,7 +351,6 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
         counter["draw_s"] += time.perf_counter() - t1
         return None
 
-    grasp_index = plain["candidate"]
     t0 = time.perf_counter()
     try:
         rendered, _res = worker.run_episode_task(cfg, task, renderer=renderer)
@@ -342,10 +371,7 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
     os.replace(tmp_mp4, mp4)
     png = out_dir / f"{name}.png"
     labels = [f"t {t[k]:.1f} s · {turns[k]:+.2f} turns" for k in strip_steps]
-    title = (
-        f"{tip} · {obj} · tilt {tilt:g}° · episode {task.index} (candidate {grasp_index}): {termination}, "
-        f"{plain['summary']['rot_turns']:+.2f} turns in {plain['summary']['duration']:.1f} s"
-    )
+    title = strip_title(tip, obj, tilt, task.index, grasp_index, plain["summary"], origin)
     nv = len(settings.frames.views)
     small = [
         Overlay(Caption("", (g,), (), False), settings.frames.width_px, settings.frames.height_px)
@@ -368,11 +394,12 @@ def _render_one(cfg: dict, req: dict, out_dir: Path, settings: VideoSettings, jo
         "object": obj,
         "tilt": tilt,
         "index": task.index,
-        "seed": task.seed,
+        "seed": plain["seed"],
         "candidate": grasp_index,
-        "in_journal": task.index < grid.episodes,
+        "in_journal": task.key in (journal or {}),
+        "provenance": origin,
         "summary": plain["summary"],
-        "matches_journal": (plain["summary"] == journal[task.key]) if task.key in (journal or {}) else None,
+        "matches_journal": (origin == "journal") if task.key in (journal or {}) else None,
         "settings": settings.to_dict(),
         "fps": fps,
         "dt": dt,
@@ -407,6 +434,7 @@ def _main(job: dict) -> None:
             "key",
             "candidate",
             "in_journal",
+            "provenance",
             "matches_journal",
             "n_frames",
             "render_s",

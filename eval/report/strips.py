@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..render.overlay import legend_note, split_views, stack, strip, title_row
+from ..render.overlay import legend_note, split_views, stack, strip, strip_title, title_row
 
 VIDEO_DIR = "videos"
 
@@ -80,13 +80,18 @@ def episode_strip(rec: dict, folder: Path, n: int) -> np.ndarray:
     times = rec["frame_times"]
     steps = [_frame_at(rec, t) for t in _times(times[-1], n)]
     frames = _frames(folder / f"{rec['stem']}.mp4", steps)
-    s = rec["summary"]
-    title = (
-        f"{rec['tip']} · {rec['object']} · tilt {rec['tilt']:g}° · episode {rec['index']} "
-        f"(candidate {rec['candidate']}): {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
+    title = strip_title(
+        rec["tip"], rec["object"], rec["tilt"], rec["index"], rec["candidate"], rec["summary"], _origin(rec)
     )
     labels = [f"t {times[i]:.1f} s" for i in steps]
     return strip([split_views(frames[i], _nviews(rec)) for i in steps], labels, title=title, note=_note(rec))
+
+
+def _origin(rec: dict) -> str:
+    """The sidecar's provenance (``journal``, ``differs``, ``replay``; older sidecars: from ``matches_journal``)."""
+    if "provenance" in rec:
+        return rec["provenance"]
+    return "journal" if rec.get("matches_journal") is True else ("differs" if rec.get("in_journal") else "replay")
 
 
 def compare_strip(recs: list[dict], folder: Path, n: int) -> np.ndarray:
@@ -97,7 +102,8 @@ def compare_strip(recs: list[dict], folder: Path, n: int) -> np.ndarray:
         idx = [_frame_at(r, t) for t in times]
         frames = _frames(folder / f"{r['stem']}.mp4", idx)
         s = r["summary"]
-        title = f"{r['tip']}: {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
+        src = "journal" if _origin(r) == "journal" else "REPLAY, not the journal's"
+        title = f"{r['tip']} ({src}): {s['termination']}, {s['rot_turns']:+.2f} turns in {s['duration']:.1f} s"
         rows.append(strip([split_views(frames[i], _nviews(r)) for i in idx], title=title))
     head = title_row(
         f"{recs[0]['object']} · tilt {recs[0]['tilt']:g}° · candidate {recs[0]['candidate']}: "

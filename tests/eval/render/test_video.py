@@ -61,6 +61,48 @@ def test_frames_change_as_the_object_turns_and_not_when_held(probe):
     assert probe["turned_marked"] > 5 * probe["turned_plain"]
 
 
+def test_default_view_shows_the_patch_and_the_contacts(probe):
+    """The default ``pads`` view (palm cut away, object see-through) shows the teal designed patch and the red
+    contact discs in most frames while the can turns; the old ``palm`` view, whose can hides the pads, does
+    not show the patch (the measure can fail)."""
+    c = probe["contact_view"]
+    assert c["turns"] > 0.1 and c["n_frames"] == 61
+    pads, palm = c["pads"], c["palm"]
+    assert np.mean(np.asarray(pads["teal"]) >= 20) >= 0.9, pads["teal"]
+    assert np.mean(np.asarray(pads["contact"]) >= 3) >= 0.9, pads["contact"]
+    assert np.mean(np.asarray(palm["teal"]) >= 20) < 0.5  # the palm view hides the patch behind the can
+    assert np.median(pads["teal"]) > 10 * max(1.0, np.median(palm["teal"]))
+
+
+def test_overlay_states_q_in_mm2_and_the_touching_tips():
+    from eval.render.overlay import quality_text, touching_text
+
+    assert quality_text(0.0) == "q  0 mm\u00b2" and quality_text(float("nan")) == "q  0 mm\u00b2"
+    assert quality_text(8.3e-5) == "q  83 mm\u00b2" and quality_text(2.5e-6) == "q  2.5 mm\u00b2"
+    assert touching_text(FrameInfo(0, 0, 0, touching=("ff", "th"))) == "touch  ff th"
+    assert touching_text(FrameInfo(0, 0, 0, touching=())) == "touch  -" and touching_text(FrameInfo(0, 0, 0)) == ""
+
+
+def test_replay_is_labelled_on_every_frame_and_the_header_quotes_the_journal():
+    from eval.render.overlay import strip_title
+    from eval.render.video import provenance
+
+    img = np.full((120, 160, 3), 90, np.uint8)
+    ov = Overlay(Caption("t", legend=False), 160, 120)
+    plain, replay = ov(img, FrameInfo(1.0, 0.1, 0.0)), ov(img, FrameInfo(1.0, 0.1, 0.0, replay=True))
+    red = lambda a: int(np.sum((a[..., 0] > 120) & (a[..., 1] < 40) & (a[..., 2] < 40)))  # noqa: E731
+    assert red(replay) > 200 and red(plain) == 0  # the REPLAY banner
+    summary = {"termination": "timeout", "rot_turns": 0.97, "duration": 35.0}
+    record = {"seed": 5, "candidate": 2, "summary": summary}
+    assert provenance(record, 5, 2, summary) == "journal"
+    assert provenance(record, 6, 2, summary) == "differs" and provenance(record, 5, 3, summary) == "differs"
+    assert provenance(record, 5, 2, {**summary, "rot_turns": 2.62}) == "differs"
+    assert provenance(None, 5, 2, summary) == "replay"
+    assert "journal: timeout, +0.97 turns in 35.0 s" in strip_title("aligned", "can", 0, 0, 2, summary, "journal")
+    assert "REPLAY (not in the journal)" in strip_title("aligned", "can", 0, 9, 2, summary, "replay")
+    assert "REPLAY (differs from the journal)" in strip_title("aligned", "can", 0, 0, 2, summary, "differs")
+
+
 def test_overlay_and_strip_without_gl():
     img = np.full((120, 320, 3), 90, np.uint8)
     ov = Overlay(
@@ -155,6 +197,7 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
         rec = json.loads(side.read_text())
         assert rec["metrics_unchanged"] and rec["render_s"] > 0
         assert rec["in_journal"] and journal[rec["key"]]["candidate"] == rec["candidate"]
+        assert rec["provenance"] == "journal" and rec["seed"] == journal[rec["key"]]["seed"]
         if rec["in_journal"]:
             assert rec["summary"] == journal[rec["key"]]["summary"]  # the video is the journal's episode
             assert rec["matches_journal"] is True

@@ -25,6 +25,38 @@ def mad(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.mean(np.abs(a.astype(float) - b.astype(float))))
 
 
+def teal_pixels(img: np.ndarray) -> int:
+    """Pixels of the designed patch's teal (PATCH_RGBA), also seen through the see-through object: green and
+    blue alike and well above red."""
+    r, g, b = (img[..., k].astype(int) for k in range(3))
+    return int(np.sum((g - r > 50) & (b - r > 50) & (np.abs(g - b) < 0.2 * g)))
+
+
+def contact_pixels(img: np.ndarray) -> int:
+    """Pixels of the contact discs' red (CONTACT_POINT_RGBA), also through the object: red far above green and
+    blue."""
+    r, g, b = (img[..., k].astype(int) for k in range(3))
+    return int(np.sum((r > 150) & (r - g > 110) & (r - b > 100)))
+
+
+def contact_view(cap_s: float, width: int, height: int) -> dict:
+    """The aligned tip turning the can palm up: per frame, teal and contact-red pixel counts in the default
+    ``pads`` view and in the ``palm`` view (both drawn side by side in one renderer)."""
+    obj = PRESET_OBJECTS["cylinder"]
+    scene = Scene.create("aligned", obj, 0.0)
+    grasp = canonical_grasp(scene)
+    settings = FrameSettings(width_px=width, height_px=height, views=("pads", "palm"))
+    assert FrameSettings().views == ("pads",)
+    fr = FrameRenderer(render_model("aligned", obj, 0.0), settings)
+    res = run_episode(scene, load_policy("builtin"), grasp, 7, EpisodeSpec(cap_s=cap_s), renderer=fr)
+    fr.close()
+    out = {"turns": res.summary["rot_turns"], "n_frames": len(res.frames)}
+    for k, name in enumerate(("pads", "palm")):
+        views = [f[:, k * width : (k + 1) * width] for f in res.frames]
+        out[name] = {"teal": [teal_pixels(v) for v in views], "contact": [contact_pixels(v) for v in views]}
+    return out
+
+
 def main(cap_s: float, width: int, height: int) -> dict:
     obj = PRESET_OBJECTS["cylinder"]
     scene = Scene.create("stock", obj, 0.0)
@@ -70,6 +102,7 @@ def main(cap_s: float, width: int, height: int) -> dict:
         b = fr(scene.model, d2)
         fr.close()
         out["turned_marked" if marked else "turned_plain"] = mad(a, b)
+    out["contact_view"] = contact_view(cap_s, width, height)
     return out
 
 
