@@ -146,3 +146,13 @@ def _classify_stock(patch: DesignedPatch, p: np.ndarray) -> np.ndarray:
     code[side] = 2
     code[back] = 3
     return code
+
+
+def patch_region_points(spec: FingertipSpec, mesh, max_edge: float = 0.0006) -> np.ndarray:
+    """Points (n, 3) of the outer surface ``mesh`` (a trimesh in the tip frame, m) that :func:`classify` puts on
+    ``spec``'s own patch (the cast tips' designed patch, the stock tip's cap that its patch fraction counts),
+    after subdividing the mesh to edges of at most ``max_edge`` (m) so that the region is densely sampled."""
+    if len(mesh.vertices) < 20000:
+        mesh = mesh.subdivide_to_size(max_edge=max_edge, max_iter=6)
+    v = np.asarray(mesh.vertices, float)
+    return v[classify(designed_patch(spec), v) == 0]

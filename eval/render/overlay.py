@@ -89,7 +89,8 @@ class Overlay:
         f, fb = self.f, self.fb = font(fs), font(fs, bold=True)
         pad = self.pad = max(2, fs // 3)
         self.y0 = fs + 3 * pad if caption.title else pad
-        self.box_w = int(max(f.getlength("turns  +888.88"), f.getlength(Q_WIDEST)) + 2 * pad) + 1
+        widest = ("turns  +888.88", Q_WIDEST, "touch  ff mf rf th")
+        self.box_w = int(max(f.getlength(s) for s in widest) + 2 * pad) + 1
         self.box_h = 4 * (fs + pad) + pad
         layer = Image.new("RGBA", (w, h), (0, 0, 0, 0))
         dr = ImageDraw.Draw(layer)

@@ -1,9 +1,11 @@
 """The report's PNG plots (matplotlib, headless; no timestamps in the files, so reruns are byte-stable).
 
-- ``sr_rot.png``: SR and Rot per fingertip and object (SR: Wilson 95 %, Rot: bootstrap 95 %; n on the bars).
-- ``per_tilt.png``: SR and Rot against palm tilt per fingertip, one row per object, n in the titles.
-- ``landing.png``: contact density drawn on each fingertip (tip frame, mm): a palmar view (y-z, looking at
-  the contact face) and a side view (x-z), with the fingertip's outline and its designed patch.
+- ``sr_rot.png``: SR (k/n) and Rot per fingertip and object, points with their 95 % intervals (no bar below
+  5 episodes for Rot; every episode's Rot in grey); the policy, objects, tilts, n and CI method in the title.
+- ``per_tilt.png``: SR and Rot against palm tilt per fingertip, one row per object, n and CI method in the titles.
+- ``landing.png``: contact time (s) drawn on each fingertip (tip frame, mm): a palmar view (y-z, looking at
+  the contact face) and a side view (x-z), with the fingertip's outline, its own patch region dashed and a
+  colour bar in contact seconds.
 """
 
 from __future__ import annotations
@@ -31,51 +33,117 @@ def _save(fig, path: Path) -> Path:
 
 
 def _err(g: dict, key: str, ci: str, scale: float) -> tuple[float, float, float]:
-    """(value, lower error, upper error) of metric ``key`` with its interval ``ci`` (0 errors where none)."""
+    """(value, lower error, upper error) of metric ``key`` with its interval ``ci`` (NaN errors where none)."""
     v = scale * g[key]
     lo, hi = (scale * x for x in g[ci])
     if not (np.isfinite(lo) and np.isfinite(hi)):
-        return v, 0.0, 0.0
+        return v, np.nan, np.nan
     return v, max(v - lo, 0.0), max(hi - v, 0.0)
 
 
-def sr_rot(res: Results, dest: Path) -> Path:
-    """SR (%) and Rot (turns) per fingertip, one row per object (tilts pooled): SR with its Wilson 95 % interval,
-    Rot with its bootstrap 95 % CI (none below 5 episodes); n under every bar."""
+def _values(res: Results, key: str, **sel) -> np.ndarray:
+    """The episodes' values of summary field ``key`` in a selection (finite ones)."""
+    v = np.array([e["summary"].get(key, np.nan) for e in res.select(**sel)], float)
+    return v[np.isfinite(v)]
+
+
+def _method(res: Results) -> str:
+    """The intervals' method as the metrics state it (``ci_method`` of :func:`group_metrics`)."""
+    for tp in res.tips_present():
+        g = res.metrics(tip=tp)
+        if g.get("ci_method"):
+            return str(g["ci_method"])
+    return "none"
+
+
+def _subject(res: Results) -> str:
+    """Policy, objects and palm tilts of the run, for figure titles."""
+    policy = str(res.config.get("policy", "") or "").split("/")[-1] or "policy"
+    tilts = ", ".join(f"{t:g}" for t in res.tilts)
+    return f"{policy} policy · {', '.join(res.objects)} · palm tilts {tilts}°"
+
+
+def _n_text(ns) -> str:
+    ns = sorted(set(int(n) for n in ns if n))
+    if not ns:
+        return "n 0"
+    return f"n {ns[0]}" if len(ns) == 1 else f"n {ns[0]}-{ns[-1]}"
+
+
+def _interval(a, x: float, v: float, lo: float, hi: float, color: str) -> None:
+    """A point estimate ``v`` at ``x`` with its interval (lower/upper errors; NaN: no interval, no bar)."""
+    a.plot([x], [v], "o", color=color, ms=6, zorder=3)
+    if np.isfinite(lo) and np.isfinite(hi):
+        a.errorbar([x], [v], yerr=[[lo], [hi]], color=color, capsize=4, lw=1.4, zorder=2)
+
+
+def sr_rot_figure(res: Results):
+    """The figure of :func:`sr_rot` (not saved)."""
     plt = _plt()
     tips = res.tips_present()
     objs = [o for o in res.objects if res.select(obj=o)]
-    fig, axes = plt.subplots(len(objs), 2, figsize=(8, 2.9 * len(objs)), squeeze=False)
+    fig, axes = plt.subplots(len(objs), 2, figsize=(8, 3.1 * len(objs) + 0.7), squeeze=False)
     x = np.arange(len(tips))
     tilts = ", ".join(f"{t:g}" for t in res.tilts)
+    ns = []
     for row, obj in zip(axes, objs):
         gs = [res.metrics(tip=tp, obj=obj) for tp in tips]
-        for a, key, ci, lab, scale in (
-            (row[0], "sr", "sr_ci", "SR (%)", 100),
-            (row[1], "rot", "rot_ci", "Rot (turns)", 1),
-        ):
-            vals = [_err(g, key, ci, scale) if g["n"] else (np.nan, 0.0, 0.0) for g in gs]
-            v = np.array([t[0] for t in vals])
-            a.bar(x, v, color="#c8733a", yerr=[[t[1] for t in vals], [t[2] for t in vals]], capsize=3)
+        ns += [g["n"] for g in gs]
+        a = row[0]
+        for xi, g in zip(x, gs):
+            if not g["n"]:
+                continue
+            v, lo, hi = _err(g, "sr", "sr_ci", 100)
+            _interval(a, xi, v, lo, hi, "#8a4a1c")
+            a.annotate(
+                f"{g['n_success']}/{g['n']}",
+                (xi, v),
+                xytext=(8, -3),
+                textcoords="offset points",
+                fontsize=7,
+            )
+        a.set_ylim(-5, 108)
+        a.set_ylabel("SR (%)")
+        a = row[1]
+        for xi, tp, g in zip(x, tips, gs):
+            if not g["n"]:
+                continue
+            vals = _values(res, "rot_turns", tip=tp, obj=obj)
+            jitter = np.linspace(-0.12, 0.12, len(vals)) if len(vals) > 1 else np.zeros(len(vals))
+            a.plot(xi + 0.22 + jitter, vals, ".", color="#9a9a9a", ms=4, zorder=1)
+            v, lo, hi = _err(g, "rot", "rot_ci", 1)
+            _interval(a, xi, v, lo, hi, "#8a4a1c")
+        a.axhline(0.0, color="black", lw=0.6)
+        a.set_ylabel("Rot (turns)")
+        for a in row:
             a.set_xticks(x, [f"{tp}\nn {g['n']}" for tp, g in zip(tips, gs)], fontsize=8)
-            a.axhline(0.0, color="black", lw=0.6)
-            if key == "sr":
-                a.set_ylim(0, 105)
-            a.set_ylabel(lab)
-            a.set_title(f"{obj}, palm tilts {tilts} deg pooled", fontsize=9)
+            a.set_xlim(-0.6, len(tips) - 0.4)
+            a.set_title(f"{obj}, palm tilts {tilts}° pooled", fontsize=9)
             a.grid(axis="y", alpha=0.3)
-    fig.suptitle("Fixed policy, swapped fingertips (SR: Wilson 95 %; Rot: bootstrap 95 %, n >= 5)", fontsize=10)
+    fig.suptitle(
+        f"Fixed policy, swapped fingertips: {_subject(res)}, {_n_text(ns)} episodes per fingertip\n"
+        f"intervals: {_method(res)}\n"
+        "dots: SR (k/n) and mean Rot with 95 % bars (none for Rot below n 5); grey: each episode's Rot",
+        fontsize=8.5,
+    )
     fig.tight_layout()
-    return _save(fig, dest / "sr_rot.png")
+    return fig
 
 
-def per_tilt(res: Results, dest: Path) -> Path:
-    """SR (%) and Rot (turns) against palm tilt (deg), one line per fingertip, one row per object; SR with its
-    Wilson 95 % interval, Rot with its bootstrap 95 % CI (none below 5 episodes); n per point in the title."""
+def sr_rot(res: Results, dest: Path) -> Path:
+    """SR (%) and Rot (turns) per fingertip, one row per object (tilts pooled): SR as k/n with its interval,
+    Rot as the mean with its interval (none below 5 episodes) and every episode's value; the object, the
+    tilts, n and the intervals' method in the title."""
+    return _save(sr_rot_figure(res), dest / "sr_rot.png")
+
+
+def per_tilt_figure(res: Results):
+    """The figure of :func:`per_tilt` (not saved)."""
     plt = _plt()
     tips = res.tips_present()
     objs = [o for o in res.objects if res.select(obj=o)]
-    fig, axes = plt.subplots(len(objs), 2, figsize=(8, 2.9 * len(objs)), squeeze=False)
+    fig, axes = plt.subplots(len(objs), 2, figsize=(8, 3.1 * len(objs) + 0.7), squeeze=False)
+    all_ns = []
     for row, obj in zip(axes, objs):
         ns = set()
         for k, tp in enumerate(tips):
@@ -94,63 +162,148 @@ def per_tilt(res: Results, dest: Path) -> Path:
                 rot.append(v)
                 rot_e[0].append(lo)
                 rot_e[1].append(hi)
-            row[0].errorbar(ts, sr, yerr=sr_e, marker="o", capsize=2, label=tp)
-            row[1].errorbar(ts, rot, yerr=rot_e, marker="o", capsize=2, label=tp)
-        row[0].set_ylim(-3, 105)
-        n_txt = f"n {min(ns)}" + (f"-{max(ns)}" if len(ns) > 1 else "") if ns else "n 0"
+            for a, vals, err in ((row[0], sr, sr_e), (row[1], rot, rot_e)):
+                (line,) = a.plot(ts, vals, marker="o", label=tp)
+                e = np.asarray(err, float)
+                ok = np.isfinite(e).all(axis=0)
+                if ok.any():
+                    a.errorbar(
+                        np.asarray(ts)[ok],
+                        np.asarray(vals)[ok],
+                        yerr=e[:, ok],
+                        fmt="none",
+                        capsize=2,
+                        color=line.get_color(),
+                    )
+        all_ns += list(ns)
+        row[0].set_ylim(-5, 108)
         for a, lab in ((row[0], "SR (%)"), (row[1], "Rot (turns)")):
             a.set_xlabel("palm tilt (deg)")
             a.set_ylabel(lab)
             a.set_xticks(res.tilts)
-            a.set_title(f"{obj}, {n_txt} episodes per point", fontsize=9)
+            a.set_title(f"{obj}, {_n_text(ns)} episodes per point", fontsize=9)
             a.grid(alpha=0.3)
         row[1].legend(fontsize=7)
-    fig.suptitle("Per palm tilt (SR: Wilson 95 %; Rot: bootstrap 95 %, n >= 5)", fontsize=10)
+    fig.suptitle(
+        f"Per palm tilt: {_subject(res)}, {_n_text(all_ns)} episodes per point\n"
+        f"bars: 95 % intervals, {_method(res)} (no Rot bar below n 5)",
+        fontsize=8.5,
+    )
     fig.tight_layout()
-    return _save(fig, dest / "per_tilt.png")
+    return fig
 
 
-def landing(res: Results, dest: Path) -> Path:
-    """Contact density on each fingertip: every episode's contact samples (tip frame, mm) as a 2-D histogram
-    over the fingertip's outline, palmar view (y-z) above the side view (x-z); the designed patch is the
-    dashed rectangle. Titles give the patch fraction of the contact time."""
+def per_tilt(res: Results, dest: Path) -> Path:
+    """SR (%) and Rot (turns) against palm tilt (deg), one line per fingertip, one row per object; SR and Rot
+    with their intervals (Rot none below 5 episodes); the tilts, n and the intervals' method in the titles."""
+    return _save(per_tilt_figure(res), dest / "per_tilt.png")
+
+
+#: Bin size (mm) of the landing histograms.
+LANDING_BIN_MM = 1.5
+
+
+def patch_points_mm(spec) -> np.ndarray:
+    """Points (n, 3) of ``spec``'s outer surface on its own patch (tip frame, mm;
+    :func:`fingertips.patch.patch_region_points`)."""
+    import fingertips as ft
+    from fingertips.patch import patch_region_points
+
+    return patch_region_points(spec, ft.build(spec).meshes()["outer"]) * 1e3
+
+
+def _episode_weights(res: Results, tip: str) -> tuple[np.ndarray, np.ndarray]:
+    """Contact samples (n, 3, tip frame, mm) of ``tip``'s episodes and the contact time each stands for (s): an
+    episode's contact time over all fingers split evenly over its samples (they are evenly strided)."""
+    pts, w = [], []
+    for e in res.select(tip=tip):
+        lan = e["summary"].get("landing") or {}
+        samples = lan.get("samples") or []
+        if not samples:
+            continue
+        total = float(np.sum(lan.get("contact_time") or [0.0]))
+        pts += [s[1:] for s in samples]
+        w += [total / len(samples)] * len(samples)
+    return np.asarray(pts, float).reshape(-1, 3), np.asarray(w, float)
+
+
+def landing_figure(res: Results):
+    """The figure of :func:`landing` (not saved)."""
+    from matplotlib.colors import Normalize
+
     import fingertips as ft
     from fingertips.patch import designed_patch
 
     plt = _plt()
     specs = {t["name"]: ft.FingertipSpec.from_dict(t) for t in res.config["fingertips"]}
     tips = [t for t in res.tips_present() if t in specs]
-    fig, axes = plt.subplots(2, max(1, len(tips)), figsize=(2.3 * max(1, len(tips)), 5.2), squeeze=False)
+    ncol = max(1, len(tips))
+    data = {tp: _episode_weights(res, tp) for tp in tips}
+    edges = {}
+    vmax = 0.0
+    for tp in tips:
+        outer = ft.build(specs[tp]).meshes()["outer"].vertices * 1e3
+        edges[tp] = outer
+        pts, w = data[tp]
+        for a, b in ((1, 2), (0, 2)):
+            if len(pts):
+                lo, hi = outer[:, [a, b]].min(axis=0) - 2, outer[:, [a, b]].max(axis=0) + 2
+                bins = [np.arange(lo[i], hi[i] + LANDING_BIN_MM, LANDING_BIN_MM) for i in range(2)]
+                h, _, _ = np.histogram2d(pts[:, a], pts[:, b], bins=bins, weights=w)
+                vmax = max(vmax, float(h.max()))
+    norm = Normalize(0.0, vmax if vmax > 0 else 1.0)
+    fig, axes = plt.subplots(2, ncol, figsize=(2.5 * ncol + 1.2, 6.0), squeeze=False)
+    mappable = None
+    n_eps = []
     for j, tp in enumerate(tips):
-        spec = specs[tp]
-        pts = np.array(
-            [s[1:] for e in res.select(tip=tp) for s in ((e["summary"].get("landing") or {}).get("samples") or [])],
-            float,
-        ).reshape(-1, 3)
-        outer = ft.build(spec).meshes()["outer"].vertices * 1e3
-        patch = designed_patch(spec)
+        spec, outer = specs[tp], edges[tp]
+        pts, w = data[tp]
+        n_eps.append(len(res.select(tip=tp)))
+        own = patch_points_mm(spec)
         frac = res.metrics(tip=tp)["landing"]["patch_fraction"]
+        stock = designed_patch(spec).stock
         for i, (a, b, lab) in enumerate(((1, 2, ("y (mm)", "z (mm)")), (0, 2, ("x (mm)", "z (mm)")))):
             ax = axes[i, j]
             _outline(ax, outer[:, [a, b]])
             if len(pts):
                 lo, hi = outer[:, [a, b]].min(axis=0) - 2, outer[:, [a, b]].max(axis=0) + 2
-                ax.hist2d(pts[:, a], pts[:, b], bins=24, range=[[lo[0], hi[0]], [lo[1], hi[1]]], cmin=1, cmap="magma_r")
+                bins = [np.arange(lo[k], hi[k] + LANDING_BIN_MM, LANDING_BIN_MM) for k in range(2)]
+                *_, mappable = ax.hist2d(
+                    pts[:, a], pts[:, b], bins=bins, weights=w, cmin=1e-9, cmap="magma_r", norm=norm, zorder=2
+                )
+            if len(own) >= 3:
+                loop = convex_outline(own[:, [a, b]])
+                ax.plot(loop[:, 0], loop[:, 1], "--", color="#0b8f8f", lw=1.2, zorder=3)
             if i == 0:
-                y0, y1 = (v * 1e3 for v in patch.y_range)
-                z0, z1 = (v * 1e3 for v in patch.z_range)
-                ax.plot([y0, y1, y1, y0, y0], [z0, z0, z1, z1, z0], "--", color="#1f6fb2", lw=1)
-                ax.set_title(f"{tp}\npatch {100 * frac:.0f}%" if np.isfinite(frac) else f"{tp}\nno contact", fontsize=9)
-            else:
-                x = patch.palmar_x * 1e3
-                ax.plot([x, x], [patch.z_range[0] * 1e3, patch.z_range[1] * 1e3], "--", color="#1f6fb2", lw=1.5)
+                what = "cap counted as patch" if stock else "designed patch"
+                head = f"patch {100 * frac:.0f}%" if frac is not None and np.isfinite(frac) else "no contact"
+                ax.set_title(f"{tp} (n {n_eps[-1]})\n{head} · dashed: {what}", fontsize=8)
             ax.set_aspect("equal")
             ax.set_xlabel(lab[0], fontsize=7)
             ax.set_ylabel(lab[1], fontsize=7)
             ax.tick_params(labelsize=6)
-    fig.suptitle("Where the object touched each fingertip (tip frame; dashed: designed patch)", fontsize=9)
-    fig.tight_layout()
-    return _save(fig, dest / "landing.png")
+    fig.suptitle(
+        f"Where the object touched each fingertip: {_subject(res)}\n"
+        f"tip frame (x palmar, z along the finger); top: palmar face (y-z), bottom: side (x-z); "
+        f"{LANDING_BIN_MM:g} mm bins",
+        fontsize=8,
+    )
+    fig.tight_layout(rect=(0, 0, 0.86, 1))
+    cax = fig.add_axes((0.89, 0.12, 0.022, 0.72))
+    from matplotlib.cm import ScalarMappable
+
+    cb = fig.colorbar(mappable or ScalarMappable(norm=norm, cmap="magma_r"), cax=cax)
+    cb.set_label("contact time per bin (s, all episodes;\nfrom each episode's evenly spaced samples)", fontsize=7)
+    cb.ax.tick_params(labelsize=6)
+    return fig
+
+
+def landing(res: Results, dest: Path) -> Path:
+    """Contact density on each fingertip: every episode's contact samples (tip frame, mm), each weighted by the
+    contact time it stands for, as a 2-D histogram in contact seconds (one colour bar for all) over the
+    fingertip's outline, palmar view (y-z) above the side view (x-z); dashed: each tip's own patch region
+    (the cast tips' designed patch, the stock tip's cap that its patch fraction counts)."""
+    return _save(landing_figure(res), dest / "landing.png")
 
 
 def _outline(ax, pts2d: np.ndarray) -> None:
