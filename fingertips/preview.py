@@ -65,11 +65,11 @@ def preview_figure(solids: Sequence[FingertipSolid], dpi: int = 110):
     from scipy.spatial import ConvexHull
 
     n = len(solids)
-    col_w, fig_w = 2.7, 2.7 * n + 0.9
+    col_w, fig_w = 2.7, 2.7 * n + 1.2
     fig = plt.figure(figsize=(fig_w, 5.6), dpi=dpi)
     cmap = plt.get_cmap("viridis")
     norm = Normalize(-DEPTH_RANGE_MM, 0.0)
-    left = 0.15 / fig_w
+    left = 0.45 / fig_w
     w = col_w / fig_w
     prof_axes = []
     for i, sol in enumerate(solids):
