@@ -23,9 +23,7 @@ from ..errors import EvalError
 #: the fingertips). ``end``: along the task axis from its -y end (a turn about -y, the default positive
 #: direction, is counter-clockwise on screen). ``side``: the mirror of ``palm`` from the +y (index) end.
 VIEWS = {
-    "pads": View(
-        "pads", (-1.0, -0.12, -0.15), (0.0, 0.0, 1.0), fovy_deg=40.0, label="pad view (from the palm, cut away)"
-    ),
+    "pads": View("pads", (-1.0, -0.12, -0.15), (0.0, 0.0, 1.0), fovy_deg=40.0, label="pad view (palm cut away)"),
     "palm": View("palm", (0.40, -0.80, 0.45), (1.0, 0.0, 0.0), label="palm view"),
     "end": View("end", (0.12, -1.0, 0.05), (1.0, 0.0, 0.0), label="end view (along the task axis)"),
     "side": View("side", (0.40, 0.80, 0.45), (1.0, 0.0, 0.0), label="side view (index end)"),

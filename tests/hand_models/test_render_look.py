@@ -8,7 +8,7 @@ import fingertips as ft
 from fingertips.patch import classify, designed_patch
 from hand_models import variant_spec
 from hand_models.camera import View, frame_camera
-from hand_models.render_look import PATCH_LIFT, RenderLook, decorate_hand, patch_mesh
+from hand_models.render_look import PATCH_LIFT, RenderLook, decorate_hand, patch_mesh, stock_patch_mesh
 
 
 def _stl(spec, name="ff_tip_visual") -> bytes:
@@ -24,6 +24,19 @@ def test_patch_mesh_is_the_designed_patch_lifted():
     assert np.all(classify(designed_patch(tip), centroids) == 0)  # every overlay face on the patch
     p = designed_patch(tip)
     assert abs(verts[:, 0].max() - (p.palmar_x + PATCH_LIFT)) < 2e-4  # the face's apex, lifted outward
+
+
+def test_stock_tip_gets_the_cap_its_landing_counts_as_patch():
+    """The stock tip's overlay is the cap of its capsule that classify() counts as patch (about 6 x 6 mm around
+    the palmar apex), not the cast tips' 21 x 20 mm face; every decorated stock finger carries one."""
+    tip = ft.preset("stock")
+    verts, faces = stock_patch_mesh(tip, 0.012, 0.0055, np.array([0.0, 0.0, -0.0055]))
+    centroids = verts[faces].mean(axis=1)
+    assert len(faces) > 100 and np.mean(classify(designed_patch(tip), centroids) == 0) > 0.95
+    assert np.ptp(verts[:, 1]) < 0.008 and np.ptp(verts[:, 2]) < 0.008 and verts[:, 0].min() > 0.011
+    spec = variant_spec(tip)
+    names = decorate_hand(spec, tip)
+    assert len(names) == 4 and all(spec.geom(n).contype == 0 for n in names)
 
 
 def test_decoration_is_visual_only_and_adds_no_freedom():
