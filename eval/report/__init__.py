@@ -148,9 +148,15 @@ def write_report(out_dir, with_plots: bool = True, reference: str = REFERENCE, s
             md += [
                 "![SR and Rot per fingertip](sr_rot.png)",
                 "",
+                "*SR as k/n and mean Rot per fingertip and object, tilts pooled, with 95 % intervals (method and n "
+                "in the figure; no Rot interval below 5 episodes, every episode's Rot in grey).*",
+                "",
                 "![SR and Rot per tilt](per_tilt.png)",
                 "",
                 "![Contact landing per fingertip](landing.png)",
+                "",
+                "*Contact time (s per 1.5 mm bin) on each fingertip in its tip frame, palmar face above side view; "
+                "dashed: the tip's own patch region (the stock tip's is the cap its patch fraction counts).*",
                 "",
             ]
         from .strips import write_strips
