@@ -144,6 +144,7 @@ def per_tilt_figure(res: Results):
     objs = [o for o in res.objects if res.select(obj=o)]
     fig, axes = plt.subplots(len(objs), 2, figsize=(8, 3.1 * len(objs) + 0.7), squeeze=False)
     all_ns = []
+    step = max(1.5, 0.025 * (max(res.tilts) - min(res.tilts)))  # deg between the fingertips' points
     for row, obj in zip(axes, objs):
         ns = set()
         for k, tp in enumerate(tips):
@@ -153,7 +154,7 @@ def per_tilt_figure(res: Results):
                 if not g["n"]:
                     continue
                 ns.add(g["n"])
-                ts.append(t + (k - (len(tips) - 1) / 2) * 1.5)  # small offsets so error bars do not overlap
+                ts.append(t + (k - (len(tips) - 1) / 2) * step)  # small offsets so error bars do not overlap
                 v, lo, hi = _err(g, "sr", "sr_ci", 100)
                 sr.append(v)
                 sr_e[0].append(lo)
@@ -181,6 +182,7 @@ def per_tilt_figure(res: Results):
             a.set_xlabel("palm tilt (deg)")
             a.set_ylabel(lab)
             a.set_xticks(res.tilts)
+            a.set_xlim(min(res.tilts) - 4 * step, max(res.tilts) + 4 * step)  # the offset points inside
             a.set_title(f"{obj}, {_n_text(ns)} episodes per point", fontsize=9)
             a.grid(alpha=0.3)
         row[1].legend(fontsize=7)
