@@ -432,6 +432,9 @@ def hand_cmd(
 
 
 # ---------------------------------------------------------------- evaluation (stage 4)
+AddressOpt = typer.Option(
+    None, "--address", help="--executor ray: address of a running Ray cluster, HOST:PORT (default: a local runtime)."
+)
 VideoWidthOpt = typer.Option(480, "--width-px", help="Video frame width per view (px; default 480).")
 VideoHeightOpt = typer.Option(360, "--height-px", help="Video frame height (px; default 360).")
 VideoFpsOpt = typer.Option(
@@ -546,6 +549,7 @@ def eval_cmd(
     executor: str = typer.Option(
         "process", "--executor", help="process (local processes) or ray (pip install tipcast[ray])."
     ),
+    address: str | None = AddressOpt,
     video: bool = typer.Option(
         False,
         "--video",
@@ -608,6 +612,7 @@ def eval_cmd(
             resume=resume,
             workers=workers,
             executor=executor,
+            address=address,
             save_trajectories=save_trajectories,
             video=video_settings(width_px, height_px, fps, views, strip_frames) if video else False,
             video_grasp=video_grasp,
@@ -686,6 +691,7 @@ def perturb_cmd(
     ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
     executor: str = typer.Option("process", "--executor", help="process or ray."),
+    address: str | None = AddressOpt,
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in --out."),
     cache_candidates: int = typer.Option(
         1000, "--cache-candidates", help="Start-grasp candidates per object, shared by every fingertip (1..100000)."
@@ -743,6 +749,7 @@ def perturb_cmd(
             resume=resume,
             workers=workers,
             executor=executor,
+            address=address,
             on_start=start,
             on_cache=lambda _l: bar.advance(caches),
             on_record=lambda _r: bar.advance(task, 1.0 / per),
@@ -841,9 +848,7 @@ def sweep_cmd(
     ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
     executor: str = typer.Option("process", "--executor", help="process (local processes) or ray."),
-    address: str | None = typer.Option(
-        None, "--address", help="--executor ray: address of a running Ray cluster (default: a local runtime)."
-    ),
+    address: str | None = AddressOpt,
     resume: bool = typer.Option(
         False, "--resume", help="Continue the sweep in --out; finished episodes and cached stages are kept."
     ),
@@ -1191,6 +1196,8 @@ def policy_study_cmd(
     ),
     episodes: int = typer.Option(10, "--episodes", help="Evaluation episodes per fingertip, tilt and policy."),
     skip_eval: bool = typer.Option(False, "--skip-eval", help="Train only (the summary then has curves only)."),
+    executor: str = typer.Option("process", "--executor", help="Swap evaluation on process (local) or ray."),
+    address: str | None = AddressOpt,
 ) -> None:
     """The paper's vanilla-vs-GQ comparison at this machine's scale: train both rewards for every seed on the
     stock tip, swap-evaluate every policy zero-shot on the fingertips (cylinder), summarise with CIs."""
@@ -1213,7 +1220,14 @@ def policy_study_cmd(
     )
     for s_ in seed_list:  # every run's settings are checked before any training starts
         cfg.train_config("gq", s_)
-    path = run_study(cfg, out, log=lambda s_: out_console.print(s_, highlight=False), evaluate_policies=not skip_eval)
+    path = run_study(
+        cfg,
+        out,
+        log=lambda s_: out_console.print(s_, highlight=False),
+        evaluate_policies=not skip_eval,
+        executor=executor,
+        address=address,
+    )
     out_console.print(f"summary -> {path}")
 
 

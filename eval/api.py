@@ -104,6 +104,7 @@ def check_evaluate(
     executor: str = "process",
     video=False,
     save_trajectories: bool = False,
+    address: str | None = None,
 ) -> Path:
     """Check everything :func:`evaluate` will write before any work: the grid's own checks
     (:func:`eval.experiment.checks.check_run`), ``report/`` (absent, empty or an unchanged report tipcast wrote),
@@ -113,7 +114,7 @@ def check_evaluate(
 
     from .report import REPORT_KIND
 
-    out = check_run(grid, out, workers, executor, save_trajectories)
+    out = check_run(grid, out, workers, executor, save_trajectories, address)
     check_replaceable(out / "report", REPORT_KIND, "--out")
     videos = out / "videos"
     if video and os.path.lexists(videos) and (os.path.islink(videos) or not os.path.isdir(videos)):
@@ -121,6 +122,8 @@ def check_evaluate(
     if video:
         from .policies import load_policy
         from .render.video import VideoSettings
+
+        check_replaceable(videos, VIDEOS_KIND, "--out")
 
         settings = video if isinstance(video, VideoSettings) else VideoSettings()
         settings.stride(load_policy(grid.policy, direction=grid.episode.direction).spec.control_hz)
@@ -140,16 +143,18 @@ def evaluate(
     on_start: Callable[[int, int], None] | None = None,
     plots: bool = True,
     video_grasp: int | None = None,
+    address: str | None = None,
 ) -> tuple[list[str], list[Path]]:
     """Run the grid into ``out`` (journal + optional videos/ + report/). Returns (summary lines, report files).
     ``video`` (True or a :class:`eval.render.video.VideoSettings`): per fingertip, render the episode of the first
     object and tilt that starts from candidate grasp ``video_grasp`` (default: the first candidate every
     fingertip played, :func:`eval.render.video.shared_candidate`) (MP4, strip PNG, sidecar; see
-    :mod:`eval.render.video`) before the report, whose strips then include them. Paths and options are checked first
-    (:func:`check_evaluate`), so a refused run writes nothing."""
+    :mod:`eval.render.video`) before the report, whose strips then include them. ``address``: the Ray cluster of
+    ``executor="ray"``. Paths and options are checked first (:func:`check_evaluate`), so a refused run writes
+    nothing."""
     from .report import tables, write_report
 
-    out = check_evaluate(grid, out, resume, workers, executor, video, save_trajectories)
+    out = check_evaluate(grid, out, resume, workers, executor, video, save_trajectories, address)
     run = run_grid(
         grid,
         out,
@@ -160,6 +165,7 @@ def evaluate(
         on_cache=on_cache,
         on_start=on_start,
         save_trajectories=save_trajectories,
+        address=address,
     )
     lines = list(run.cache_lines)
     lines.append(
@@ -179,10 +185,47 @@ def evaluate(
         journal = {e["key"]: e["summary"] for e in records}
         for res in render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal):
             lines.append(res if isinstance(res, str) else res.line())
+        from fingertips.common import write_marker
+
+        write_marker(Path(out) / "videos", VIDEOS_KIND)
     files = write_report(out, with_plots=plots, strip_frames=strip_frames)
     lines.insert(len(run.cache_lines) + 1, tables(out)[0].markdown())
     lines.append(f"report: {Path(out) / 'report'} ({len(files)} files)")
     return lines, files
+
+
+#: The kind of ``OUT/videos/`` (marker ``.tipcast``): its files are replaced only while tipcast wrote them.
+VIDEOS_KIND = "videos"
+
+
+def _check_rendered(tips, obj: str, tilt: float, grasp, episode, records, out) -> None:
+    """Refuse (before rendering) what cannot be rendered from the journal: a fingertip without a finished
+    episode in cell (``obj``, ``tilt``), an ``episode`` index or a candidate ``grasp`` it did not play."""
+    cell = {t: [r for r in records if r["tip"] == t and r["object"] == obj and float(r["tilt"]) == tilt] for t in tips}
+    for t, recs in cell.items():
+        if not recs:
+            raise EvalError(
+                f"the journal in {out} has no finished episode of fingertip {t!r}, object {obj!r}, tilt {tilt:g}; "
+                "valid: a cell the run finished episodes of (tipcast eval --resume finishes it)"
+            )
+        if episode is not None and episode not in {r["index"] for r in recs}:
+            done = sorted(r["index"] for r in recs)
+            raise EvalError(
+                f"--episode = {episode}: fingertip {t!r} has no finished episode {episode} in this cell; valid: "
+                f"{_span(done)}"
+            )
+        if grasp is not None:
+            played = sorted({r["candidate"] for r in recs if r.get("candidate") is not None})
+            if played and grasp not in played:
+                raise EvalError(
+                    f"--grasp = {grasp}: fingertip {t!r} played no episode from that candidate in this cell; "
+                    f"valid: {_span(played)}"
+                )
+
+
+def _span(values: list[int], n: int = 8) -> str:
+    shown = ", ".join(str(v) for v in values[:n])
+    return shown + (f", ... ({len(values)} in all)" if len(values) > n else "")
 
 
 def _video_requests(grid, tips, obj: str, tilt: float, grasp, episode, records) -> list[dict]:
@@ -231,7 +274,7 @@ def render_run(
     ``out/videos/``, then rewrite ``out/report/``. Per fingertip (default: all of the run's), the episode
     ``episode`` of (``obj``, ``tilt``) (default: the run's first), or the one starting from candidate grasp
     ``grasp`` (default: the first candidate every rendered fingertip played). Returns the output lines."""
-    from fingertips.common import check_out_dir, check_replaceable
+    from fingertips.common import check_out_dir, check_replaceable, write_marker
 
     from .experiment.journal import read_journal
     from .experiment.spec import grid_from_config
@@ -271,11 +314,14 @@ def render_run(
     if os.path.lexists(videos) and (os.path.islink(videos) or not os.path.isdir(videos)):
         raise EvalError(f"OUT: {videos} is not a folder; valid: a folder for the videos (move it away)")
     check_replaceable(out / "report", REPORT_KIND, "OUT")
+    check_replaceable(videos, VIDEOS_KIND, "OUT")
+    _check_rendered(tips, obj, tilt, grasp, episode, eps, out)
     reqs = _video_requests(grid, tips, obj, tilt, grasp, episode, eps)
     journal = {e["key"]: e["summary"] for e in eps}
     lines = [
         r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings, journal=journal)
     ]
+    write_marker(videos, VIDEOS_KIND)
     _table, files = report(out, strip_frames=settings.strip_frames)
     lines.append(f"report: {out / 'report'} ({len(files)} files)")
     return lines

@@ -14,6 +14,7 @@ A ``stock`` fingertip is the Allegro's own 12 mm hemispherical tip (simulation o
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from dataclasses import dataclass, field
 
@@ -156,12 +157,40 @@ class FingertipSpec:
 
     @staticmethod
     def from_dict(d: dict) -> FingertipSpec:
-        """Inverse of :meth:`to_dict`."""
-        d = dict(d)
-        core = dict(d.pop("core", {}))
-        inserts = InsertSpec(**core.pop("inserts", {}))
-        mapping = ContactMapping(**d.pop("mapping", {}))
+        """Inverse of :meth:`to_dict`. Read from a file, so every field's JSON type is checked first (a number
+        for a float field, an integer for an int, a string for a str; unknown fields refused): FingertipError
+        naming the field (``spec.kx``, ``spec.core.inserts.count``)."""
+        d = _typed(FingertipSpec, d, "spec")
+        core = _typed(CoreSpec, d.pop("core", {}), "spec.core")
+        inserts = InsertSpec(**_typed(InsertSpec, core.pop("inserts", {}), "spec.core.inserts"))
+        mapping = ContactMapping(**_typed(ContactMapping, d.pop("mapping", {}), "spec.mapping"))
         return FingertipSpec(core=CoreSpec(inserts=inserts, **core), mapping=mapping, **d)
+
+
+#: JSON types of the spec fields' annotations (the nested specs are checked on their own).
+_JSON_TYPES = {
+    "float": ("a number", lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)),
+    "int": ("an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "str": ("a string", lambda v: isinstance(v, str)),
+    "CoreSpec": ("an object", lambda v: isinstance(v, dict)),
+    "InsertSpec": ("an object", lambda v: isinstance(v, dict)),
+    "ContactMapping": ("an object", lambda v: isinstance(v, dict)),
+}
+
+
+def _typed(cls, d, where: str) -> dict:
+    """A copy of ``d`` (a spec's dict read from a file) whose keys are fields of ``cls`` with values of their JSON
+    type; FingertipError naming the first field that is not."""
+    if not isinstance(d, dict):
+        raise FingertipError(f"{where} = {str(d)[:40]!r} is not an object; valid: the fields of {cls.__name__}")
+    fields = {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    for k, v in d.items():
+        if k not in fields:
+            raise FingertipError(f"{where}.{str(k)[:40]} is not a field; valid: {', '.join(fields)}")
+        what, ok = _JSON_TYPES[fields[k]]
+        if not ok(v):
+            raise FingertipError(f"{where}.{k} = {json.dumps(v)[:40]} is not {what}; valid: {what} ({fields[k]})")
+    return dict(d)
 
 
 def _finite(name: str, value, unit: str = "m") -> float:

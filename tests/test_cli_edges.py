@@ -541,3 +541,280 @@ def test_failed_write_leaves_nothing_behind(tmp_path):
             (tmp / "a.stl").write_bytes(b"second")
             raise RuntimeError("interrupted")
     assert snapshot(tmp_path) == first
+
+
+# ---------------------------------------------------------------- files read back (issue #26)
+def _refused_everywhere(argvs, root: Path, needle: str, capsys) -> None:
+    before = snapshot(root)
+    for argv in argvs:
+        code, _, err = run_cli(argv, capsys)
+        _check_refused(code, err, needle, before, snapshot(root))
+
+
+def _landing(**change):
+    land = {
+        "regions": ["patch", "rim", "outside"],
+        "fractions": [[1.0, 0.0, 0.0]] * 4,
+        "contact_time": [1.0, 1.0, 1.0, 1.0],
+        "normal": [[0.0, 0.0, 1.0]] * 4,
+        "patch_fraction": 1.0,
+        "samples": [[0, 1.0, 2.0, 3.0]],
+    }
+    land.update(change)
+    return land
+
+
+def _records(lines: list[bytes]) -> dict[str, tuple[list[bytes], str]]:
+    """Journals whose lines parse but do not fit the run or the runner's landing record."""
+    head, ep = lines[0], json.loads(lines[1])
+
+    def ep_with(summary=None, **kw):
+        e = {**ep, **kw}
+        if summary is not None:
+            e["summary"] = {**ep["summary"], **summary}
+        e["key"] = f"{e['tip']}|{e['object']}|{float(e['tilt']):g}|{e['index']}"
+        return json.dumps(e).encode() + b"\n"
+
+    return {
+        "foreign-tip": ([head, ep_with(tip="orth")], "not a fingertip of the run"),
+        "foreign-object": ([head, ep_with(object="ball")], "not an object of the run"),
+        "foreign-tilt": ([head, ep_with(tilt=45.0)], "not a tilt of the run"),
+        "index-outside": ([head, ep_with(index=99)], "outside the run's 0..1"),
+        "landing-string": ([head, ep_with(summary={"landing": "x"})], "summary.landing"),
+        "landing-rows": ([head, ep_with(summary={"landing": _landing(fractions=[[1.0]])})], "landing.fractions"),
+        "landing-time": ([head, ep_with(summary={"landing": _landing(contact_time="1")})], "landing.contact_time"),
+        "landing-patch": ([head, ep_with(summary={"landing": _landing(patch_fraction=7)})], "patch_fraction"),
+        "landing-samples": ([head, ep_with(summary={"landing": _landing(samples=[[9, 0, 0, 0]])})], "samples"),
+    }
+
+
+def test_journal_records_the_run_does_not_have_are_refused_by_report_resume_and_video(small_run, tmp_path, capsys):
+    lines = (small_run / "journal.jsonl").read_bytes().splitlines(keepends=True)
+    table = {**_records(lines), **{k: v for k, v in _corrupt(lines).items() if k in ("nul-bytes", "list-line")}}
+    for name, (body, words) in table.items():
+        run = tmp_path / name
+        shutil.copytree(small_run, run, symlinks=True)
+        (run / "journal.jsonl").write_bytes(b"".join(body))
+        argvs = (["report", run], ["eval", *EV, "--out", run, "--resume"], ["video", run])
+        before = snapshot(run)
+        for argv in argvs:
+            code, _, err = run_cli(argv, capsys)
+            _check_refused(code, err, words, before, snapshot(run))
+            assert "line 2" in err, (name, err)
+
+
+def test_video_refuses_what_the_journal_cannot_render_before_rendering(small_run, tmp_path, capsys):
+    run = tmp_path / "run"
+    shutil.copytree(small_run, run, symlinks=True)
+    for argv, needle in (
+        (["video", run, "--grasp", "99999"], "--grasp = 99999"),
+        (["video", run, "--episode", "5"], "--episode = 5"),
+        (["video", run, "--fingertips", "orth"], "--fingertips"),
+    ):
+        _refused_everywhere([argv], run, needle, capsys)
+    (run / "journal.jsonl").write_bytes((small_run / "journal.jsonl").read_bytes().splitlines(keepends=True)[0])
+    _refused_everywhere([["video", run]], run, "no finished episode", capsys)
+    shutil.copytree(small_run, tmp_path / "mine", symlinks=True)
+    (tmp_path / "mine" / "videos").mkdir()
+    (tmp_path / "mine" / "videos" / "stock__cylinder__0__0.mp4").write_bytes(b"my own video")
+    _refused_everywhere([["video", tmp_path / "mine"]], tmp_path / "mine", "videos", capsys)
+
+
+def test_typed_fields_of_design_files(tmp_path, capsys):
+    code, _, err = run_cli(["fingertip", "--preset", "aligned", "--out", tmp_path / "tips"], capsys)
+    assert code == 0, err
+    design = tmp_path / "tips" / "aligned" / "design.json"
+    good = json.loads(design.read_text())
+    for field_, value, needle in (
+        ("kx", "30", "spec.kx"),
+        ("width", True, "spec.width"),
+        ("name", 5, "spec.name"),
+        ("bogus", 1.0, "spec.bogus"),
+        ("core", [], "spec.core"),
+    ):
+        doc = json.loads(json.dumps(good))
+        doc["spec"][field_] = value
+        design.write_text(json.dumps(doc))
+        _refused_everywhere(
+            [["eval", *EV[2:], "--fingertips", design.parent, "--out", tmp_path / "new"]], tmp_path, needle, capsys
+        )
+        assert not (tmp_path / "new").exists()
+
+
+# the tiny training run of these tests: one update of 64 env steps, 1 s episodes, in this process
+TRAIN = ["policy", "train", "--workers", "0", "--envs-per-worker", "1", "--cap-s", "1"]
+
+
+@pytest.fixture(scope="module")
+def train_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("train") / "run"
+    code, _, _ = run_cli([*TRAIN, "--steps", "64", "--out", out])
+    assert code == 0 and (out / "policy.npz").is_file() and (out / "checkpoint.msgpack").is_file()
+    return out
+
+
+def _edit_json(path: Path, **change) -> None:
+    doc = json.loads(path.read_text())
+    for k, v in change.items():
+        if v is KeyError:
+            doc.pop(k)
+        else:
+            doc[k] = v
+    path.write_text(json.dumps(doc))
+
+
+def _as_folder(path: Path) -> None:
+    path.unlink()
+    path.mkdir()
+    (path / "x").write_text("a folder where a file should be\n")
+
+
+TRAIN_DAMAGE = {
+    "steps-1e99": (lambda r: _edit_json(r / "checkpoint.json", steps=1e99), "steps = 1e+99"),
+    "steps-string": (lambda r: _edit_json(r / "checkpoint.json", steps="64"), "steps"),
+    "steps-more-than-run": (lambda r: _edit_json(r / "checkpoint.json", steps=128, iteration=2), "records 64"),
+    "steps-not-updates": (lambda r: _edit_json(r / "checkpoint.json", steps=65), "steps = 65"),
+    "no-curriculum": (lambda r: _edit_json(r / "checkpoint.json", curriculum=KeyError), "curriculum"),
+    "curriculum-stage": (
+        lambda r: _edit_json(r / "checkpoint.json", curriculum={"stage": 9, "ema": None, "stage_steps": 0}),
+        "curriculum.stage",
+    ),
+    "meta-list": (lambda r: (r / "checkpoint.json").write_text("[1]"), "checkpoint.json"),
+    "meta-folder": (lambda r: _as_folder(r / "checkpoint.json"), "not a regular file"),
+    "state-folder": (lambda r: _as_folder(r / "checkpoint.msgpack"), "not a regular file"),
+    "state-damaged": (lambda r: (r / "checkpoint.msgpack").write_bytes(b"\x93garbage"), "checkpoint.msgpack"),
+    "curves-garbage": (lambda r: (r / "curves.csv").write_bytes(bytes(range(256))), "curves.csv"),
+    "curves-text": (lambda r: (r / "curves.csv").write_text("iteration,env_steps\n1,x\n"), "curves.csv line 1"),
+    "curves-number": (
+        lambda r: (r / "curves.csv").write_text(
+            (r / "curves.csv").read_text().replace("\n1,64,", "\n1,sixty-four,", 1)
+        ),
+        "env_steps = 'sixty-four'",
+    ),
+    "run-list": (lambda r: (r / "run.json").write_text("[]"), "run.json"),
+    "user-policy": (lambda r: (r / "policy.npz").write_bytes(b"my own policy"), "policy.npz"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TRAIN_DAMAGE))
+def test_training_run_files_are_checked_before_any_work(train_run, tmp_path, capsys, name):
+    run = tmp_path / "run"
+    shutil.copytree(train_run, run, symlinks=True)
+    damage, needle = TRAIN_DAMAGE[name]
+    damage(run)
+    t0 = time.perf_counter()
+    _refused_everywhere([[*TRAIN, "--steps", "128", "--resume", "--out", run]], tmp_path, needle, capsys)
+    assert time.perf_counter() - t0 < 5.0, "refused only after work"
+
+
+def test_policy_study_never_replaces_a_users_summary(tmp_path, capsys):
+    out = tmp_path / "study"
+    (out / "summary").mkdir(parents=True)
+    (out / "summary" / "summary.md").write_text("my own summary\n")
+    argv = ["policy", "study", "--out", out, "--steps", "64", "--seeds", "0", "--workers", "0", "--skip-eval"]
+    _refused_everywhere([argv], tmp_path, "summary", capsys)
+
+
+def _search_args(out: Path, trials: int = 2) -> list:
+    return [
+        "sweep",
+        "--search",
+        "--kx",
+        "0:30",
+        "--ky",
+        "0:30",
+        "--objects",
+        "cylinder",
+        "--tilts",
+        "0",
+        "--episodes",
+        "2",
+        "--cap-s",
+        "1",
+        "--cache-candidates",
+        "3",
+        "--trials",
+        str(trials),
+        "--workers",
+        "1",
+        "--objective",
+        "rot",
+        "--no-plots",
+        "--out",
+        out,
+    ]
+
+
+@pytest.fixture(scope="module")
+def study_folder(tmp_path_factory) -> Path:
+    """A search's folder as a killed search leaves it: sweep.json and a study with one running trial (made
+    through Optuna itself, no simulation)."""
+    from eval.sweep import make_sweep, search
+    from eval.sweep.store import write_header
+
+    out = tmp_path_factory.mktemp("search") / "s"
+    spec = make_sweep(
+        "0:30", "0:30", "cylinder", "0", 2, cap_s=1.0, cache_candidates=3, objective="rot", search=True, trials=2
+    )
+    write_header(spec, out)
+    t = search.open_study(spec, out).ask(search.distributions(spec))
+    t.set_user_attr("owner", search.owner())
+    return out
+
+
+STUDY_DAMAGE = {
+    "garbage": (b"garbage\n", "not JSON"),
+    "nul": (b'{"op_code": 4,\0 "worker_id": "w"}\n', "NUL"),
+    "list": (b"[1, 2]\n", "list"),
+    "not-utf8": (b'{"op_code": "\xff"}\n', "UTF-8"),
+    "unknown-op": (b'{"op_code": 99, "worker_id": "w"}\n', "op_code = 99"),
+    "op-string": (b'{"op_code": "4", "worker_id": "w"}\n', "op_code"),
+    "no-worker": (b'{"op_code": 4, "study_id": 0}\n', "worker_id"),
+    "no-field": (b'{"op_code": 5, "worker_id": "w", "trial_id": 0}\n', "param_name"),
+    "replay": (b'{"op_code": 0, "worker_id": "w", "study_name": "x", "directions": [7]}\n', "cannot replay"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(STUDY_DAMAGE))
+def test_damaged_study_journal_is_refused_in_one_line(study_folder, tmp_path, capsys, name):
+    out = tmp_path / "s"
+    shutil.copytree(study_folder, out, symlinks=True)
+    line, needle = STUDY_DAMAGE[name]
+    good = (out / "study.journal").read_bytes()
+    n = good.count(b"\n") + 1
+    (out / "study.journal").write_bytes(good + line + b'{"op_code": 4, "worker_id": "w", "study_id": 0}\n')
+    _refused_everywhere([[*_search_args(out), "--resume"]], tmp_path, f"line {n} is damaged", capsys)
+    _refused_everywhere([[*_search_args(out), "--resume"]], tmp_path, needle, capsys)
+
+
+def test_study_journal_folder_is_refused(study_folder, tmp_path, capsys):
+    out = tmp_path / "s"
+    shutil.copytree(study_folder, out, symlinks=True)
+    _as_folder(out / "study.journal")
+    _refused_everywhere([[*_search_args(out), "--resume"]], tmp_path, "not a regular file", capsys)
+
+
+# ---------------------------------------------------------------- Ray addresses
+ADDRESS_CMDS = {
+    "eval": ["eval", *EV, "--out", "{NEW}"],
+    "perturb": ["perturb", *EV[:6], "--grasps", "1", "--out", "{NEW}"],
+    "sweep": ["sweep", "--kx", "0", "--ky", "0", "--tilts", "0", "--episodes", "1", "--out", "{NEW}"],
+    "policy-study": ["policy", "study", "--steps", "64", "--seeds", "0", "--out", "{NEW}"],
+}
+
+
+@pytest.mark.parametrize("cmd", sorted(ADDRESS_CMDS))
+def test_dead_ray_address_is_refused_within_seconds_before_anything_is_written(box, inputs, capsys, cmd):
+    import socket
+
+    with socket.socket() as s:  # a port where nothing listens
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    argv = _fill(ADDRESS_CMDS[cmd], box, inputs)
+    t0 = time.perf_counter()
+    _refused_everywhere([[*argv, "--executor", "ray", "--address", f"127.0.0.1:{port}"]], box, "--address", capsys)
+    assert time.perf_counter() - t0 < 10.0
+    for bad in ("", "nohost", "127.0.0.1:99999"):
+        _refused_everywhere([[*argv, "--executor", "ray", "--address", bad]], box, "--address", capsys)
+    _refused_everywhere([[*argv, "--address", f"127.0.0.1:{port}"]], box, "--executor ray", capsys)
+    assert not (box / "new").exists()

@@ -6,7 +6,7 @@ Modules: :mod:`.pool` (:class:`Executor`: this process, a spawn pool, or Ray; :f
 """
 
 from .pool import EXECUTORS, Executor, run_jobs
-from .ray_exec import require_ray
+from .ray_exec import check_address, require_ray
 from .state import process_state
 
-__all__ = ["EXECUTORS", "Executor", "process_state", "require_ray", "run_jobs"]
+__all__ = ["EXECUTORS", "Executor", "check_address", "process_state", "require_ray", "run_jobs"]

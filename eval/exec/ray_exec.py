@@ -28,6 +28,47 @@ def require_ray():
     return ray
 
 
+#: Seconds a probe of ``--address`` waits for the cluster's port before the run is refused.
+PROBE_S = 3.0
+
+
+def check_address(address: str | None, executor: str = "ray", timeout_s: float = PROBE_S) -> None:
+    """Refuse (EvalError, one line, within ``timeout_s``) an ``--address`` that cannot be a running Ray cluster:
+    given without ``--executor ray``, empty, not ``HOST:PORT`` (or ``ray://HOST:PORT``, or ``auto``), or a port
+    where nothing accepts a TCP connection (a dead address would otherwise make ``ray.init`` hang for minutes).
+    ``address`` None: ``RAY_ADDRESS`` when set (with ``--executor ray``), else nothing to check."""
+    import socket
+
+    if address is not None and executor != "ray":
+        raise EvalError(f"--address = {address!r} needs --executor ray; valid: --executor ray --address HOST:PORT")
+    if executor != "ray":
+        return
+    what = "--address"
+    if address is None:
+        address, what = os.environ.get("RAY_ADDRESS"), "RAY_ADDRESS"
+        if not address:
+            return
+    text = str(address).strip()
+    if not text:
+        raise EvalError(f"{what} = '' is empty; valid: the address of a running Ray cluster (HOST:PORT or auto)")
+    if text == "auto" or text == "local":
+        return
+    hostport = text.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise EvalError(f"{what} = {text!r}; valid: HOST:PORT of a running Ray cluster (port 1..65535), or auto")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        reason = "timed out" if isinstance(exc, TimeoutError) else (exc.strerror or type(exc).__name__)
+        raise EvalError(
+            f"{what} = {text!r}: no Ray cluster answers there ({reason} within {timeout_s:g} s); valid: the address "
+            "of a running Ray cluster (ray start --head), or leave it out for a local runtime"
+        ) from None
+
+
 class RaySession:
     """A Ray connection for ``workers`` tasks in flight: started by :meth:`open` (a local runtime, or the
     cluster at ``address`` / ``RAY_ADDRESS``; an already initialised Ray is used as it is) and shut down by

@@ -12,12 +12,18 @@ from .spec import GridSpec, _is_int
 
 
 def check_run(
-    grid: GridSpec, out_dir, workers: int = 1, executor: str = "process", save_trajectories: bool = False
+    grid: GridSpec,
+    out_dir,
+    workers: int = 1,
+    executor: str = "process",
+    save_trajectories: bool = False,
+    address: str | None = None,
 ) -> Path:
     """Check everything :func:`eval.experiment.driver.run_grid` needs before it writes anything (raises
     EvalError / PathError): the executor (Ray importable for ``"ray"``), the worker count, ``out_dir`` (a folder
     or creatable, its journal a regular file if present, ``trajectories/`` a folder if present) and the
-    grasp-cache folder. Returns ``out_dir`` as a Path."""
+    grasp-cache folder; with Ray, that ``address`` (or ``RAY_ADDRESS``) answers
+    (:func:`eval.exec.check_address`, a few seconds at most). Returns ``out_dir`` as a Path."""
     from fingertips.common import check_out_dir
 
     if executor not in EXECUTORS:
@@ -36,8 +42,11 @@ def check_run(
             grid.cache_dir if grid.cache_dir else default_cache_dir(),
             "--cache-dir" if grid.cache_dir else "grasp cache folder ($TIPCAST_CACHE/grasps)",
         )
+    from ..exec import check_address
+
     if executor == "ray":
         from ..exec import require_ray
 
         require_ray()
+    check_address(address, executor)
     return out_dir

@@ -49,6 +49,7 @@ def run_grid(
     on_start: Callable[[int, int], None] | None = None,
     pool: Executor | None = None,
     on_phase: Callable[[str, float], None] | None = None,
+    address: str | None = None,
 ) -> GridRun:
     """Run every pending episode of ``grid`` and journal it in ``out_dir``.
 
@@ -56,8 +57,9 @@ def run_grid(
     (progress bars); ``on_cache(line)`` after each grasp-cache build; ``on_start(n_caches, n_episodes)`` once the
     pending work is known. ``limit``: run at most this many pending episodes (then stop; resume later).
     ``pool``: an open :class:`eval.exec.Executor` to run on (else one is opened for this call);
-    ``on_phase(name, seconds)``: wall time of the grasp-cache and episode phases.
-    Every input and path is checked (:func:`.checks.check_run`) before the journal is touched."""
+    ``on_phase(name, seconds)``: wall time of the grasp-cache and episode phases. ``address``: the Ray cluster
+    (``--executor ray``; checked to answer first). Every input and path is checked (:func:`.checks.check_run`)
+    before the journal is touched."""
     return run_grids(
         [(grid, out_dir)],
         resume=resume,
@@ -70,6 +72,7 @@ def run_grid(
         on_start=on_start,
         pool=pool,
         on_phase=on_phase,
+        address=address,
     )[0]
 
 
@@ -86,6 +89,7 @@ def run_grids(
     upto: int | None = None,
     pool: Executor | None = None,
     on_phase: Callable[[str, float], None] | None = None,
+    address: str | None = None,
 ) -> list[GridRun]:
     """:func:`run_grid` for several grids at once, each ``(grid, out_dir)`` with its own journal, through one
     executor (a sweep runs one grid per fingertip). Fingertip names must differ between the grids (each
@@ -93,7 +97,8 @@ def run_grids(
     < ``upto`` of every cell (successive halving: the next call runs more). ``limit`` counts over all grids.
     Grasp caches are built first (all grids), then the episodes; ``on_phase(name, seconds)`` gets the wall time
     of each phase ("caches", "episodes")."""
-    runs = [(g, check_run(g, o, workers, executor, save_trajectories)) for g, o in runs]
+    probe = address if pool is None else None  # an open pool is connected already
+    runs = [(g, check_run(g, o, workers, executor, save_trajectories, probe)) for g, o in runs]
     owner: dict[str, int] = {}
     for k, (g, _o) in enumerate(runs):
         for s in g.fingertips:
@@ -146,7 +151,7 @@ def run_grids(
                 on_episode(record)
 
         with contextlib.ExitStack() as own:
-            runner = pool if pool is not None else own.enter_context(Executor(executor, workers))
+            runner = pool if pool is not None else own.enter_context(Executor(executor, workers, address))
             phases = (
                 ("caches", warm_job, warm_batches, cache_done),
                 ("episodes", episode_job, [jobs_eps], episode_done),

@@ -192,7 +192,60 @@ def check_episode(rec: dict) -> str | None:
     mig = s.get("migration")
     if mig is not None and (not isinstance(mig, list) or len(mig) != 4 or not all(_number(x) for x in mig)):
         return "the episode's summary.migration is not four numbers (m)"
+    return check_landing(s.get("landing"))
+
+
+def _numbers(v, n: int | None = None, null: bool = False) -> bool:
+    return isinstance(v, list) and (n is None or len(v) == n) and all(_number(x) or (null and x is None) for x in v)
+
+
+def check_landing(land) -> str | None:
+    """What is wrong with an episode's ``summary.landing`` (None: absent, null, or what the runner writes: per
+    tip (4) region ``fractions`` and ``contact_time`` (s), ``patch_fraction`` 0..1 or null, ``samples`` rows of
+    tip index and x, y, z in mm)."""
+    if land is None:
+        return None
+    if not isinstance(land, dict):
+        return "the episode's summary.landing is not an object or null"
+    fr = land.get("fractions")
+    if not isinstance(fr, list) or len(fr) != 4 or not all(_numbers(row) and row for row in fr):
+        return "the episode's summary.landing.fractions is not 4 rows of region fractions"
+    if len({len(row) for row in fr}) != 1:
+        return "the episode's summary.landing.fractions rows differ in length"
+    if not _numbers(land.get("contact_time"), 4):
+        return "the episode's summary.landing.contact_time is not four numbers (s)"
+    pf = land.get("patch_fraction")
+    if pf is not None and not (_finite(pf) and 0 <= pf <= 1):
+        return f"the episode's summary.landing.patch_fraction = {json.dumps(pf)[:30]} is not null or 0..1"
+    samples = land.get("samples")
+    if samples is not None and not (
+        isinstance(samples, list) and all(_numbers(r, 4) and r[0] in (0, 1, 2, 3) for r in samples)
+    ):
+        return "the episode's summary.landing.samples is not rows of (tip index 0..3, x, y, z mm)"
     return None
+
+
+def check_in_run(rec: dict, header: dict) -> str | None:
+    """What is wrong with an episode record for the run its ``header`` describes: a fingertip, object, tilt or
+    episode index the run does not have (None when it is one of the run's cells and indices)."""
+    cfg = header["config"]
+    tips = {x["name"] for x in cfg["fingertips"]}
+    tips |= {h.get(k) for h in cfg.get("hands") or () if isinstance(h, dict) for k in ("name", "tip")}
+    if rec["tip"] not in tips:
+        return f"the episode's tip {rec['tip']!r} is not a fingertip of the run"
+    if rec["object"] not in {x["name"] for x in cfg["objects"]}:
+        return f"the episode's object {rec['object']!r} is not an object of the run"
+    if float(rec["tilt"]) not in {float(t) for t in cfg["tilts"]}:
+        return f"the episode's tilt {rec['tilt']!r} is not a tilt of the run (deg)"
+    n = cfg.get("episodes")
+    reps = cfg.get("replicates", 1)
+    if _is_count(n) and _is_count(reps) and rec["index"] >= n * reps:
+        return f"the episode's index {rec['index']} is outside the run's 0..{n * reps - 1}"
+    return None
+
+
+def _is_count(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 1
 
 
 def read_journal(path, kind: JournalKind | None = None) -> tuple[dict | None, list[dict]]:
@@ -220,6 +273,8 @@ def read_journal(path, kind: JournalKind | None = None) -> tuple[dict | None, li
                         header = rec
                     elif rec.get("type") == rtype:
                         problem = f"{_a(rtype)} before the header" if header is None else kind.check_record(rec)
+                        if problem is None and kind.check_in_run is not None:
+                            problem = kind.check_in_run(rec, header)
                     else:
                         problem = f"a record of type {json.dumps(rec.get('type'))[:30]}; valid: header, {rtype}"
                 if problem is not None:
@@ -267,7 +322,8 @@ class JournalKind:
     writer: str
     check_header: Callable[[dict], str | None]
     check_record: Callable[[dict], str | None]
+    check_in_run: Callable[[dict, dict], str | None] | None = None
 
 
 #: The evaluation's journal: ``journal.jsonl``, one episode per line.
-EPISODES = JournalKind(JOURNAL_NAME, "episode", "episode", "tipcast eval", check_header, check_episode)
+EPISODES = JournalKind(JOURNAL_NAME, "episode", "episode", "tipcast eval", check_header, check_episode, check_in_run)

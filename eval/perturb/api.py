@@ -15,12 +15,19 @@ from .report import REPORT_KIND, load_summary, write_report
 from .spec import PerturbGrid
 
 
-def check_run(pgrid: PerturbGrid, out, resume: bool = False, workers: int = 2, executor: str = "process") -> Path:
+def check_run(
+    pgrid: PerturbGrid,
+    out,
+    resume: bool = False,
+    workers: int = 2,
+    executor: str = "process",
+    address: str | None = None,
+) -> Path:
     """Everything :func:`perturb` writes, checked first: the run (:func:`eval.perturb.driver.check_perturb`) and
     ``OUT/report/`` (absent, empty or a perturbation report tipcast wrote)."""
     from fingertips.common import check_replaceable
 
-    out = check_perturb(pgrid, out, workers, executor, resume)
+    out = check_perturb(pgrid, out, workers, executor, resume, address)
     check_replaceable(out / "report", REPORT_KIND, "--out")
     return out
 
@@ -37,10 +44,11 @@ def perturb(
     plots: bool = True,
     contact: bool = True,
     pool=None,
+    address: str | None = None,
 ) -> tuple[list[str], list[Path]]:
     """Run ``pgrid`` into ``out`` (``perturb.jsonl``, ``contact.json`` with the contact-level ramps of its
     fingertips when ``contact``, ``report/``). Returns (summary lines, report files)."""
-    out = check_run(pgrid, out, resume, workers, executor)
+    out = check_run(pgrid, out, resume, workers, executor, address if pool is None else None)
     run = run_perturb(
         pgrid,
         out,
@@ -51,6 +59,7 @@ def perturb(
         on_cache=on_cache,
         on_start=on_start,
         pool=pool,
+        address=address,
     )
     lines = list(run.cache_lines)
     lines.append(

@@ -37,14 +37,21 @@ class PerturbRun:
     phases: dict = field(default_factory=dict)
 
 
-def check_perturb(pgrid: PerturbGrid, out_dir, workers: int = 1, executor: str = "process", resume: bool = False):
+def check_perturb(
+    pgrid: PerturbGrid,
+    out_dir,
+    workers: int = 1,
+    executor: str = "process",
+    resume: bool = False,
+    address: str | None = None,
+):
     """Everything :func:`run_perturb` checks before it writes anything (EvalError / PathError, one line): the
     grid's run checks (executor, workers, ``--out``, grasp-cache folder), the perturbation journal's path, both
     policies (loaded and shape-checked) and, if the journal exists, that ``--resume`` may continue it. Returns
     ``out_dir`` as a Path."""
     from ..policies import load_policy
 
-    out_dir = check_run(pgrid.grid, out_dir, workers, executor)
+    out_dir = check_run(pgrid.grid, out_dir, workers, executor, address=address)
     check_journal_path(out_dir / JOURNAL_NAME, PERTURB)
     direction = pgrid.grid.episode.direction
     load_policy(pgrid.grid.policy, direction=direction)
@@ -74,11 +81,12 @@ def run_perturb(
     on_start: Callable[[int, int], None] | None = None,
     pool: Executor | None = None,
     limit: int | None = None,
+    address: str | None = None,
 ) -> PerturbRun:
     """Run every pending start of ``pgrid`` and journal its records in ``out_dir``. ``on_record(record)`` after
     each journaled record, ``on_cache(line)`` after each grasp-cache chunk, ``on_start(n_cache_jobs, n_starts)``
     once the pending work is known; ``pool``: an open executor to run on; ``limit``: at most this many starts."""
-    out_dir = check_perturb(pgrid, out_dir, workers, executor, resume)
+    out_dir = check_perturb(pgrid, out_dir, workers, executor, resume, address if pool is None else None)
     grid = pgrid.grid
     cfg = perturb_job_config(pgrid)
     starts = pgrid.starts()
@@ -120,7 +128,7 @@ def run_perturb(
                         on_record(r)
 
         with contextlib.ExitStack() as own:
-            runner = pool if pool is not None else own.enter_context(Executor(executor, workers))
+            runner = pool if pool is not None else own.enter_context(Executor(executor, workers, address))
             t0 = time.perf_counter()
             for batch in twins_last([grid], warm):
                 if batch:

@@ -76,14 +76,15 @@ def run_study(
     log: Callable[[str], None] = print,
     on_progress: Callable[[str, int, int], None] | None = None,
     evaluate_policies: bool = True,
+    executor: str = "process",
+    address: str | None = None,
 ) -> Path:
-    """Train every arm x seed (resuming), evaluate each policy, write ``summary/``. Returns the summary file."""
-    from fingertips.common import check_out_dir
-
+    """Train every arm x seed (resuming), evaluate each policy (on ``executor``: process, or Ray at ``address``),
+    write ``summary/``. Returns the summary file. Every folder it will write is checked first
+    (:func:`check_study`), so a refused study writes nothing."""
     from ..api import evaluate, make_grid
 
-    out = check_out_dir(out, "--out")
-    configs = {(arm, s): cfg.train_config(arm, s) for arm in ARMS for s in cfg.seeds}  # all checked first
+    out, configs = check_study(cfg, out, evaluate_policies, executor, address)
     for (arm, seed), tc in configs.items():
         name = f"{arm}-s{seed}"
         log(f"train {name}: {cfg.steps} env steps")
@@ -103,9 +104,64 @@ def run_study(
             grid = make_grid(
                 ",".join(cfg.fingertips), cfg.object, ",".join(f"{t:g}" for t in cfg.tilts), cfg.episodes, 0, policy
             )
-            lines, _ = evaluate(grid, out / "eval" / name, resume=True, workers=max(1, cfg.workers), plots=False)
+            lines, _ = evaluate(
+                grid,
+                out / "eval" / name,
+                resume=True,
+                workers=max(1, cfg.workers),
+                plots=False,
+                executor=executor,
+                address=address,
+            )
             log(f"eval {name}: {lines[-2] if len(lines) > 1 else lines[-1]}")
     return write_summary(cfg, out)
+
+
+#: The kind of ``OUT/summary/`` (marker ``.tipcast``): replaced only while tipcast wrote it, unchanged.
+SUMMARY_KIND = "policy study summary"
+
+
+def check_study(cfg: StudyConfig, out, evaluate_policies: bool = True, executor: str = "process", address=None):
+    """Everything :func:`run_study` writes, checked before any training: ``--out``; each training run folder
+    (:func:`eval.rl.train.check_train`, resuming); each evaluation folder (a folder, its journal a valid
+    ``tipcast eval`` journal if present, its report replaceable); ``summary/`` (absent, empty, or a summary
+    tipcast wrote, unchanged); the executor and the Ray ``address``. Returns (out, the training configs)."""
+    import os
+
+    from fingertips.common import check_out_dir, check_replaceable
+
+    from ..exec import check_address
+    from ..experiment.journal import JOURNAL_NAME, check_journal_path, read_journal
+    from ..report import REPORT_KIND
+    from .train import check_train
+
+    out = check_out_dir(out, "--out")
+    if executor not in ("process", "ray"):
+        raise EvalError(f"--executor = {executor!r}; valid: process, ray")
+    configs = {(arm, s): cfg.train_config(arm, s) for arm in ARMS for s in cfg.seeds}
+    for sub in ("runs", "eval"):
+        p = out / sub
+        if os.path.lexists(p) and (os.path.islink(p) or not os.path.isdir(p)):
+            raise EvalError(f"--out: {p} is not a folder; valid: the {sub}/ folder tipcast policy study writes")
+    for (arm, s), tc in configs.items():
+        check_train(tc, out / "runs" / f"{arm}-s{s}", resume=True)
+    if evaluate_policies:
+        names = [f"{arm}-s{s}" for arm, s in configs] + ([BASE] if cfg.residual else [])
+        for name in names:
+            d = check_out_dir(out / "eval" / name, "--out")
+            check_journal_path(d / JOURNAL_NAME)
+            if os.path.lexists(d / JOURNAL_NAME) and os.path.getsize(d / JOURNAL_NAME) > 0:
+                read_journal(d)
+            check_replaceable(d / "report", REPORT_KIND, "--out")
+        if executor == "ray":
+            from ..exec import require_ray
+
+            require_ray()
+        check_address(address, executor)
+    elif address is not None:
+        raise EvalError(f"--address = {address!r} has no evaluation to run (--skip-eval); valid: leave it out")
+    check_replaceable(out / "summary", SUMMARY_KIND, "--out")
+    return out, configs
 
 
 def _curve_grid(cfg: StudyConfig, out: Path, points: int = 40):
@@ -132,11 +188,17 @@ def _curve_grid(cfg: StudyConfig, out: Path, points: int = 40):
 
 def write_summary(cfg: StudyConfig, out) -> Path:
     """``summary/`` from whatever runs and grids exist under ``out`` (see the module doc)."""
-    from ..experiment.journal import read_journal
+    from fingertips.common import atomic_dir
 
     out = Path(out)
-    summ = out / "summary"
-    summ.mkdir(parents=True, exist_ok=True)
+    with atomic_dir(out / "summary", kind=SUMMARY_KIND, what="--out") as summ:
+        _write_summary(cfg, out, summ)
+    return out / "summary" / "summary.md"
+
+
+def _write_summary(cfg: StudyConfig, out: Path, summ: Path) -> None:
+    from ..experiment.journal import read_journal
+
     grid, table = _curve_grid(cfg, out)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -226,9 +288,7 @@ def write_summary(cfg: StudyConfig, out) -> Path:
         "Learning curves: `summary/curves.csv` (mean over seeds, 95 % bootstrap CI over seeds) and "
         "`summary/curves.png` (mean, band = range over seeds).",
     ]
-    path = summ / "summary.md"
-    atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
-    return path
+    atomic_write_bytes(summ / "summary.md", ("\n".join(lines) + "\n").encode())
 
 
 def _seed_lines(cfg: StudyConfig, per_seed: dict) -> list[str]:

@@ -139,6 +139,10 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
             f"--out = {shown(str(out))} holds files a training run does not write ({', '.join(foreign[:3])}"
             f"{' ...' if len(foreign) > 3 else ''}); valid: a new or empty folder, or a run folder"
         )
+    from . import run_files
+
+    for n in names:
+        run_files.check_regular(out / n)
     if RUN_FILE not in names:
         if names:
             raise EvalError(
@@ -146,13 +150,13 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
                 "empty folder, or a run folder"
             )
         return out, None
-    try:
-        run = json.loads((out / RUN_FILE).read_text(encoding="utf-8"))
-        run_hash = run["config_hash"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    run = run_files.read_json(out / RUN_FILE, "--out")
+    run_hash = run.get("config_hash")
+    if not isinstance(run_hash, str) or not isinstance(run.get("config"), dict):
         raise EvalError(
-            f"--out: {out / RUN_FILE} is damaged ({type(exc).__name__}); valid: a run folder tipcast wrote"
-        ) from None
+            f"--out: {out / RUN_FILE} has no 'config' object and 'config_hash' string; valid: a run folder tipcast "
+            "wrote"
+        )
     if not resume:
         raise EvalError(
             f"--out = {shown(str(out))} already holds a training run; pass --resume to continue it or "
@@ -164,16 +168,22 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
             f"--resume: {out / RUN_FILE} was written for another configuration (differs in: "
             f"{', '.join(diff) or 'settings'}); valid: the same options as that run, or another --out"
         )
+    from fingertips.common import read_marker
+
+    run_files.check_exports(out, (POLICY, "provenance.json"), read_marker(out))
+    rows = run_files.read_curve_rows(out / CURVES, CURVE_FIELDS) if CURVES in names else []
     if CKPT_META not in names or CKPT not in names:
-        return out, None  # nothing to resume yet: start over in the same folder
-    try:
-        meta = json.loads((out / CKPT_META).read_text(encoding="utf-8"))
-        int(meta["steps"]), int(meta["iteration"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise EvalError(
-            f"--resume: {out / CKPT_META} is damaged ({type(exc).__name__}); valid: a checkpoint "
-            "tipcast wrote (or remove checkpoint.* to start over)"
-        ) from None
+        return out, None  # killed before its first checkpoint: nothing to resume yet, start over in the folder
+    meta = run_files.read_json(out / CKPT_META, "--resume")
+    run_files.check_checkpoint(
+        meta,
+        out / CKPT_META,
+        out / CKPT,
+        cfg.ppo.rollout * cfg.ppo.num_envs,
+        len(cfg.curriculum.angles_deg),
+        MAX_STEPS,
+    )
+    run_files.check_recorded(meta, rows, out / CKPT_META)
     return out, meta
 
 
@@ -201,11 +211,10 @@ def _write_csv_rows(path: Path, rows: list[dict]) -> None:
 
 
 def read_curves(path) -> list[dict]:
-    """The rows of a ``curves.csv`` (numbers as floats)."""
-    with open(path, newline="", encoding="utf-8") as fh:
-        return [
-            {k: float(v) if v not in ("", "nan") else float("nan") for k, v in r.items()} for r in csv.DictReader(fh)
-        ]
+    """The rows of a ``curves.csv`` (numbers as floats), checked (EvalError naming the line and the field)."""
+    from .run_files import read_curve_rows
+
+    return read_curve_rows(Path(path), CURVE_FIELDS)
 
 
 def train(
@@ -388,12 +397,19 @@ def train(
 
 def _checkpoint(out: Path, agent, steps: int, iteration: int, curriculum: Curriculum, state_bytes) -> None:
     """Write the checkpoint pair atomically (state first, then its metadata) and refresh the marker."""
+    import hashlib
+
     from fingertips.common import write_marker
 
-    atomic_write_bytes(out / CKPT, state_bytes(agent))
-    atomic_write_bytes(
-        out / CKPT_META, json_bytes({"steps": steps, "iteration": iteration, "curriculum": curriculum.state()})
-    )
+    state = state_bytes(agent)
+    atomic_write_bytes(out / CKPT, state)
+    meta = {
+        "steps": steps,
+        "iteration": iteration,
+        "curriculum": curriculum.state(),
+        "state_sha256": hashlib.sha256(state).hexdigest(),
+    }
+    atomic_write_bytes(out / CKPT_META, json_bytes(meta))
     write_marker(out, KIND)
 
 

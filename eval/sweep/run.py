@@ -67,16 +67,15 @@ def check_sweep(
         raise EvalError(f"--executor = {executor!r}; valid: process, ray")
     if not isinstance(workers, int) or not (1 <= workers <= 256):
         raise EvalError(f"--workers = {workers}; valid: 1..256")
-    if address is not None and executor != "ray":
-        raise EvalError(f"--address = {address!r} needs --executor ray; valid: --executor ray --address HOST:PORT")
-    if address is not None and not str(address).strip():
-        raise EvalError("--address = '' is empty; valid: the address of a running Ray cluster (HOST:PORT or auto)")
     out = store.check_out(spec, out, resume)
-    check_run(spec.grid, out, workers, executor)
+    check_run(spec.grid, out, workers, executor, address=address)  # a Ray --address must answer (a few s)
     if spec.search is not None:
         from .search import require_optuna
+        from .study_file import check_study_file
 
         require_optuna(spec.search.sampler)
+        if resume:
+            check_study_file(out / store.STUDY_FILE)
     return out
 
 

@@ -64,7 +64,9 @@ def open_study(spec, out: Path):
         pruner = optuna.pruners.SuccessiveHalvingPruner(
             min_resource=s.min_episodes, reduction_factor=s.eta, min_early_stopping_rate=0
         )
-        storage = JournalStorage(JournalFileBackend(str(Path(out) / STUDY_FILE)))
+        path = Path(out) / STUDY_FILE
+        _cut_partial(path)
+        storage = JournalStorage(JournalFileBackend(str(path)))
         return optuna.create_study(
             study_name=f"tipcast-sweep-{spec.config_hash()[:16]}",
             storage=storage,
@@ -73,6 +75,25 @@ def open_study(spec, out: Path):
             direction="maximize",
             load_if_exists=True,
         )
+
+
+def _cut_partial(path: Path) -> None:
+    """Cut a partial last line left by a killed process (under Optuna's own file lock, so a line another live
+    process is appending is never cut) before this process appends to the journal."""
+    import os
+
+    from optuna.storages.journal import JournalFileSymlinkLock
+
+    from .study_file import truncate_partial
+
+    if not (os.path.lexists(path) and os.path.getsize(path) > 0):
+        return
+    lock = JournalFileSymlinkLock(str(path))
+    lock.acquire()
+    try:
+        truncate_partial(path)
+    finally:
+        lock.release()
 
 
 def distributions(spec) -> dict:
