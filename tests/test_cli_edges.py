@@ -818,3 +818,91 @@ def test_dead_ray_address_is_refused_within_seconds_before_anything_is_written(b
         _refused_everywhere([[*argv, "--executor", "ray", "--address", bad]], box, "--address", capsys)
     _refused_everywhere([[*argv, "--address", f"127.0.0.1:{port}"]], box, "--executor ray", capsys)
     assert not (box / "new").exists()
+
+
+# ---------------------------------------------------------------- SIGKILL + resume (issue #26)
+def _popen(args) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.Popen(
+        [sys.executable, "-m", "cli", *map(str, args)],
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,  # its own process group: the kill reaches its pool workers too
+    )
+
+
+def _kill_when(proc: subprocess.Popen, ready, timeout_s: float = 240.0) -> None:
+    deadline = time.time() + timeout_s
+    while not ready():
+        assert proc.poll() is None, "the run ended before it could be killed"
+        assert time.time() < deadline, "the run never got far enough to be killed"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=60)  # reaped: its pid is gone, so the search sees its running trial as interrupted
+
+
+@pytest.mark.slow
+def test_sigkill_of_a_search_then_resume_finishes_the_study(tmp_path):
+    """SIGKILL mid-search (episodes journaled, a trial running), plus a partial last line in study.journal as a
+    kill during an append leaves it: --resume cuts the line, closes the interrupted trial, asks its point again
+    and finishes the study without repeating a journaled episode."""
+    from optuna.trial import TrialState
+
+    from eval.experiment.journal import read_journal
+    from eval.sweep import make_sweep, search
+    from eval.sweep.study_file import read_logs
+
+    out = tmp_path / "s"
+    args = [*_search_args(out, trials=2), "--cache-dir", tmp_path / "grasps"]
+    proc = _popen(args)
+    _kill_when(proc, lambda: any(p.stat().st_size > 2000 for p in out.glob("points/*/journal.jsonl")))
+    with open(out / "study.journal", "ab") as fh:
+        fh.write(b'{"op_code": 8, "worker_id": "killed", "trial_id": 0, "user_at')
+    res = _cli(*args, "--resume")
+    assert res.returncode == 0, res.stderr
+    assert (out / "study.journal").read_bytes().endswith(b"\n") and read_logs(out / "study.journal")
+    spec = make_sweep(
+        "0:30",
+        "0:30",
+        "cylinder",
+        "0",
+        2,
+        cap_s=1.0,
+        cache_candidates=3,
+        cache_dir=str(tmp_path / "grasps"),
+        objective="rot",
+        search=True,
+        trials=2,
+    )
+    trials = search.open_study(spec, out).get_trials()
+    assert search.counts(search.open_study(spec, out)) == (2, 0)
+    assert any(t.state == TrialState.FAIL and not t.user_attrs.get("infeasible") for t in trials)  # interrupted
+    for journal in out.glob("points/*/journal.jsonl"):
+        keys = [json.loads(line)["key"] for line in journal.read_bytes().splitlines()[1:]]
+        assert len(keys) == len(set(keys)) == len(read_journal(journal)[1])  # no episode run twice
+
+
+@pytest.mark.slow
+def test_sigkill_of_training_then_resume_continues_from_its_checkpoint(tmp_path):
+    """A run checkpointed at 128 env steps, continued to 1280 and SIGKILLed mid-way, resumes from its checkpoint
+    (never from less), drops the curve rows after it and ends with every update exactly once."""
+    from eval.rl.train import read_curves
+
+    out = tmp_path / "run"
+    first = _cli(*TRAIN, "--steps", "128", "--out", out)
+    assert first.returncode == 0, first.stderr
+    ckpt = json.loads((out / "checkpoint.json").read_text())
+    assert ckpt["steps"] == 128
+    proc = _popen([*TRAIN, "--steps", "1280", "--resume", "--out", out])
+    _kill_when(proc, lambda: (out / "curves.csv").read_bytes().count(b"\n") >= 5)  # header + 4 updates
+    assert json.loads((out / "checkpoint.json").read_text())["steps"] >= 128
+    res = _cli(*TRAIN, "--steps", "1280", "--resume", "--out", out)
+    assert res.returncode == 0, res.stderr
+    rows = read_curves(out / "curves.csv")
+    assert [r["iteration"] for r in rows] == list(range(1, 21)) and [r["env_steps"] for r in rows] == [
+        64.0 * i for i in range(1, 21)
+    ]
+    assert json.loads((out / "checkpoint.json").read_text())["steps"] == 1280
+    assert json.loads((out / "provenance.json").read_text())["env_steps"] == 1280
