@@ -67,8 +67,11 @@ def check_sweep(
         raise EvalError(f"--executor = {executor!r}; valid: process, ray")
     if not isinstance(workers, int) or not (1 <= workers <= 256):
         raise EvalError(f"--workers = {workers}; valid: 1..256")
+    from ..exec import check_address
+
+    check_address(address, executor)  # the options first; a Ray --address must answer (a few s)
     out = store.check_out(spec, out, resume)
-    check_run(spec.grid, out, workers, executor, address=address)  # a Ray --address must answer (a few s)
+    check_run(spec.grid, out, workers, executor)
     if spec.search is not None:
         from .search import require_optuna
         from .study_file import check_study_file
