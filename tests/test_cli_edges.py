@@ -641,6 +641,33 @@ def test_typed_fields_of_design_files(tmp_path, capsys):
         assert not (tmp_path / "new").exists()
 
 
+def test_typed_fields_of_hand_manifests_and_gait_files(tmp_path, capsys):
+    from fingertips.common import read_marker, write_marker
+
+    code, _, err = run_cli(["hand", "--preset", "aligned", "--out", tmp_path / "hands"], capsys)
+    assert code == 0, err
+    hand = tmp_path / "hands" / "aligned"
+    man = json.loads((hand / "manifest.json").read_text())
+    man["fingertip"]["kx"] = "30"
+    (hand / "manifest.json").write_text(json.dumps(man))
+    write_marker(hand, read_marker(hand)["tipcast"])  # as if tipcast had written it: only the types are wrong
+    _refused_everywhere(
+        [["eval", *EV[2:], "--hand", hand, "--out", tmp_path / "new"]], tmp_path, 'spec.kx = "30"', capsys
+    )
+    gait = json.loads((REPO / "eval" / "policies" / "builtin_gait.json").read_text())
+    for change, needle in (
+        (lambda g: g.update(control_hz="20"), "control_hz"),
+        (lambda g: g.update(ramp_s=-1), "ramp_s"),
+        (lambda g: g["gaits"]["+1"].update(frequency_hz="1.6"), "frequency_hz"),
+        (lambda g: g.update(task_axis_h=[0, True, 0]), "task_axis_h"),
+    ):
+        g = json.loads(json.dumps(gait))
+        change(g)
+        (tmp_path / "gait.json").write_text(json.dumps(g))
+        argv = ["policy", "train", "--workers", "0", "--residual", tmp_path / "gait.json", "--out", tmp_path / "new"]
+        _refused_everywhere([argv], tmp_path, needle, capsys)
+
+
 # the tiny training run of these tests: one update of 64 env steps, 1 s episodes, in this process
 TRAIN = ["policy", "train", "--workers", "0", "--envs-per-worker", "1", "--cap-s", "1"]
 

@@ -73,8 +73,8 @@ class PadGait:
     @classmethod
     def from_dict(cls, d: Mapping) -> PadGait:
         try:
-            t = lambda k: tuple(float(v) for v in d[k])  # noqa: E731
-            return cls(float(d["frequency_hz"]), t("phase_rad"), t("a_t_m"), t("a_r_m"), t("d_r_m"))
+            t = lambda k: tuple(_number(v, k) for v in d[k])  # noqa: E731
+            return cls(_number(d["frequency_hz"], "frequency_hz"), t("phase_rad"), t("a_t_m"), t("a_r_m"), t("d_r_m"))
         except (KeyError, TypeError, ValueError) as exc:
             raise EvalError(
                 f"pad gait is incomplete or not numeric ({exc.__class__.__name__}: {exc}); valid: "
@@ -228,6 +228,13 @@ def policy_dict(
     }
 
 
+def _number(v, key: str) -> float:
+    """A JSON number of a policy file as a float; TypeError naming ``key`` for anything else (a string, a bool)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise TypeError(f"{key} = {str(v)[:30]!r} is not a number")
+    return float(v)
+
+
 def policy_from_dict(d, where: str, direction: int = 1) -> PadGaitPolicy:
     """A :class:`PadGaitPolicy` from a policy file's content ``d`` (``where`` names the file in errors)."""
     if not isinstance(d, dict) or d.get("format") != FORMAT:
@@ -238,11 +245,16 @@ def policy_from_dict(d, where: str, direction: int = 1) -> PadGaitPolicy:
         if list(d["joint_order"]) != list(JOINT_NAMES):
             raise EvalError(f"joint order differs from {', '.join(JOINT_NAMES)}")
         gaits = {int(k): PadGait.from_dict(v) for k, v in dict(d["gaits"]).items()}
+        hz, ramp = _number(d["control_hz"], "control_hz"), _number(d["ramp_s"], "ramp_s")
+        if not (math.isfinite(hz) and 0 < hz <= 1000):
+            raise EvalError(f"control_hz = {hz:g}; valid: above 0 up to 1000 Hz")
+        if not (math.isfinite(ramp) and 0 <= ramp <= 60):
+            raise EvalError(f"ramp_s = {ramp:g}; valid: 0 to 60 s")
         return PadGaitPolicy(
             gaits,
-            tuple(float(v) for v in d["task_axis_h"]),
-            float(d["control_hz"]),
-            float(d["ramp_s"]),
+            tuple(_number(v, "task_axis_h") for v in d["task_axis_h"]),
+            hz,
+            ramp,
             direction,
             meta=d.get("provenance"),
         )

@@ -109,7 +109,12 @@ def hand_ref(path, what: str = "--hand") -> tuple[HandRef, ft.FingertipSpec]:
         man = json.loads((p / "manifest.json").read_bytes().decode("utf-8"))
         spec = ft.FingertipSpec.from_dict(man["fingertip"])
         variant, base = str(man["variant"]), str(man["base"]["name"])
-    except (ValueError, KeyError, TypeError, ft.FingertipError) as exc:
+    except ft.FingertipError as exc:  # a field of the wrong type or out of range, named
+        raise EvalError(
+            f"{what} = {shown(text)}: manifest.json holds an invalid fingertip: {' '.join(str(exc).split())}; "
+            f"valid: {VALID}"
+        ) from None
+    except (ValueError, KeyError, TypeError) as exc:
         raise EvalError(
             f"{what} = {shown(text)}: manifest.json is not a tipcast variant manifest "
             f"({type(exc).__name__}); valid: {VALID}"
