@@ -723,6 +723,7 @@ TRAIN_DAMAGE = {
 }
 
 
+@pytest.mark.slow  # the module's tiny training run (a grasp cache and JAX's start) comes first
 @pytest.mark.parametrize("name", sorted(TRAIN_DAMAGE))
 def test_training_run_files_are_checked_before_any_work(train_run, tmp_path, capsys, name):
     run = tmp_path / "run"
