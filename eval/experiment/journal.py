@@ -232,15 +232,15 @@ def check_in_run(rec: dict, header: dict) -> str | None:
     tips = {x["name"] for x in cfg["fingertips"]}
     tips |= {h.get(k) for h in cfg.get("hands") or () if isinstance(h, dict) for k in ("name", "tip")}
     if rec["tip"] not in tips:
-        return f"the episode's tip {rec['tip']!r} is not a fingertip of the run"
+        return f"the record's tip {rec['tip']!r} is not a fingertip of the run"
     if rec["object"] not in {x["name"] for x in cfg["objects"]}:
-        return f"the episode's object {rec['object']!r} is not an object of the run"
+        return f"the record's object {rec['object']!r} is not an object of the run"
     if float(rec["tilt"]) not in {float(t) for t in cfg["tilts"]}:
-        return f"the episode's tilt {rec['tilt']!r} is not a tilt of the run (deg)"
+        return f"the record's tilt {rec['tilt']!r} is not a tilt of the run (deg)"
     n = cfg.get("episodes")
     reps = cfg.get("replicates", 1)
     if _is_count(n) and _is_count(reps) and rec["index"] >= n * reps:
-        return f"the episode's index {rec['index']} is outside the run's 0..{n * reps - 1}"
+        return f"the record's index {rec['index']} is outside the run's 0..{n * reps - 1}"
     return None
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from ..experiment.journal import JournalKind, check_header, read_journal
+from ..experiment.journal import JournalKind, check_header, check_in_run, read_journal
 from .keys import record_key
 from .spec import TESTS, StartTask
 
@@ -71,7 +71,9 @@ def check_perturb_header(rec: dict) -> str | None:
 
 
 #: The perturbation journal (:class:`eval.experiment.journal.JournalKind`).
-PERTURB = JournalKind(JOURNAL_NAME, "perturb", "test record", "tipcast perturb", check_perturb_header, check_record)
+PERTURB = JournalKind(
+    JOURNAL_NAME, "perturb", "test record", "tipcast perturb", check_perturb_header, check_record, check_in_run
+)
 
 
 def read_perturb(path) -> tuple[dict | None, list[dict]]:
