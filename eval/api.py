@@ -183,11 +183,14 @@ def evaluate(
         obj0, tilt0 = grid.objects[0].name, float(grid.tilts[0])
         reqs = _video_requests(grid, [t.name for t in grid.fingertips], obj0, tilt0, video_grasp, None, records)
         journal = {e["key"]: e["summary"] for e in records}
-        for res in render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal):
-            lines.append(res if isinstance(res, str) else res.line())
         from fingertips.common import write_marker
 
-        write_marker(Path(out) / "videos", VIDEOS_KIND)
+        try:
+            results = render_videos(grid, reqs, Path(out) / "videos", settings, journal=journal)
+        finally:  # checked clean first, so what is in videos/ now is this run's (also after a failed render)
+            if os.path.isdir(Path(out) / "videos"):
+                write_marker(Path(out) / "videos", VIDEOS_KIND)
+        lines += [res if isinstance(res, str) else res.line() for res in results]
     files = write_report(out, with_plots=plots, strip_frames=strip_frames)
     lines.insert(len(run.cache_lines) + 1, tables(out)[0].markdown())
     lines.append(f"report: {Path(out) / 'report'} ({len(files)} files)")
@@ -318,10 +321,12 @@ def render_run(
     _check_rendered(tips, obj, tilt, grasp, episode, eps, out)
     reqs = _video_requests(grid, tips, obj, tilt, grasp, episode, eps)
     journal = {e["key"]: e["summary"] for e in eps}
-    lines = [
-        r if isinstance(r, str) else r.line() for r in render_videos(grid, reqs, videos, settings, journal=journal)
-    ]
-    write_marker(videos, VIDEOS_KIND)
+    try:
+        results = render_videos(grid, reqs, videos, settings, journal=journal)
+    finally:  # checked clean above, so what is in videos/ now is this run's (also after a failed render)
+        if os.path.isdir(videos):
+            write_marker(videos, VIDEOS_KIND)
+    lines = [r if isinstance(r, str) else r.line() for r in results]
     _table, files = report(out, strip_frames=settings.strip_frames)
     lines.append(f"report: {out / 'report'} ({len(files)} files)")
     return lines
