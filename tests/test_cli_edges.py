@@ -720,6 +720,7 @@ TRAIN_DAMAGE = {
     ),
     "run-list": (lambda r: (r / "run.json").write_text("[]"), "run.json"),
     "user-policy": (lambda r: (r / "policy.npz").write_bytes(b"my own policy"), "policy.npz"),
+    "no-checkpoint": (lambda r: [(r / n).unlink() for n in ("checkpoint.json", "checkpoint.msgpack")], "never lowers"),
 }
 
 

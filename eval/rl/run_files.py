@@ -165,3 +165,25 @@ def check_exports(out: Path, names: tuple[str, ...], marker: dict | None) -> Non
                 f"--out: {p} is not the file this training run wrote (its marker does not list it as it is); "
                 "valid: move it away, or choose another --out"
             )
+
+
+def exported_steps(path: Path) -> int | None:
+    """The env steps of the policy a run exported (``provenance.json``'s ``env_steps``; None without one)."""
+    if not os.path.lexists(path):
+        return None
+    doc = read_json(path, "--resume")
+    steps = doc.get("env_steps")
+    if not _int(steps) or steps < 0:
+        raise EvalError(f"--resume: {path}: env_steps = {json.dumps(steps)[:30]}; valid: a non-negative integer")
+    return steps
+
+
+def check_not_lower(exported: int | None, resume_at: int, out: Path) -> None:
+    """``--resume`` never lowers what a run has done: refuse to continue from ``resume_at`` env steps when the
+    run already exported a policy trained for more (its checkpoint was replaced by an older one, or removed)."""
+    if exported is not None and exported > resume_at:
+        raise EvalError(
+            f"--resume: {out / 'policy.npz'} was exported after {exported} env steps but the checkpoint is at "
+            f"{resume_at}; valid: the run's own last checkpoint (--resume never lowers what a run has done), or "
+            "another --out"
+        )

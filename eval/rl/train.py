@@ -172,7 +172,9 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
 
     run_files.check_exports(out, (POLICY, "provenance.json"), read_marker(out))
     rows = run_files.read_curve_rows(out / CURVES, CURVE_FIELDS) if CURVES in names else []
+    exported = run_files.exported_steps(out / "provenance.json")
     if CKPT_META not in names or CKPT not in names:
+        run_files.check_not_lower(exported, 0, out)
         return out, None  # killed before its first checkpoint: nothing to resume yet, start over in the folder
     meta = run_files.read_json(out / CKPT_META, "--resume")
     run_files.check_checkpoint(
@@ -184,6 +186,7 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
         MAX_STEPS,
     )
     run_files.check_recorded(meta, rows, out / CKPT_META)
+    run_files.check_not_lower(exported, meta["steps"], out)
     return out, meta
 
 
