@@ -35,15 +35,21 @@ class Executor:
         self._pool = None
         self._ray = None
 
+    def connect(self) -> Executor:
+        """Connect to Ray now (``executor`` = "ray"; else nothing), so that a cluster that refuses the connection
+        does so before the caller writes anything. EvalError (one line) when it cannot connect."""
+        if self.executor == "ray" and self._ray is None:
+            from .ray_exec import RaySession
+
+            self._ray = RaySession(self.workers, self.address).open()
+        return self
+
     def run(self, job_fn: Callable[[Any], Any], jobs: Iterable, on_result: Callable[[Any], None] | None = None) -> None:
         """Run every job; ``on_result(result)`` per finished job, in completion order."""
         jobs = list(jobs)
         handle = on_result if on_result is not None else _ignore
         if self.executor == "ray":
-            if self._ray is None:
-                from .ray_exec import RaySession
-
-                self._ray = RaySession(self.workers, self.address).open()
+            self.connect()
             self._ray.run(job_fn, jobs, handle)
         elif self.workers == 1 or (len(jobs) <= 1 and self._pool is None):
             for job in jobs:

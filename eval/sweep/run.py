@@ -95,9 +95,10 @@ def run_sweep(
     (:func:`check_sweep`), so a refused sweep writes nothing."""
     hooks = hooks or Hooks()
     out = check_sweep(spec, out, resume, workers, executor, address)
-    store.write_header(spec, out)
     run = SweepRun(out, [])
     with Executor(executor, workers, address) as pool:
+        pool.connect()  # a Ray cluster that refuses the connection does so before sweep.json is written
+        store.write_header(spec, out)
         if spec.search is None:
             _grid(spec, out, pool, run, hooks, workers, executor)
         else:
