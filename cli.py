@@ -467,6 +467,9 @@ def hand_cmd(
 
 
 # ---------------------------------------------------------------- evaluation (stage 4)
+AddressOpt = typer.Option(
+    None, "--address", help="--executor ray: address of a running Ray cluster, HOST:PORT (default: a local runtime)."
+)
 VideoWidthOpt = typer.Option(480, "--width-px", help="Video frame width per view (px; default 480).")
 VideoHeightOpt = typer.Option(360, "--height-px", help="Video frame height (px; default 360).")
 VideoFpsOpt = typer.Option(
@@ -573,6 +576,7 @@ def eval_cmd(
     executor: str = typer.Option(
         "process", "--executor", help="process (local processes) or ray (pip install tipcast[ray])."
     ),
+    address: str | None = AddressOpt,
     video: bool = typer.Option(
         False,
         "--video",
@@ -683,6 +687,7 @@ def perturb_cmd(
     ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
     executor: str = typer.Option("process", "--executor", help="process or ray."),
+    address: str | None = AddressOpt,
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted run in --out."),
     cache_candidates: int = typer.Option(
         1000, "--cache-candidates", help="Start-grasp candidates per object, shared by every fingertip (1..100000)."
@@ -818,9 +823,7 @@ def sweep_cmd(
     ),
     workers: int = typer.Option(2, "--workers", help="Parallel worker processes (or Ray tasks in flight)."),
     executor: str = typer.Option("process", "--executor", help="process (local processes) or ray."),
-    address: str | None = typer.Option(
-        None, "--address", help="--executor ray: address of a running Ray cluster (default: a local runtime)."
-    ),
+    address: str | None = AddressOpt,
     resume: bool = typer.Option(
         False, "--resume", help="Continue the sweep in --out; finished episodes and cached stages are kept."
     ),
@@ -1089,6 +1092,8 @@ def policy_study_cmd(
     ),
     episodes: int = typer.Option(10, "--episodes", help="Evaluation episodes per fingertip, tilt and policy."),
     skip_eval: bool = typer.Option(False, "--skip-eval", help="Train only (the summary then has curves only)."),
+    executor: str = typer.Option("process", "--executor", help="Swap evaluation on process (local) or ray."),
+    address: str | None = AddressOpt,
 ) -> None:
     """The paper's vanilla-vs-GQ comparison at this machine's scale: train both rewards for every seed on the
     stock tip, swap-evaluate every policy zero-shot on the fingertips (cylinder), summarise with CIs."""

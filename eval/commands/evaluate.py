@@ -50,12 +50,13 @@ class EvalOptions:
     cache_seed: int = 0
     cache_dir: str | None = None
     executor: str = "process"
+    address: str | None = None
     video: bool = False
     video_grasp: int | None = None
     width_px: int = 480
     height_px: int = 360
     fps: float = 20.0
-    views: str = "palm"
+    views: str = "pads"
     strip_frames: int = 6
     save_trajectories: bool = False
     grid: object = field(init=False, repr=False, compare=False)
@@ -96,6 +97,7 @@ class EvalOptions:
             self.executor,
             videos if self.video else False,
             self.save_trajectories,
+            self.address,
         )
         object.__setattr__(self, "grid", grid)
         object.__setattr__(self, "videos", videos)
@@ -115,6 +117,7 @@ class EvalOptions:
             resume=self.resume,
             workers=self.workers,
             executor=self.executor,
+            address=self.address,
             save_trajectories=self.save_trajectories,
             video=self.videos if self.video else False,
             video_grasp=self.video_grasp,

@@ -7,14 +7,14 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 #: The fields that configure the run itself rather than its grid (:func:`eval.perturb.options.make_perturb_grid`).
-_RUN = ("out", "workers", "executor", "resume", "no_plots", "hand")
+_RUN = ("out", "workers", "executor", "address", "resume", "no_plots", "hand")
 
 
 @dataclass(frozen=True)
 class PerturbOptions:
     """``tipcast perturb``: the grid (fingertip items, objects, tilts in deg, start grasps, seeds, policies), the
     tests in the units their names say (N, N s, N m, mm, deg, s), and the run (``out``, ``resume``, ``workers``,
-    ``executor``, plots). The constructor checks all of it and every path the run writes
+    ``executor``, Ray ``address``, plots). The constructor checks all of it and every path the run writes
     (:func:`eval.perturb.api.check_run`); nothing is written."""
 
     out: str
@@ -45,6 +45,7 @@ class PerturbOptions:
     push_prob: float = 0.25
     workers: int = 2
     executor: str = "process"
+    address: str | None = None
     resume: bool = False
     cache_candidates: int = 1000
     cache_seed: int = 0
@@ -59,7 +60,7 @@ class PerturbOptions:
         object.__setattr__(self, "hand", tuple(self.hand or ()))
         grid_options = {f.name: getattr(self, f.name) for f in fields(self) if f.init and f.name not in _RUN}
         pgrid = make_perturb_grid(**grid_options, hands=self.hand)
-        check_run(pgrid, self.out, self.resume, self.workers, self.executor)
+        check_run(pgrid, self.out, self.resume, self.workers, self.executor, self.address)
         object.__setattr__(self, "pgrid", pgrid)
 
     def run(
@@ -77,6 +78,7 @@ class PerturbOptions:
             resume=self.resume,
             workers=self.workers,
             executor=self.executor,
+            address=self.address,
             on_start=on_start,
             on_cache=on_cache,
             on_record=on_record,

@@ -99,9 +99,10 @@ class TrainOptions:
 class StudyOptions:
     """``tipcast policy study``: the study folder ``out``, env steps per run, the training ``seeds`` (comma list),
     the ``residual`` base gait (``none``: from scratch), ``workers``, and the swap evaluation (fingertip items,
-    tilts in deg, episodes), checked with or without ``skip_eval``. The constructor builds the
-    :class:`eval.rl.study.StudyConfig` (every run's settings and the evaluation grid) and checks ``out`` and every
-    run folder in it (:func:`eval.rl.study.check_study`): nothing is trained or written."""
+    tilts in deg, episodes; on ``executor``: process, or Ray at ``address``), checked with or without
+    ``skip_eval``. The constructor builds the :class:`eval.rl.study.StudyConfig` (every run's settings and the
+    evaluation grid) and checks ``out``, every run and evaluation folder in it, the executor and the address
+    (:func:`eval.rl.study.check_study`): nothing is trained or written."""
 
     out: str
     steps: int = 100_000
@@ -112,6 +113,8 @@ class StudyOptions:
     tilts: str = "0,45,90,180"
     episodes: int = 10
     skip_eval: bool = False
+    executor: str = "process"
+    address: str | None = None
     config: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -131,11 +134,18 @@ class StudyOptions:
             tilts=parse_tilts(self.tilts),
             episodes=self.episodes,
         )
-        check_study(cfg, self.out)
+        check_study(cfg, self.out, not self.skip_eval, self.executor, self.address)
         object.__setattr__(self, "config", cfg)
 
     def run(self, log=print) -> Path:
         """Run the study (:func:`eval.rl.study.run_study`); returns its summary file."""
         from ..rl.study import run_study
 
-        return run_study(self.config, self.out, log=log, evaluate_policies=not self.skip_eval)
+        return run_study(
+            self.config,
+            self.out,
+            log=log,
+            evaluate_policies=not self.skip_eval,
+            executor=self.executor,
+            address=self.address,
+        )

@@ -70,10 +70,9 @@ def check_sweep(
         raise EvalError(f"⟦executor⟧ = {executor!r}; valid: process, ray")
     if not isinstance(workers, int) or not (1 <= workers <= 256):
         raise EvalError(f"⟦workers⟧ = {workers}; valid: 1..256")
-    if address is not None and executor != "ray":
-        raise EvalError(f"⟦address⟧ = {address!r} needs ⟦executor⟧ ray; valid: ⟦executor⟧ ray ⟦address⟧ HOST:PORT")
-    if address is not None and not str(address).strip():
-        raise EvalError("⟦address⟧ = '' is empty; valid: the address of a running Ray cluster (HOST:PORT or auto)")
+    from ..exec import check_address
+
+    check_address(address, executor)  # the options first; a Ray address must answer (a few s)
     out = store.check_out(spec, out, resume)
     check_run(spec.grid, out, workers, executor)
     if resume and spec.search is None:
@@ -82,8 +81,11 @@ def check_sweep(
         check_journals(spec, out, spec.points())
     if spec.search is not None:
         from .search import require_optuna
+        from .study_file import check_study_file
 
         require_optuna(spec.search.sampler)
+        if resume:
+            check_study_file(out / store.STUDY_FILE)
     return out
 
 
@@ -100,9 +102,10 @@ def run_sweep(
     (:func:`check_sweep`), so a refused sweep writes nothing."""
     hooks = hooks or Hooks()
     out = check_sweep(spec, out, resume, workers, executor, address)
-    store.write_header(spec, out)
     run = SweepRun(out, [])
     with Executor(executor, workers, address) as pool:
+        pool.connect()  # a Ray cluster that refuses the connection does so before sweep.json is written
+        store.write_header(spec, out)
         if spec.search is None:
             _grid(spec, out, pool, run, hooks, workers, executor)
         else:
