@@ -843,7 +843,16 @@ def study_folder(tmp_path_factory) -> Path:
 
     out = tmp_path_factory.mktemp("search") / "s"
     spec = make_sweep(
-        "0:30", "0:30", "cylinder", "0", 2, cap_s=1.0, cache_candidates=3, objective="rot", search=True, trials=2
+        kx="0:30",
+        ky="0:30",
+        objects="cylinder",
+        tilts="0",
+        episodes=2,
+        cap_s=1.0,
+        cache_candidates=3,
+        objective="rot",
+        search=True,
+        trials=2,
     )
     write_header(spec, out)
     t = search.open_study(spec, out).ask(search.distributions(spec))
@@ -953,11 +962,11 @@ def test_sigkill_of_a_search_then_resume_finishes_the_study(tmp_path):
     assert res.returncode == 0, res.stderr
     assert (out / "study.journal").read_bytes().endswith(b"\n") and read_logs(out / "study.journal")
     spec = make_sweep(
-        "0:30",
-        "0:30",
-        "cylinder",
-        "0",
-        2,
+        kx="0:30",
+        ky="0:30",
+        objects="cylinder",
+        tilts="0",
+        episodes=2,
         cap_s=1.0,
         cache_candidates=3,
         cache_dir=str(tmp_path / "grasps"),
