@@ -140,7 +140,7 @@ def test_paired_edge_cases():
     assert (two.lo, two.hi) == (1.0, 2.0)
     assert paired_diff([0.5] * 4, [0.5] * 4).p == 1.0  # no difference at all
     assert paired_diff([1.0] * 3, [0.0] * 3).p == 0.25  # all +1: only +++ and --- reach |mean| 1
-    c = paired_diff([1.0, None, 3.0], [0.0, 0.0, 1.0])  # None is a missing side too
+    c = paired_diff([1.0, None, 3.0, 4.0], [0.0, 0.0, 1.0, None])  # None is a missing side too
     assert c.n == 2 and c.diff == 1.5
 
 
