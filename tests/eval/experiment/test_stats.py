@@ -135,7 +135,11 @@ def test_sign_flip_p_is_exact_up_to_two_to_the_sixteen_patterns():
 
 def test_paired_edge_cases():
     c = paired_diff([1.0], [0.0])  # one pair: nothing to compare, but the counts are said
-    assert c.paired and (c.n, c.n_a, c.n_b) == (1, 1, 1) and all(math.isnan(x) for x in (c.diff, c.lo, c.p, c.mde))
+    assert (
+        c.paired
+        and (c.n, c.n_a, c.n_b) == (1, 1, 1)
+        and all(math.isnan(x) for x in (c.diff, c.lo, c.hi, c.p, c.sd, c.mde))
+    )
     two = paired_diff([1.0, 2.0], [0.0, 0.0])  # two pairs already get an interval: means 1, 1.5, 2
     assert (two.lo, two.hi) == (1.0, 2.0)
     assert paired_diff([0.5] * 4, [0.5] * 4).p == 1.0  # no difference at all
@@ -180,7 +184,8 @@ def test_label_permutation_p_is_exact_up_to_two_to_the_sixteen_splits():
 
 def test_unpaired_edge_cases():
     c = unpaired_diff([1.0], [1.0, 2.0, 3.0])  # one side too small
-    assert (c.paired, c.n, c.n_a, c.n_b) == (False, 0, 1, 3) and math.isnan(c.diff) and math.isnan(c.p)
+    assert (c.paired, c.n, c.n_a, c.n_b) == (False, 0, 1, 3)
+    assert all(math.isnan(x) for x in (c.diff, c.lo, c.hi, c.p, c.sd, c.mde))
     assert math.isnan(unpaired_diff([1.0, 2.0, 3.0], [1.0]).p)
     two = unpaired_diff([1.0, 2.0], [0.0, 1.0])  # two values a side are enough: C(4, 2) = 6 splits, 4 reach abs 1
     assert two.diff == 1.0 and two.p == pytest.approx(4 / 6, abs=1e-12) and two.lo <= 1.0 <= two.hi

@@ -1,11 +1,12 @@
 """The study's settings checks and its summary from learning curves (no simulation)."""
 
+import json
 import math
 
 import pytest
 
 from eval import EvalError
-from eval.rl.study import StudyConfig, write_summary
+from eval.rl.study import ARMS, StudyConfig, write_summary
 from eval.rl.train import CURVE_FIELDS, _write_csv_rows
 
 
@@ -93,3 +94,26 @@ def test_summary_swap_table_with_the_base_gait(tmp_path):
     assert "vanilla 1.00, gq 1.00, base 1.00." in text  # transfer: orth turns as much as the training tip
     csv_rows = (tmp_path / "summary" / "swap.csv").read_text().splitlines()
     assert any(r.startswith("base,stock,3,") for r in csv_rows) and any(r.startswith("gq,orth,6,") for r in csv_rows)
+
+
+@pytest.mark.slow
+def test_tiny_study_end_to_end_from_the_cli(tmp_path, capsys):
+    """``tipcast policy study`` at its smallest (one seed, one PPO update per arm, training only): both arms
+    trained with the same seed and budget, differing only in the GQ flag, and the summary of their curves."""
+    from tests.conftest import run_cli
+
+    out = tmp_path / "study"
+    args = ["policy", "study", "--out", out, "--steps", "8", "--seeds", "0", "--workers", "0", "--skip-eval"]
+    code, stdout, err = run_cli([*args, "--fingertips", "stock", "--tilts", "0", "--episodes", "1"], capsys)
+    assert code == 0, err
+    assert "train vanilla-s0: done" in stdout and "train gq-s0: done" in stdout
+    runs = {arm: json.loads((out / "runs" / f"{arm}-s0" / "provenance.json").read_text()) for arm in ARMS}
+    assert runs["vanilla"]["gq"] is False and runs["gq"]["gq"] is True
+    assert runs["vanilla"]["seed"] == runs["gq"]["seed"] == 0
+    assert runs["vanilla"]["env_steps"] == runs["gq"]["env_steps"] >= 8  # one whole update at least
+    text = (out / "summary" / "summary.md").read_text()
+    assert "Budget per run: 8 env steps" in text
+    rows = (out / "summary" / "curves.csv").read_text().splitlines()
+    assert rows[0] == "env_steps,arm,metric,mean,ci_lo,ci_hi,n_seeds"
+    assert {r.split(",")[1] for r in rows[1:]} == {"vanilla", "gq"} and all(r.endswith(",1") for r in rows[1:])
+    assert not (out / "eval").exists()  # --skip-eval

@@ -73,6 +73,47 @@ def test_resume_continues_the_run(tiny_run, tmp_path):
     assert res.steps == 16 and [r["iteration"] for r in rows] == [1.0, 2.0]
 
 
+TIMING = ("wall_s", "collect_s", "update_s")  # wall-clock columns: the only ones allowed to differ
+
+
+def _curves(run) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in TIMING} for r in read_curves(run / "curves.csv")]
+
+
+def _weights(run) -> dict:
+    with np.load(run / "policy.npz") as z:  # the actor's arrays (the provenance entry holds wall times)
+        return {k: z[k] for k in z.files if z[k].dtype.kind in "fiu"}
+
+
+@pytest.mark.slow
+def test_resume_against_an_unbroken_run(tiny_run, tmp_path):
+    """8 steps, then --resume to 16, against 16 steps in one go (same seed): the same updates, env steps,
+    curriculum and the same first update; the agent comes back exactly (a resume at the same budget exports
+    the same actor) and a resume is itself deterministic. Documented difference (docs/rl.md): a resumed run's
+    environments start fresh episodes, so the updates after the break are not bit-equal to the unbroken run's."""
+    broken, unbroken = tmp_path / "broken", tmp_path / "unbroken"
+    shutil.copytree(tiny_run[0], broken)
+    res_b = train(tiny(16), broken, resume=True)
+    res_u = train(tiny(16), unbroken)
+    cb, cu = _curves(broken), _curves(unbroken)
+    assert res_b.steps == res_u.steps == 16 and [r["env_steps"] for r in cb] == [r["env_steps"] for r in cu]
+    assert [r["iteration"] for r in cb] == [r["iteration"] for r in cu] == [1.0, 2.0]
+    assert [(r["stage"], r["max_angle_deg"]) for r in cb] == [(r["stage"], r["max_angle_deg"]) for r in cu]
+    np.testing.assert_equal(cb[0], cu[0])  # up to the break the two runs are one run (NaN where no episode ended)
+    again = tmp_path / "again"
+    shutil.copytree(tiny_run[0], again)
+    train(tiny(16), again, resume=True)
+    np.testing.assert_equal(_curves(again), cb)
+    wa, wb = _weights(again), _weights(broken)
+    assert wa.keys() == wb.keys() and all(np.array_equal(wa[k], wb[k]) for k in wa)
+    same = tmp_path / "same"  # resuming at the budget already reached: nothing trained, the same actor
+    shutil.copytree(tiny_run[0], same)
+    assert train(tiny(8), same, resume=True).steps == 8
+    w0, w1 = _weights(tiny_run[0]), _weights(same)
+    assert w0.keys() == w1.keys() and all(np.array_equal(w0[k], w1[k]) for k in w0)
+    np.testing.assert_equal(_curves(same), _curves(tiny_run[0]))
+
+
 def test_residual_policy_file_composes_the_builtin_gait(tmp_path):
     from eval.policies import load_policy
     from eval.policies.residual import ResidualPolicy, load_base

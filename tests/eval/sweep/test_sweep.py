@@ -403,6 +403,7 @@ def test_prior_maps_agree_with_the_analysis():
 
 
 # ---------------------------------------------------------------- a point failing at the mold stage
+@pytest.mark.slow
 def test_a_point_failing_at_the_mold_stage_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     """A 20 mm bed: (0, 50) builds its fingertip but no mold part fits (stage molds), (50, 50) fails at its
     fingertip; the sweep records both with their stage and one-line reason, runs no episode, exits 0."""
