@@ -115,5 +115,10 @@ def test_tiny_study_end_to_end_from_the_cli(tmp_path, capsys):
     assert "Budget per run: 8 env steps" in text
     rows = (out / "summary" / "curves.csv").read_text().splitlines()
     assert rows[0] == "env_steps,arm,metric,mean,ci_lo,ci_hi,n_seeds"
-    assert {r.split(",")[1] for r in rows[1:]} == {"vanilla", "gq"} and all(r.endswith(",1") for r in rows[1:])
+    # 40 grid points x 2 arms x 3 metrics; one update of 8 envs x 64 steps ends no 400-step episode: n_seeds 0
+    cells = [r.split(",") for r in rows[1:]]
+    assert len(cells) == 240 and {(c[1], c[2]) for c in cells} == {
+        (arm, m) for arm in ARMS for m in ("return_mean", "turns_mean", "success_rate")
+    }
+    assert all(c[6] == "0" and c[3] == "nan" for c in cells)
     assert not (out / "eval").exists()  # --skip-eval

@@ -89,8 +89,9 @@ def _weights(run) -> dict:
 def test_resume_against_an_unbroken_run(tiny_run, tmp_path):
     """8 steps, then --resume to 16, against 16 steps in one go (same seed): the same updates, env steps,
     curriculum and the same first update; the agent comes back exactly (a resume at the same budget exports
-    the same actor) and a resume is itself deterministic. Documented difference (docs/rl.md): a resumed run's
-    environments start fresh episodes, so the updates after the break are not bit-equal to the unbroken run's."""
+    the same actor) and two resumes agree (to float noise: PPO on JAX is not bit-reproducible here).
+    Documented difference (docs/rl.md): a resumed run's environments start fresh episodes, so the updates
+    after the break are not bit-equal to the unbroken run's."""
     broken, unbroken = tmp_path / "broken", tmp_path / "unbroken"
     shutil.copytree(tiny_run[0], broken)
     res_b = train(tiny(16), broken, resume=True)
@@ -99,18 +100,23 @@ def test_resume_against_an_unbroken_run(tiny_run, tmp_path):
     assert res_b.steps == res_u.steps == 16 and [r["env_steps"] for r in cb] == [r["env_steps"] for r in cu]
     assert [r["iteration"] for r in cb] == [r["iteration"] for r in cu] == [1.0, 2.0]
     assert [(r["stage"], r["max_angle_deg"]) for r in cb] == [(r["stage"], r["max_angle_deg"]) for r in cu]
-    np.testing.assert_equal(cb[0], cu[0])  # up to the break the two runs are one run (NaN where no episode ended)
+    # up to the break the two runs are one run (NaN where no episode ended), to float noise: PPO on JAX is not
+    # bit-reproducible run to run here (measured: the first policy loss 0 vs -3.7e-9, the same seed and update)
+    assert cb[0].keys() == cu[0].keys()
+    np.testing.assert_allclose([cb[0][k] for k in cb[0]], [cu[0][k] for k in cb[0]], rtol=1e-6, atol=1e-6)
     again = tmp_path / "again"
     shutil.copytree(tiny_run[0], again)
     train(tiny(16), again, resume=True)
     np.testing.assert_equal(_curves(again), cb)
     wa, wb = _weights(again), _weights(broken)
-    assert wa.keys() == wb.keys() and all(np.array_equal(wa[k], wb[k]) for k in wa)
+    assert wa.keys() == wb.keys()
+    worst = max(float(np.max(np.abs(wa[k] - wb[k]))) for k in wa)
+    assert all(np.allclose(wa[k], wb[k], rtol=1e-5, atol=1e-6) for k in wa), f"actor weights differ by {worst:g}"
     same = tmp_path / "same"  # resuming at the budget already reached: nothing trained, the same actor
     shutil.copytree(tiny_run[0], same)
     assert train(tiny(8), same, resume=True).steps == 8
     w0, w1 = _weights(tiny_run[0]), _weights(same)
-    assert w0.keys() == w1.keys() and all(np.array_equal(w0[k], w1[k]) for k in w0)
+    assert w0.keys() == w1.keys() and all(np.array_equal(w0[k], w1[k]) for k in w0)  # restored bit for bit
     np.testing.assert_equal(_curves(same), _curves(tiny_run[0]))
 
 
