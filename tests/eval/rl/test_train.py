@@ -85,6 +85,14 @@ def _weights(run) -> dict:
         return {k: z[k] for k in z.files if z[k].dtype.kind in "fiu"}
 
 
+def _close(rows_a: list[dict], rows_b: list[dict]) -> None:
+    """Curve rows equal to float noise (losses ~1e-8 apart; NaN where no episode ended on both sides)."""
+    assert [r.keys() for r in rows_a] == [r.keys() for r in rows_b]
+    a = [[r[k] for k in r] for r in rows_a]
+    b = [[r[k] for k in ra] for r, ra in zip(rows_b, rows_a)]
+    np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6)
+
+
 @pytest.mark.slow
 def test_resume_against_an_unbroken_run(tiny_run, tmp_path):
     """8 steps, then --resume to 16, against 16 steps in one go (same seed): the same updates, env steps,
@@ -101,13 +109,12 @@ def test_resume_against_an_unbroken_run(tiny_run, tmp_path):
     assert [r["iteration"] for r in cb] == [r["iteration"] for r in cu] == [1.0, 2.0]
     assert [(r["stage"], r["max_angle_deg"]) for r in cb] == [(r["stage"], r["max_angle_deg"]) for r in cu]
     # up to the break the two runs are one run (NaN where no episode ended), to float noise: PPO on JAX is not
-    # bit-reproducible run to run here (measured: the first policy loss 0 vs -3.7e-9, the same seed and update)
-    assert cb[0].keys() == cu[0].keys()
-    np.testing.assert_allclose([cb[0][k] for k in cb[0]], [cu[0][k] for k in cb[0]], rtol=1e-6, atol=1e-6)
+    # bit-reproducible run to run here (measured: policy losses 0 vs -3.7e-9, -1.49e-8 vs -1.68e-8)
+    _close([cb[0]], [cu[0]])
     again = tmp_path / "again"
     shutil.copytree(tiny_run[0], again)
     train(tiny(16), again, resume=True)
-    np.testing.assert_equal(_curves(again), cb)
+    _close(_curves(again), cb)
     wa, wb = _weights(again), _weights(broken)
     assert wa.keys() == wb.keys()
     worst = max(float(np.max(np.abs(wa[k] - wb[k]))) for k in wa)

@@ -52,3 +52,56 @@ def test_points_with_no_shared_start_are_compared_unpaired_and_say_so():
         ]
     )
     assert v["paired"] is False and "UNPAIRED" in v["text"] and v["beats"] is True
+
+
+RANKING = (
+    " (Ranking: highest objective among the points with the most episodes; ties go to the higher Rot, then the name.)"
+)
+
+
+def test_no_point_and_one_point():
+    assert verdict([]) == {
+        "best": None,
+        "runner_up": None,
+        "beats": None,
+        "text": "No feasible point has episodes yet: no best design.",
+    }
+    assert verdict([_row("a", [1.0, 2.0])]) == {
+        "best": "a",
+        "runner_up": None,
+        "beats": None,
+        "text": "Best: a (the only fully evaluated point; nothing to compare it with).",
+    }
+
+
+def test_two_shared_starts_are_paired_and_a_ci_touching_zero_does_not_beat():
+    """Differences (0, 1) on the two shared starts: resampled means 0, 1/2, 1, so the CI is [0, 1]; every sign
+    pattern reaches |mean| 1/2, so p = 1. A CI that reaches 0 does not exclude it: no verdict of a difference."""
+    v = verdict([_row("a", [1.0, 2.0]), _row("b", [1.0, 1.0])])
+    assert v == {
+        "best": "a",
+        "runner_up": "b",
+        "beats": False,
+        "difference": 0.5,
+        "difference_ci": [0.0, 1.0],
+        "p": 1.0,
+        "paired": True,
+        "pairs": 2,
+        "text": "Best: a (kx 0, ky 0 1/m), objective 1.5 (too few episodes for an interval), n = 2; runner-up: b 1 "
+        "(too few episodes for an interval), n = 2. Difference +0.5 [95 % CI +0, +1], paired over the 2 start "
+        "grasps both played, permutation p = 1: the best point does NOT beat the runner-up beyond its CI (the "
+        "difference's CI includes 0): more episodes are needed to tell them apart." + RANKING,
+    }
+
+
+def test_only_the_shared_starts_are_paired():
+    """Starts 0 and 1 shared, 7 and 9 not: differences (1, 2), CI [1, 2], p = 2/4 (only ++ and -- reach 1.5)."""
+    v = verdict([_row("a", [1.0, 2.0, 3.0], starts=[0, 1, 7]), _row("b", [0.0, 0.0, 0.5], starts=[0, 1, 9])])
+    assert (v["paired"], v["pairs"], v["difference"], v["difference_ci"], v["p"]) == (True, 2, 1.5, [1.0, 2.0], 0.5)
+    assert v["beats"] is True and v["text"].endswith("the best point beats the runner-up beyond its CI." + RANKING)
+    assert (
+        "Difference +1.5 [95 % CI +1, +2], paired over the 2 start grasps both played, permutation p = 0.5"
+        in (v["text"])
+    )
+    u = verdict([_row("a", [1.0, 1.1, 0.9], starts=[0, 1, 2]), _row("b", [0.0, 0.2, 0.1], starts=[3, 4, 5])])
+    assert "UNPAIRED (the two points share no start grasp)" in u["text"] and u["pairs"] == 0
