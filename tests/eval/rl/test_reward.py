@@ -70,3 +70,31 @@ def test_nan_or_negative_weight_is_refused_by_name(key):
     for bad in (math.nan, -1.0, math.inf):
         with pytest.raises(EvalError, match=flag):
             RewardWeights(**{key: bad})
+
+
+def test_gq_scale_defaults_are_the_papers_and_the_ema_by_hand():
+    """beta 0.97, m* 0.1 (paper): m_1 = |0.0101 - 1e-4| = 0.01 -> s = 0.1 / 0.010001; then x = 0.5:
+    m_2 = 0.97 * 0.01 + 0.03 * 0.5 = 0.0247 -> s = 0.1 / 0.024701."""
+    s = GqScale()
+    assert s.update(0.0101) == pytest.approx(0.1 / (1e-6 + 0.01), rel=1e-9)
+    assert s.update(0.5001) == pytest.approx(0.1 / (1e-6 + 0.97 * 0.01 + 0.03 * 0.5), rel=1e-9)
+    assert s.m_bar == pytest.approx(0.0247, rel=1e-9)
+
+
+def test_task_term_penalises_the_off_axis_speed_squared_in_either_direction():
+    n = np.array([0.0, -1.0, 0.0])
+    assert task_term([-2.0, 0.0, 0.0], n, 1.0, 0.3) == pytest.approx(-0.3 * 4.0)
+    assert task_term([0.0, 0.0, -3.0], n, 1.0, 0.3) == pytest.approx(-0.3 * 9.0)
+
+
+def test_step_reward_terms_one_by_one():
+    reg = {"vel": 0.5, "pose": 2.0, "tau": 3.0, "work": 4.0}
+    w = RewardWeights(drop_penalty=2.0)
+    n = np.array([0.0, -1.0, 0.0])
+    t = step_reward(w, 0.0 * n, n, 3e-4, GqScale(), reg)  # not dropped by default
+    assert t.drop == 0.0 and t.lam == 3e-4 and t.scale == 20.0
+    assert t.vel == pytest.approx(-w.lambda_vel * 0.5) and t.pose == pytest.approx(-w.lambda_pose * 2.0)
+    assert t.tau == pytest.approx(-w.lambda_tau * 3.0) and t.work == pytest.approx(-w.lambda_work * 4.0)
+    off = step_reward(RewardWeights(gq=False), n, n, 3e-4, None, reg)
+    assert off.scale == 0.0 and off.gq == 0.0 and off.lam == 3e-4
+    assert off.to_dict()["gq_scale"] == 0.0 and off.to_dict()["total"] == pytest.approx(off.total)
