@@ -97,4 +97,16 @@ def test_step_reward_terms_one_by_one():
     assert t.tau == pytest.approx(-w.lambda_tau * 3.0) and t.work == pytest.approx(-w.lambda_work * 4.0)
     off = step_reward(RewardWeights(gq=False), n, n, 3e-4, None, reg)
     assert off.scale == 0.0 and off.gq == 0.0 and off.lam == 3e-4
+    assert t.to_dict() == {  # the names curves.csv and the env's info["terms"] use
+        "task": t.task,
+        "gq": t.gq,
+        "vel": t.vel,
+        "pose": t.pose,
+        "tau": t.tau,
+        "work": t.work,
+        "drop": 0.0,
+        "lambda": 3e-4,
+        "gq_scale": 20.0,
+        "total": t.total,
+    }
     assert off.to_dict()["gq_scale"] == 0.0 and off.to_dict()["total"] == pytest.approx(off.total)

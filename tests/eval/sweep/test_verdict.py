@@ -1,6 +1,7 @@
 """The sweep's verdict on two-point fixtures with known answers: a clear winner, a tie, no shared starts."""
 
 import numpy as np
+import pytest
 
 from eval.sweep.results import ranking, verdict
 
@@ -105,3 +106,27 @@ def test_only_the_shared_starts_are_paired():
     )
     u = verdict([_row("a", [1.0, 1.1, 0.9], starts=[0, 1, 2]), _row("b", [0.0, 0.2, 0.1], starts=[3, 4, 5])])
     assert "UNPAIRED (the two points share no start grasp)" in u["text"] and u["pairs"] == 0
+
+
+def test_the_verdict_sentence_states_each_points_interval():
+    a, b = _row("a", [1.0, 2.0]), _row("b", [1.0, 1.0])
+    a["objective_ci"], b["objective_ci"] = [0.9, 1.1], [0.1, 0.3]
+    assert verdict([a, b])["text"].startswith(
+        "Best: a (kx 0, ky 0 1/m), objective 1.5 [95 % CI 0.9, 1.1], n = 2; runner-up: b 1 [95 % CI 0.1, 0.3], n = 2."
+    )
+
+
+def test_unpaired_known_answer_and_too_few_episodes_to_tell():
+    """3 vs 3 values on disjoint starts: C(6, 3) = 20 splits, only the observed one and its mirror reach 0.9."""
+    u = verdict([_row("a", [1.0, 1.1, 0.9], starts=[0, 1, 2]), _row("b", [0.0, 0.2, 0.1], starts=[3, 4, 5])])
+    assert (
+        "Difference +0.9 [95 % CI +0.767, +1.03], UNPAIRED (the two points share no start grasp), permutation "
+        in (u["text"])
+    )
+    assert u["p"] == pytest.approx(2 / 20, abs=1e-12) and u["beats"] is True
+    one = verdict([_row("a", [1.0], starts=[0]), _row("b", [0.5], starts=[1])])  # one episode each: no test
+    assert one["beats"] is False and one["paired"] is False and np.isnan(one["p"])
+    assert one["text"].endswith(
+        "(too few episodes for an interval), UNPAIRED (the two points share no start grasp): the best point cannot be"
+        " told from the runner-up: too few paired episodes for an interval." + RANKING
+    )
