@@ -60,3 +60,48 @@ def test_no_contact():
     s = landing_summary(PATCH, np.zeros(0, int), np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3)), 0.05)
     assert s["patch_fraction"] is None and s["contact_time"] == [0.0] * 4
     assert np.isnan(pooled_landing([s])["patch_fraction"])
+
+
+def test_mean_normal_per_tip_weighted_by_contact_time():
+    """Tip 0: step 0 has two contacts (normals +x and +y, half a unit each), step 1 one (+x, a whole unit): the
+    mean is (1.5, 0.5, 0) / |.|; tip 2 touches once (-z); tips 1 and 3 never (no normal)."""
+    pts = np.array([_point("patch")] * 4)
+    normals = np.array([[1.0, 0, 0], [0, 1.0, 0], [1.0, 0, 0], [0, 0, -1.0]])
+    s = landing_summary(PATCH, np.array([0, 0, 1, 1]), np.array([0, 0, 0, 2]), pts, normals, 0.05)
+    n0 = np.array([1.5, 0.5, 0.0]) / np.hypot(1.5, 0.5)
+    assert s["normal"][0] == pytest.approx(list(n0.round(6)), abs=1e-12)
+    assert s["normal"][2] == [0.0, 0.0, -1.0] and s["normal"][1] == [None] * 3 and s["normal"][3] == [None] * 3
+    assert s["regions"] == list(REGIONS) == ["patch", "end", "side", "back"]
+
+
+def test_samples_are_evenly_strided_points_in_mm():
+    n = 100  # more contacts than SAMPLES_PER_EPISODE = 48: indices linspace(0, 99, 48), truncated
+    pts = np.tile(_point("patch"), (n, 1))
+    pts[:, 2] = np.arange(n) * 1e-4  # z = 0.1 mm per contact, so each sample tells its index
+    s = landing_summary(PATCH, np.arange(n), np.arange(n) % 4, pts, np.tile([1.0, 0, 0], (n, 1)), 0.05)
+    idx = np.linspace(0, n - 1, 48).astype(int)
+    assert len(s["samples"]) == 48
+    assert [row[0] for row in s["samples"]] == [int(i % 4) for i in idx]
+    assert [row[3] for row in s["samples"]] == [round(i * 0.1, 1) for i in idx]
+    assert s["samples"][0][1] == round((SPEC.palmar_x - 0.0005) * 1e3, 1)
+    few = landing_summary(PATCH, np.arange(3), np.zeros(3, int), pts[:3], np.tile([1.0, 0, 0], (3, 1)), 0.05)
+    assert [row[3] for row in few["samples"]] == [0.0, 0.1, 0.2]  # fewer contacts than samples: all of them
+
+
+def test_contact_time_and_fractions_are_rounded_to_micro_units():
+    """Three steps on tip 0, one in each of patch, patch, end, at dt = 1/3 s: 2/3 and 1/3, 1 s."""
+    pts = np.array([_point("patch"), _point("patch"), _point("end")])
+    s = landing_summary(PATCH, np.arange(3), np.zeros(3, int), pts, np.tile([1.0, 0, 0], (3, 1)), 1 / 3)
+    assert s["fractions"][0] == [0.666667, 0.333333, 0.0, 0.0] and s["contact_time"][0] == 1.0
+    assert s["patch_fraction"] == 0.666667
+
+
+def test_one_contact_step_and_steps_that_share_no_unit():
+    one = landing_summary(
+        PATCH, np.array([0]), np.array([0]), np.array([_point("patch")]), np.array([[1.0, 0, 0]]), 0.1234567
+    )
+    assert one["patch_fraction"] == 1.0 and one["contact_time"][0] == 0.123457 and len(one["normal"]) == 4
+    # (step 4, tip 0) and (step 0, tip 1) are two units of contact time, one each (not one shared unit)
+    pts = np.array([_point("patch"), _point("end")])
+    s = landing_summary(PATCH, np.array([4, 0]), np.array([0, 1]), pts, np.tile([1.0, 0, 0], (2, 1)), 1.0)
+    assert s["contact_time"][:2] == [1.0, 1.0] and s["fractions"][0][0] == 1.0 and s["fractions"][1][1] == 1.0
