@@ -105,3 +105,17 @@ def test_one_contact_step_and_steps_that_share_no_unit():
     pts = np.array([_point("patch"), _point("end")])
     s = landing_summary(PATCH, np.array([4, 0]), np.array([0, 1]), pts, np.tile([1.0, 0, 0], (2, 1)), 1.0)
     assert s["contact_time"][:2] == [1.0, 1.0] and s["fractions"][0][0] == 1.0 and s["fractions"][1][1] == 1.0
+
+
+def test_pooling_short_contacts_and_empty_episodes_anywhere_in_the_list():
+    """0.1 s of patch contact on tip 0 only, an empty episode first: everything from that one episode; the
+    tips without contact get zero fractions, not NaN."""
+    s = landing_summary(
+        PATCH, np.array([0, 1]), np.array([0, 0]), np.array([_point("patch")] * 2), np.tile([1.0, 0, 0], (2, 1)), 0.05
+    )
+    p = pooled_landing([None, {}, s])
+    assert p["contact_time"] == pytest.approx([0.1, 0.0, 0.0, 0.0]) and p["patch_fraction"] == pytest.approx(1.0)
+    assert p["fractions"][0] == pytest.approx([1.0, 0.0, 0.0, 0.0]) and p["fractions"][1:] == [[0.0] * 4] * 3
+    assert p["region_fractions"] == pytest.approx([1.0, 0.0, 0.0, 0.0])
+    empty = pooled_landing([None])
+    assert empty["contact_time"] == [0.0] * 4 and all(np.isnan(empty["region_fractions"]))
