@@ -119,3 +119,13 @@ def test_pooling_short_contacts_and_empty_episodes_anywhere_in_the_list():
     assert p["region_fractions"] == pytest.approx([1.0, 0.0, 0.0, 0.0])
     empty = pooled_landing([None])
     assert empty["contact_time"] == [0.0] * 4 and all(np.isnan(empty["region_fractions"]))
+
+
+def test_a_short_mean_normal_is_still_unit_and_samples_keep_a_tenth_of_a_mm():
+    """One step, two contacts of tip 0 with normals +x and +y: weighted sum (0.5, 0.5, 0), mean normal
+    (1, 1, 0) / sqrt 2; a contact at z = 0.12 mm is sampled as 0.1 mm."""
+    pts = np.array([_point("patch"), _point("patch")])
+    pts[1, 2] = 0.00012
+    s = landing_summary(PATCH, np.array([0, 0]), np.array([0, 0]), pts, np.array([[1.0, 0, 0], [0, 1.0, 0]]), 0.05)
+    assert s["normal"][0] == pytest.approx([0.707107, 0.707107, 0.0], abs=1e-12)
+    assert s["samples"][1][3] == 0.1
