@@ -102,3 +102,39 @@ def test_ttft_counts_only_turns_in_the_task_direction():
     t = np.linspace(0, 10, 201)
     assert time_to_first_turn(t, -0.2 * t) is None  # two turns the wrong way: no first turn
     assert time_to_first_turn(t, 0.2 * t) == pytest.approx(5.0, abs=0.05)
+
+
+def test_rotation_increments_split_on_and_off_the_axis_for_any_scaling():
+    """0.4 rad about (1, 0, 1)/sqrt 2 against the axis z: 0.4/sqrt 2 about it and 0.4/sqrt 2 off it; then 0.3 rad
+    about x: 0 about z, 0.3 off. Neither the axis' length nor the quaternions' norm matters."""
+    from eval.sim.metrics import rotation_increments
+
+    d = np.array([1.0, 0.0, 1.0]) / math.sqrt(2.0)
+    r1 = axis_angle(d, 0.4)
+    r2 = axis_angle(X, 0.3) @ r1
+    quats = np.array([mat_to_quat(np.eye(3)), mat_to_quat(r1), mat_to_quat(r2)]) * np.array([[1.0], [3.0], [0.5]])
+    on, off = rotation_increments(quats, [0.0, 0.0, 2.0])
+    assert on == pytest.approx([0.4 / math.sqrt(2.0), 0.0], abs=1e-12)
+    assert off == pytest.approx([0.4 / math.sqrt(2.0), 0.3], abs=1e-12)
+    assert cumulative_rotation(quats, [0.0, 0.0, 2.0])[-1] == pytest.approx(0.4 / math.sqrt(2.0) / (2 * math.pi))
+
+
+def test_axis_drift_is_measured_from_the_first_sample():
+    """Tilted 0.2 rad, then 0.5 rad about y, from an axis along x (any length): the largest drift is 0.5 rad
+    (0.3 measured from the second sample)."""
+    y = np.array([0.0, 1.0, 0.0])
+    quats = np.array([mat_to_quat(np.eye(3)), mat_to_quat(axis_angle(y, 0.2)), mat_to_quat(axis_angle(y, 0.5))])
+    assert axis_drift(quats, 3.0 * X) == pytest.approx(0.5, abs=1e-9)
+
+
+def test_contact_migration_edges():
+    assert contact_migration(np.zeros((1, 4, 3))).tolist() == [0.0] * 4  # one sample: no path
+    assert contact_migration(np.zeros((1, 2, 3))).tolist() == [0.0] * 2  # as many as the tips given
+    assert contact_migration(np.zeros((5, 3))).tolist() == [0.0] * 4  # not (N, tips, 3): four zeros
+    two = np.zeros((2, 2, 3))
+    two[1, 0] = [0.0, 0.004, 0.0]
+    assert contact_migration(two).tolist() == pytest.approx([0.004, 0.0])  # two samples are a step
+    blocks = np.zeros((4, 2, 3))
+    blocks[2:, 1] = [0.0, 0.0, 0.006]
+    assert contact_migration(blocks, window=2).tolist() == pytest.approx([0.0, 0.006])  # two blocks: one step
+    assert contact_migration(blocks[:3], window=2).tolist() == [0.0, 0.0]  # one block: no path
