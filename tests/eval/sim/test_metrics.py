@@ -138,3 +138,15 @@ def test_contact_migration_edges():
     blocks[2:, 1] = [0.0, 0.0, 0.006]
     assert contact_migration(blocks, window=2).tolist() == pytest.approx([0.0, 0.006])  # two blocks: one step
     assert contact_migration(blocks[:3], window=2).tolist() == [0.0, 0.0]  # one block: no path
+
+
+def test_axis_drift_stays_finite_where_rounding_leaves_the_cosine_past_one():
+    """A spin about its own oblique axis (drift 0) and a half turn about a perpendicular axis (drift pi): the
+    cosine lands 2.2e-16 outside [-1, 1] on these two, and the drift must stay a number."""
+    ax = np.array([0.7415052042025201, 0.5385471155343273, -0.4001712589507583])
+    quats = np.array([mat_to_quat(axis_angle(ax, a)) for a in np.linspace(0, 7, 25)])
+    assert axis_drift(quats, ax) == pytest.approx(0.0, abs=1e-6)
+    ax = np.array([-0.8784069177470692, -0.08266045905288898, -0.4707106705432322])
+    perp = np.array([0.0, -0.9849286491846856, 0.1729611401882815])
+    flip = np.array([mat_to_quat(np.eye(3)), mat_to_quat(axis_angle(perp, np.pi))])
+    assert axis_drift(flip, ax) == pytest.approx(np.pi, abs=1e-9)
