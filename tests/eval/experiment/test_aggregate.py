@@ -23,10 +23,11 @@ EPISODES = [
         axial_slide_m=-0.004),
     _ep(0.0, 0.0, "no_grasp"),  # no drift, q_mean or migration recorded: they count as 0
     _ep(0.1, 3.0, "displaced", drift=0.3, q_mean=0.1),
-    _ep(0.3, 2.0, "unstable", drift=0.0, q_mean=0.1),
+    _ep(0.3, 2.0, "unstable", drift=0.0, q_mean=0.1, landing={"contact_time": [2.0, 0, 0, 0],
+        "fractions": [[0.5, 0.5, 0, 0], [0] * 4, [0] * 4, [0] * 4]}),
     _ep(0.0, 0.0, "skipped", drift=9.0, q_mean=9.0),  # not an episode
 ]  # fmt: skip
-REPLICATES = [0, 0, 0, 1, 1, 1, 1]
+REPLICATES = [0, 0, 1, 1, 2, 2, 2]
 
 
 def test_every_group_metric_of_a_hand_made_set():
@@ -44,17 +45,18 @@ def test_every_group_metric_of_a_hand_made_set():
     assert g["slide_mm"] == pytest.approx(-1.0) and g["slide_abs_mm"] == pytest.approx(3.0)
     assert g["q_mean"] == pytest.approx(0.8 / 6)
     assert g["migration"] == pytest.approx([0.004 / 6, 0.002 / 6, 0.0, 0.004 / 6])
-    assert g["landing"]["contact_time"] == [0.0] * 4 and math.isnan(g["landing"]["patch_fraction"])
+    assert g["landing"]["contact_time"] == [2.0, 0, 0, 0] and g["landing"]["patch_fraction"] == 0.5
     assert g["rot_ci"] == mean_ci(rots) and g["sr_ci"] == binom_ci(2, 6)
     assert g["ttt_ci"] == mean_ci([35.0, 8.0, 35.0, 0.0, 3.0, 2.0])
     assert all(math.isnan(x) for x in g["slide_ci"])  # two slides: below five values
     assert g["ci_method"] == "bootstrap percentile 95 % (n >= 5); SR: Wilson 95 %"
-    # replicates 0 and 1 (the skipped record's dropped): Rot means 0.4 and 0.4/3, SR 2/3 and 0
-    assert g["replicates"] == 2
-    assert g["rot_replicates"]["n"] == 2 and g["rot_replicates"]["mean"] == pytest.approx((0.4 + 0.4 / 3) / 2)
-    assert g["rot_replicates"]["min"] == pytest.approx(0.4 / 3) and g["rot_replicates"]["max"] == pytest.approx(0.4)
-    assert g["sr_replicates"]["max"] == pytest.approx(2 / 3) and g["sr_replicates"]["min"] == 0.0
-    assert g["sr_replicates"]["sd"] == pytest.approx(statistics.stdev([2 / 3, 0.0]))
+    # replicates 0, 1, 2 (the skipped record's dropped): Rot means 0.5, 0.1, 0.2; SR 1/2, 1/2, 0
+    assert g["replicates"] == 3
+    r = g["rot_replicates"]
+    assert (r["n"], r["min"], r["max"]) == (3, pytest.approx(0.1), pytest.approx(0.5))
+    assert r["mean"] == pytest.approx(0.8 / 3) and r["sd"] == pytest.approx(statistics.stdev([0.5, 0.1, 0.2]))
+    s = g["sr_replicates"]
+    assert (s["min"], s["max"]) == (0.0, 0.5) and s["sd"] == pytest.approx(statistics.stdev([0.5, 0.5, 0.0]))
 
 
 def test_cap_one_episode_one_replicate_and_nothing():
@@ -63,5 +65,6 @@ def test_cap_one_episode_one_replicate_and_nothing():
     assert one["n"] == 1 and math.isnan(one["std"]) and math.isnan(one["ttft"]) and one["best"] == 0.5
     assert math.isnan(one["tilt_end_deg"]) and math.isnan(one["slide_mm"]) and math.isnan(one["slide_abs_mm"])
     assert "replicates" not in one  # one replicate: no spread
+    assert group_metrics(EPISODES[:2])["std"] == pytest.approx(statistics.stdev([1.5, -0.5]))  # two are enough
     assert group_metrics([EPISODES[-1]]) == {"n": 0, "n_skipped": 1}
     assert group_metrics([]) == {"n": 0, "n_skipped": 0}
