@@ -65,6 +65,7 @@ def test_cap_one_episode_one_replicate_and_nothing():
     assert one["n"] == 1 and math.isnan(one["std"]) and math.isnan(one["ttft"]) and one["best"] == 0.5
     assert math.isnan(one["tilt_end_deg"]) and math.isnan(one["slide_mm"]) and math.isnan(one["slide_abs_mm"])
     assert "replicates" not in one  # one replicate: no spread
+    assert group_metrics(EPISODES[:2], replicates=[0, 1])["rot_replicates"]["sd"] == pytest.approx(math.sqrt(2.0))
     assert group_metrics(EPISODES[:2])["std"] == pytest.approx(statistics.stdev([1.5, -0.5]))  # two are enough
     assert group_metrics([EPISODES[-1]]) == {"n": 0, "n_skipped": 1}
     assert group_metrics([]) == {"n": 0, "n_skipped": 0}
