@@ -412,14 +412,15 @@ def test_prior_maps_agree_with_the_analysis():
 # ---------------------------------------------------------------- a point failing at the mold stage
 @pytest.mark.slow
 def test_a_point_failing_at_the_mold_stage_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
-    """A 20 mm bed: (0, 50) builds its fingertip but no mold part fits (stage molds), (50, 50) fails at its
-    fingertip; the sweep records both with their stage and one-line reason, runs no episode, exits 0."""
+    """A 60 x 60 x 10 mm bed holds the base plate of every design (the up-front bed check passes) but no cavity
+    half standing on its parting face: (0, 50) builds its fingertip, then fails at the molds stage; (50, 50) fails
+    at its fingertip; the sweep records both with their stage and one-line reason, runs no episode, exits 0."""
     out = tmp_path / "out"
-    args = ["sweep", "--kx", "0:50:2", "--ky", "50", *TINY, "--bed-mm", "20", "--workers", "1", "--no-plots"]
+    args = ["sweep", "--kx", "0:50:2", "--ky", "50", *TINY, "--bed-mm", "60,60,10", "--workers", "1", "--no-plots"]
     code, stdout, err = run_cli([*args, "--cache-dir", tmp_path / "grasps", "--out", out], capsys)
     assert code == 0, err
     lines = [ln for ln in stdout.splitlines() if ln.startswith("infeasible:")]
-    assert len(lines) == 2 and lines[0].startswith("infeasible: kx0_ky50 (molds): bed = 20 x 20 x 20 mm")
+    assert len(lines) == 2 and lines[0].startswith("infeasible: kx0_ky50 (molds): bed = 60 x 60 x 10 mm")
     assert "too small" in lines[0] and "--bed-mm" in lines[0] and lines[1].startswith("infeasible: kx50_ky50 (fing")
     assert "2 points (0 feasible), 0 episodes run" in stdout and "no best design" in stdout
     by = {r["name"]: r for r in json.loads((out / "report" / "points.json").read_text())["points"]}
@@ -431,6 +432,6 @@ def test_a_point_failing_at_the_mold_stage_is_recorded_and_the_sweep_goes_on(tmp
     assert "Infeasible points" in (out / "report" / "summary.md").read_text()
     # a second sweep (the mold failure now from the point cache) records the same
     code, stdout, err = run_cli([*args, "--cache-dir", tmp_path / "grasps", "--out", tmp_path / "again"], capsys)
-    assert code == 0 and "infeasible: kx0_ky50 (molds): bed = 20 x 20 x 20 mm" in stdout
+    assert code == 0 and "infeasible: kx0_ky50 (molds): bed = 60 x 60 x 10 mm" in stdout
     again = {r["name"]: r for r in json.loads((tmp_path / "again" / "report" / "points.json").read_text())["points"]}
     assert again["kx0_ky50"] == bad
