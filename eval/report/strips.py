@@ -15,6 +15,7 @@ Frames are decoded from the MP4 files with imageio-ffmpeg (lossy H.264, as watch
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -26,20 +27,80 @@ VIDEO_DIR = "videos"
 
 def video_records(out_dir) -> list[dict]:
     """The sidecar records of ``out_dir/videos/*.json`` whose MP4 exists, in file-name order ([] if none).
-    Unreadable or foreign JSON files are skipped."""
+    ``videos/`` is tipcast's own folder (marked), so a sidecar that is not JSON or lacks a field the strips read
+    is damage: EvalError naming the file and the field, before any strip is drawn."""
     folder = Path(out_dir) / VIDEO_DIR
     if not folder.is_dir():
         return []
     out = []
     for p in sorted(folder.glob("*.json")):
+        if p.name.startswith("."):  # tipcast's folder marker
+            continue
         try:
-            rec = json.loads(p.read_text())
-        except (OSError, ValueError):
-            continue
-        if not isinstance(rec, dict) or rec.get("version") != 1 or not (folder / f"{rec.get('stem')}.mp4").is_file():
-            continue
-        out.append(rec)
+            rec = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise _damaged(p, f"is not readable JSON ({type(exc).__name__})") from None
+        problem = check_sidecar(rec)
+        if problem:
+            raise _damaged(p, problem)
+        if (folder / f"{rec['stem']}.mp4").is_file():
+            out.append(rec)
     return out
+
+
+def _damaged(path: Path, problem: str):
+    from .. import EvalError
+
+    return EvalError(
+        f"{path} {problem}; valid: a video sidecar tipcast wrote (remove the videos/ folder and render again)"
+    )
+
+
+def _num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def check_sidecar(rec) -> str | None:
+    """What is wrong with one video sidecar record (None: nothing): the fields the strips read, with their types
+    (times in s, tilt in deg, the force arrows' scale in m/N)."""
+    if not isinstance(rec, dict):
+        return f"holds a JSON {type(rec).__name__}, not an object"
+    if rec.get("version") != 1:
+        return f"has version {rec.get('version')!r}; expected 1"
+    for key in ("stem", "tip", "object"):
+        if not isinstance(rec.get(key), str) or not rec[key]:
+            return f"field {key!r} = {rec.get(key)!r}; expected a non-empty string"
+    if "/" in rec["stem"] or rec["stem"].startswith("."):
+        return f"field 'stem' = {rec['stem']!r}; expected a file name in videos/"
+    if not _num(rec.get("tilt")):
+        return f"field 'tilt' = {rec.get('tilt')!r}; expected a number (deg)"
+    if not isinstance(rec.get("index"), int) or isinstance(rec.get("index"), bool) or rec["index"] < 0:
+        return f"field 'index' = {rec.get('index')!r}; expected an episode index >= 0"
+    cand = rec.get("candidate")
+    if cand is not None and (not isinstance(cand, int) or isinstance(cand, bool) or cand < 0):
+        return f"field 'candidate' = {cand!r}; expected a candidate index >= 0 or null"
+    times = rec.get("frame_times")
+    if not isinstance(times, list) or not times or not all(_num(t) for t in times):
+        return "field 'frame_times' is not a non-empty list of numbers (s)"
+    if any(b < a for a, b in zip(times, times[1:])):
+        return "field 'frame_times' is not in time order"
+    summary = rec.get("summary")
+    if not isinstance(summary, dict):
+        return "field 'summary' is not an object"
+    if not isinstance(summary.get("termination"), str):
+        return f"field 'summary.termination' = {summary.get('termination')!r}; expected a string"
+    for key in ("rot_turns", "duration"):
+        if not _num(summary.get(key)):
+            return f"field 'summary.{key}' = {summary.get(key)!r}; expected a number"
+    frames = (rec.get("settings") or {}).get("frames") if isinstance(rec.get("settings"), dict) else None
+    if not isinstance(frames, dict):
+        return "field 'settings.frames' is not an object"
+    views = frames.get("views")
+    if not isinstance(views, list) or not views or not all(isinstance(v, str) for v in views):
+        return "field 'settings.frames.views' is not a non-empty list of view names"
+    if not _num(frames.get("force_m_per_n")) or frames["force_m_per_n"] <= 0:
+        return f"field 'settings.frames.force_m_per_n' = {frames.get('force_m_per_n')!r}; expected a number > 0 (m/N)"
+    return None
 
 
 def _frames(mp4: Path, indices: list[int]) -> dict[int, np.ndarray]:

@@ -240,6 +240,19 @@ def test_eval_video_writes_mp4_strip_sidecar_and_report_strips(tmp_path):
     assert any("aligned__ball__90__0.mp4" in line for line in lines) and lines[-1].startswith("report: ")
     with pytest.raises(EvalError, match="object = 'cube' is not in the run"):
         render_run(tmp_path / "run", obj="cube")
+    # a damaged sidecar: tipcast report refuses in one line naming the file and the field, before any strip
+    side = vids / "aligned__ball__90__0.json"
+    side.write_text(json.dumps({**json.loads(side.read_text()), "frame_times": "soon"}))
+    before = sorted((strips).iterdir())
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "cli.py"), "report", str(tmp_path / "run"), "--no-plots"],
+        capture_output=True,
+        text=True,
+        env=_env(MUJOCO_GL="disable"),
+    )
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "aligned__ball__90__0.json" in res.stderr and "'frame_times'" in res.stderr
+    assert sorted(strips.iterdir()) == before
 
 
 def test_report_without_videos_writes_no_strips(tmp_path):
