@@ -8,7 +8,9 @@ Run folder ``OUT`` (every path checked before anything is written):
   turns, success rate and its curriculum EMA, stage and orientation bound, mean weighted reward terms, lambda_min,
   losses, action std, collection and update seconds.
 - ``checkpoint.msgpack`` + ``checkpoint.json``: networks, optimisers, scalers and the trainer's counters and
-  curriculum, written atomically every ``checkpoint_s`` seconds and at the end.
+  curriculum, written atomically every ``checkpoint_s`` seconds and at the end, committed so that a kill at any
+  moment leaves a pair that resumes (the new state goes to ``checkpoint.next.msgpack`` until the metadata naming
+  its sha256 is written, then takes the old one's place).
 - ``policy.npz`` + ``provenance.json``: the exported actor (:mod:`eval.rl.export`), loadable by
   ``tipcast eval --policy OUT/policy.npz``.
 - ``.tipcast``: the ownership marker (kind "policy-training"), refreshed with every checkpoint.
@@ -44,7 +46,9 @@ RUN_FILE, CURVES, CKPT, CKPT_META, POLICY = (
     "checkpoint.json",
     "policy.npz",
 )
-FILES = (RUN_FILE, CURVES, CKPT, CKPT_META, POLICY, "provenance.json")
+#: The next checkpoint's state while it is being committed (:func:`_checkpoint`, :func:`checkpoint_state`).
+CKPT_NEXT = "checkpoint.next.msgpack"
+FILES = (RUN_FILE, CURVES, CKPT, CKPT_META, CKPT_NEXT, POLICY, "provenance.json")
 MAX_STEPS = 10**12
 CONTROL_HZ = 20.0  # env steps per simulated second (eval.sim.scene.PhysicsSpec.control_hz)
 CURVE_FIELDS = (
@@ -172,14 +176,14 @@ def check_train(cfg: TrainConfig, out, resume: bool) -> tuple[Path, dict | None]
     run_files.check_exports(out, (POLICY, "provenance.json"), read_marker(out))
     rows = run_files.read_curve_rows(out / CURVES, CURVE_FIELDS) if CURVES in names else []
     exported = run_files.exported_steps(out / "provenance.json")
-    if CKPT_META not in names or CKPT not in names:
+    if CKPT_META not in names or not (CKPT in names or CKPT_NEXT in names):
         run_files.check_not_lower(exported, 0, out)
         return out, None  # killed before its first checkpoint: nothing to resume yet, start over in the folder
     meta = run_files.read_json(out / CKPT_META, "⟦resume⟧")
     run_files.check_checkpoint(
         meta,
         out / CKPT_META,
-        out / CKPT,
+        checkpoint_state(out, meta),
         cfg.ppo.rollout * cfg.ppo.num_envs,
         len(cfg.curriculum.angles_deg),
         MAX_STEPS,
@@ -259,6 +263,10 @@ def train(
             cfg.seed,
         )
         if meta is not None:
+            state_path = checkpoint_state(out, meta)
+            if state_path.name == CKPT_NEXT:  # killed after committing the metadata: finish the rename
+                os.replace(state_path, out / CKPT)
+            (out / CKPT_NEXT).unlink(missing_ok=True)  # killed before it: the old pair stands
             load_agent_state(agent, (out / CKPT).read_bytes())
             steps_done, iteration = int(meta["steps"]), int(meta["iteration"])
             curriculum.load(meta["curriculum"])
@@ -398,13 +406,15 @@ def train(
 
 
 def _checkpoint(out: Path, agent, steps: int, iteration: int, curriculum: Curriculum, state_bytes) -> None:
-    """Write the checkpoint pair atomically (state first, then its metadata) and refresh the marker."""
+    """Commit a checkpoint so that a kill at any moment leaves a pair that resumes: the new state to
+    ``checkpoint.next.msgpack``, then the metadata naming its sha256 (the commit), then the state renamed to
+    ``checkpoint.msgpack`` (each write atomic); refresh the marker. :func:`checkpoint_state` reads it back."""
     import hashlib
 
     from fingertips.common import write_marker
 
     state = state_bytes(agent)
-    atomic_write_bytes(out / CKPT, state)
+    atomic_write_bytes(out / CKPT_NEXT, state)
     meta = {
         "steps": steps,
         "iteration": iteration,
@@ -412,7 +422,22 @@ def _checkpoint(out: Path, agent, steps: int, iteration: int, curriculum: Curric
         "state_sha256": hashlib.sha256(state).hexdigest(),
     }
     atomic_write_bytes(out / CKPT_META, json_bytes(meta))
+    os.replace(out / CKPT_NEXT, out / CKPT)
     write_marker(out, KIND)
+
+
+def checkpoint_state(out: Path, meta: dict) -> Path:
+    """The state file the committed metadata ``meta`` names (:func:`_checkpoint`): ``checkpoint.next.msgpack``
+    when a kill came after the metadata was written (its sha256 is the one recorded), else ``checkpoint.msgpack``
+    (a leftover next state of a kill before the metadata is then not the checkpoint). Reads, never writes."""
+    import hashlib
+
+    nxt = Path(out) / CKPT_NEXT
+    digest = meta.get("state_sha256") if isinstance(meta, dict) else None
+    if isinstance(digest, str) and os.path.isfile(nxt) and not os.path.islink(nxt):
+        if hashlib.sha256(nxt.read_bytes()).hexdigest() == digest:
+            return nxt
+    return Path(out) / CKPT
 
 
 __all__ = ["CURVE_FIELDS", "TrainConfig", "TrainResult", "check_train", "read_curves", "train"]

@@ -174,3 +174,29 @@ def test_resume_of_another_configuration_is_refused(tiny_run, capsys):
     assert sorted(os.listdir(out)) == before and (out / "checkpoint.msgpack").stat().st_mtime_ns == stamp
     code, _, err = run_cli(["policy", "train", "--out", out, "--steps", "8"], capsys)  # no --resume
     assert code == 2 and "already holds a training run" in err
+
+
+@pytest.mark.slow
+def test_a_kill_at_any_moment_of_a_checkpoint_commit_leaves_a_pair_that_resumes(tiny_run, tmp_path):
+    """The commit is: new state -> checkpoint.next.msgpack, metadata (naming its sha256), rename. A kill after the
+    first step leaves the old pair and a stray next state; after the second, the new metadata and its state still
+    named next. Both resume, from the pair the metadata names."""
+    from eval.rl.train import CKPT, CKPT_NEXT, check_train, checkpoint_state
+
+    state = (tiny_run[0] / CKPT).read_bytes()
+    before_meta = tmp_path / "before"  # killed before the metadata: a next state nobody names
+    shutil.copytree(tiny_run[0], before_meta)
+    (before_meta / CKPT_NEXT).write_bytes(b"a newer state, never committed")
+    after_meta = tmp_path / "after"  # killed after the metadata: the named state is still the next one
+    shutil.copytree(tiny_run[0], after_meta)
+    os.replace(after_meta / CKPT, after_meta / CKPT_NEXT)
+    (after_meta / CKPT).write_bytes(b"the previous checkpoint's state")
+    for run, named in ((before_meta, CKPT), (after_meta, CKPT_NEXT)):
+        _out, meta = check_train(tiny(16), run, resume=True)
+        assert checkpoint_state(run, meta).name == named and meta["steps"] == 8
+    res = train(tiny(16), after_meta, resume=True)
+    assert res.steps == 16 and not (after_meta / CKPT_NEXT).exists()
+    assert [r["iteration"] for r in read_curves(after_meta / "curves.csv")] == [1.0, 2.0]
+    _out, meta = check_train(tiny(16), before_meta, resume=True)
+    train(tiny(16), before_meta, resume=True)
+    assert not (before_meta / CKPT_NEXT).exists() and (tiny_run[0] / CKPT).read_bytes() == state
