@@ -29,7 +29,9 @@ def parse_tilts(text: str) -> tuple[float, ...]:
         try:
             out.append(float(s))
         except ValueError:
-            raise EvalError(f"tilt = {s!r} is not a number of degrees; valid: numbers in [-360, 360]") from None
+            raise EvalError(
+                f"{opt('tilts')}: tilt = {s!r} is not a number of degrees; valid: numbers in [-360, 360]"
+            ) from None
     return tuple(out)
 
 

@@ -60,7 +60,7 @@ class GridSpec:
             raise EvalError(f"{opt('replicates')} = {self.replicates}; valid: 1..100")
         for t in self.tilts:
             if not (-360.0 <= t <= 360.0):
-                raise EvalError(f"tilt = {t} deg; valid: [-360, 360]")
+                raise EvalError(f"{opt('tilts')}: tilt = {t:g} deg; valid: each tilt in [-360, 360] deg")
         for group, names in (
             ("fingertip", [s.name for s in self.fingertips]),
             ("object", [o.name for o in self.objects]),

@@ -55,7 +55,7 @@ def check_perturb(
     check_journal_path(out_dir / JOURNAL_NAME, PERTURB)
     direction = pgrid.grid.episode.direction
     load_policy(pgrid.grid.policy, direction=direction)
-    push = load_policy(pgrid.push_policy, direction=direction)
+    push = load_policy(pgrid.push_policy, direction=direction, what="push_policy")
     if "push" in pgrid.tests.tests:
         period = 1.0 / push.spec.control_hz
         every = pgrid.tests.push.interval / period

@@ -19,7 +19,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from ..errors import EvalError
+from ..errors import EvalError, opt
 from ..sim.interface import HoldPolicy, ZeroPolicy, check_policy
 
 REGISTRY: dict[str, Callable[[], object]] = {
@@ -59,8 +59,9 @@ def register(name: str, factory: Callable[[], object]) -> None:
     REGISTRY[name] = factory
 
 
-def load_policy(ref: str, direction: int = 1):
-    """A shape-checked policy from a registry name or a ``.onnx`` / ``.npz`` file path (raises EvalError).
+def load_policy(ref: str, direction: int = 1, what: str = "policy"):
+    """A shape-checked policy from a registry name or a ``.onnx`` / ``.npz`` file path (raises EvalError naming
+    option ``what``, :func:`eval.errors.opt`).
 
     ``direction`` (+1 / -1) is passed to registry factories that take it (the built-in gait has one gait per
     direction); file policies rotate the way they were trained and the sign only changes what is measured."""
@@ -79,13 +80,15 @@ def load_policy(ref: str, direction: int = 1):
         suffix = path.suffix.lower()
         if suffix not in (".onnx", ".npz"):
             raise EvalError(
-                f"policy = {_shown(ref)} is neither a registered name ({', '.join(sorted(REGISTRY))}) "
+                f"{opt(what)} = {_shown(ref)} is neither a registered name ({', '.join(sorted(REGISTRY))}) "
                 f"nor a .onnx / .npz file"
             )
         if not os.path.lexists(path):
-            raise EvalError(f"policy file {_shown(ref)} does not exist")
+            raise EvalError(f"{opt(what)}: policy file {_shown(ref)} does not exist")
         if not os.path.isfile(path):
-            raise EvalError(f"policy file {_shown(ref)} is not a regular file; valid: a .onnx or .npz file")
+            raise EvalError(
+                f"{opt(what)}: policy file {_shown(ref)} is not a regular file; valid: a .onnx or .npz file"
+            )
         if suffix == ".npz":
             from .mlp import mlp_from_arrays, read_npz
 
