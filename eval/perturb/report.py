@@ -104,13 +104,11 @@ def ramps_md(s: Summary, rows: list[dict]) -> str:
         k = (r["object"], r["tilt_deg"])
         if k != key:
             key = k
-            out += [
-                "",
-                f"## {r['object']}, palm tilt {r['tilt_deg']:g} deg",
-                "",
+            out += _tilt_section(
+                r["object"],
+                r["tilt_deg"],
                 "| direction | fingertip | n | threshold | x W | slid | censored | drop load | stiffness |",
-                "|---|---|---|---|---|---|---|---|---|",
-            ]
+            )
         st = r["stiffness_unit"]
         out.append(
             f"| {r['direction']} ({r['unit']}) | {r['tip']} | {r['n']} | "
@@ -120,6 +118,11 @@ def ramps_md(s: Summary, rows: list[dict]) -> str:
             f"{_ci(r['stiffness'], r['stiffness_lo'], r['stiffness_hi'], 2)} {st} |"
         )
     return "\n".join(out) + "\n"
+
+
+def _tilt_section(obj: str, tilt: float, columns: str) -> list[str]:
+    """The heading of one (object, palm tilt in deg) section and its table's header row ``columns`` and rule."""
+    return ["", f"## {obj}, palm tilt {tilt:g} deg", "", columns, "|" + "---|" * (columns.count("|") - 1)]
 
 
 def ramps_csv(rows: list[dict]) -> str:
@@ -205,14 +208,12 @@ def impulses_md(s: Summary) -> str:
         k = (cell.obj, cell.tilt)
         if k != key:
             key = k
-            out += [
-                "",
-                f"## {cell.obj}, palm tilt {cell.tilt:g} deg",
-                "",
+            out += _tilt_section(
+                cell.obj,
+                cell.tilt,
                 "| direction | impulse (N s) | force (N, x W) | fingertip | n | recovered | dropped | peak (mm) | "
                 "residual (mm) |",
-                "|---|---|---|---|---|---|---|---|---|",
-            ]
+            )
         for tip in s.tips:
             raw = s.raw(cell, tip)
             if not raw:
@@ -246,13 +247,8 @@ def pushes_md(s: Summary) -> str:
         k = (cell.obj, cell.tilt)
         if k != key:
             key = k
-            out += [
-                "",
-                f"## {cell.obj}, palm tilt {cell.tilt:g} deg",
-                "",
-                "| M (N) | x W | fingertip | n | dropped | time to drop (s) | turns | rotation kept |",
-                "|---|---|---|---|---|---|---|---|",
-            ]
+            columns = "| M (N) | x W | fingertip | n | dropped | time to drop (s) | turns | rotation kept |"
+            out += _tilt_section(cell.obj, cell.tilt, columns)
         w = s.weights.get(cell.obj)
         for tip in s.tips:
             if not s.raw(cell, tip):
